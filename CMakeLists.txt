@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(liftopt VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  # CGAL warns (and everything is slow) without an optimised build.
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(LIFTOPT_WERROR "Treat compiler warnings as errors" OFF)
+include(CTest)
+
+# The executable lands at build/liftopt, as the README says.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# Every dependency is a Debian package (see setup.sh); nothing is downloaded at build time.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(NLopt REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(SUNDIALS REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+find_package(Threads REQUIRED)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+find_package(benchmark QUIET)
+
+add_library(liftopt_warnings INTERFACE)
+target_compile_options(liftopt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter
+                       $<$<BOOL:${LIFTOPT_WERROR}>:-Werror>)
+
+add_subdirectory(core)
+add_subdirectory(geometry)
+add_subdirectory(dem)
+add_subdirectory(objectives)
+add_subdirectory(optimizer)
+add_subdirectory(app)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+if(benchmark_FOUND)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# app: the liftopt command line.

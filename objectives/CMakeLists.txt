@@ -1,0 +1,1 @@
+# objectives: design -> DEM run -> objective values; single-ball trajectory (SUNDIALS CVODE); empirical power.

@@ -1,0 +1,1 @@
+# optimizer: design space, Gaussian processes, acquisition, Pareto, archive. Knows nothing of mills.

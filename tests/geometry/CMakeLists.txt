@@ -1,0 +1,1 @@
+# tests for the geometry layer (see tests/CMakeLists.txt for liftopt_test)

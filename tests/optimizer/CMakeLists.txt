@@ -1,0 +1,1 @@
+# tests for the optimizer layer (see tests/CMakeLists.txt for liftopt_test)
