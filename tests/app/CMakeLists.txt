@@ -1,1 +1,2 @@
-# tests for the app layer (see tests/CMakeLists.txt for liftopt_test)
+# tests for the app layer: config reading and the command line (see tests/CMakeLists.txt for liftopt_test)
+liftopt_test(app_tests LIBS liftopt_app SOURCES config_test.cpp)
