@@ -1,8 +1,19 @@
+if(NOT TARGET liftopt::dem)
+  return()  # the dem layer is not in the tree yet
+endif()
 # app: the liftopt command line. toml++ and CLI11 stay inside these .cpp files.
 add_library(liftopt_app STATIC
   config.cpp
+  mill_case.cpp
+  output.cpp
+  evaluation.cpp
+  cmd_evaluate.cpp
+  cmd_sweep.cpp
+  cmd_geometry.cpp
 )
-target_link_libraries(liftopt_app PUBLIC liftopt::geometry PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(liftopt_app
+  PUBLIC liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json
+  PRIVATE tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX)
 
 add_executable(liftopt main.cpp)
-target_link_libraries(liftopt PRIVATE liftopt_app CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(liftopt PRIVATE liftopt_app CLI11::CLI11)

@@ -16,3 +16,33 @@ struct GeometryOptions {
 int run_geometry(const GeometryOptions& o);
 
 }  // namespace liftopt::app
+
+namespace liftopt::app {
+
+struct EvaluateOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::string design_file;  ///< optional TOML-like file of `key = value` design overrides
+  std::string json_path, csv_path;
+  bool quiet = false;
+};
+int run_evaluate(const EvaluateOptions& o);
+
+/// Reads a design file: one `section.key = value` per line (TOML value syntax), # comments; returns overrides.
+std::vector<std::string> read_design_file(const std::string& path);
+
+}  // namespace liftopt::app
+
+namespace liftopt::app {
+
+struct SweepOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::vector<std::string> grids;  ///< "key=v1,v2,v3", one per swept key (full factorial)
+  int jobs = 1;
+  std::string csv_path = "sweep.csv";
+  std::string json_path;
+};
+int run_sweep(const SweepOptions& o);
+
+}  // namespace liftopt::app

@@ -35,6 +35,25 @@ int main(int argc, char** argv) {
   geometry->add_option("--chord-tolerance", geo.chord_tolerance_m, "largest distance of the STL facets from the true surface [m]")
       ->check(CLI::PositiveNumber);
 
+  app::EvaluateOptions ev;
+  CLI::App* evaluate = app.add_subcommand("evaluate", "simulate one design with the DEM and print its objectives");
+  evaluate->add_option("config", ev.config, "mill configuration (TOML)")->required();
+  add_set_option(evaluate, ev.overrides);
+  evaluate->add_option("--design", ev.design_file, "file of `section.key = value` design overrides (applied before --set)");
+  evaluate->add_option("--json", ev.json_path, "write the figures as JSON under fixed keys");
+  evaluate->add_option("--csv", ev.csv_path, "write the time series (time, torque, power, kinetic energy, contacts)");
+  evaluate->add_flag("--quiet", ev.quiet, "no progress line");
+
+  app::SweepOptions sw;
+  CLI::App* sweep = app.add_subcommand("sweep", "full-factorial runs over config keys, tabulated like seed 000 Figure 4");
+  sweep->add_option("config", sw.config, "mill configuration (TOML)")->required();
+  add_set_option(sweep, sw.overrides);
+  sweep->add_option("--grid", sw.grids, "a swept key and its values, e.g. --grid lifters.count=4,6,8 (repeatable)")
+      ->type_name("KEY=V1,V2,...")->allow_extra_args(false)->required();
+  sweep->add_option("--jobs", sw.jobs, "designs simulated at the same time")->check(CLI::PositiveNumber);
+  sweep->add_option("--csv", sw.csv_path, "CSV of every design (default sweep.csv; empty = none)");
+  sweep->add_option("--json", sw.json_path, "JSON of every design's full evaluation");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -50,6 +69,8 @@ int main(int argc, char** argv) {
 
   try {
     if (*geometry) return app::run_geometry(geo);
+    if (*evaluate) return app::run_evaluate(ev);
+    if (*sweep) return app::run_sweep(sw);
   } catch (const core::InputError& e) {
     for (const auto& p : e.problems()) std::cerr << "liftopt: error: " << p << '\n';
     return exit_input_error;

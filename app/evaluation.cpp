@@ -1,0 +1,191 @@
+#include "app/evaluation.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "app/output.hpp"
+#include "core/units.hpp"
+#include "dem/simulate.hpp"
+
+namespace liftopt::app {
+namespace {
+
+
+nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+
+void put(nlohmann::json& j, const std::string& key, const std::string& unit_suffix, const dem::Estimate& e) {
+  j[key + unit_suffix] = number(e.mean);
+  j[key + "_stderr" + unit_suffix] = number(e.stderr_);
+}
+
+std::string describe_mill(const Config& c, int particles) {
+  std::ostringstream os;
+  os << std::setprecision(4) << "mill " << c.mill.diameter_m << " m x " << c.mill.length_m << " m"
+     << (c.mill.periodic_axial ? " (periodic slice)" : "") << ", " << c.mill.speed_rpm << " rpm ("
+     << c.mill.speed_fraction_critical << " of critical), ";
+  if (c.lifters.count == 0) os << "no lifters";
+  else {
+    os << c.lifters.count << " " << c.lifters.profile << " lifters "
+       << geometry::profile_height_m(c.lifters.shape) * 1e3 << " x " << geometry::profile_width_m(c.lifters.shape) * 1e3
+       << " mm";
+    if (std::isfinite(c.lifters.helical_pitch_m)) os << ", helical pitch " << c.lifters.helical_pitch_m << " m";
+  }
+  os << ", " << particles << " balls, contact model " << c.contact.model;
+  return os.str();
+}
+
+}  // namespace
+
+Evaluation evaluate_config(const Config& config, bool show_progress) {
+  Evaluation e;
+  e.mill_case = build_mill_case(config);
+  dem::Progress progress;
+  const bool draw = show_progress && stderr_is_terminal();
+  if (draw) {
+    progress.interval_s = 0.5;
+    progress.callback = [](const dem::ProgressInfo& p) {
+      std::cerr << "\r  " << p.phase << " " << std::fixed << std::setprecision(2) << p.phase_done << "/" << p.phase_total
+                << (p.phase == "settle" ? " s" : " rev") << ", " << std::setprecision(1) << p.steps_per_second / 1e3
+                << " k steps/s, " << std::setprecision(0) << p.wall_seconds << " s elapsed, about " << p.eta_seconds
+                << " s left   " << std::flush;
+    };
+  }
+  e.run = dem::simulate(e.mill_case.scene, e.mill_case.settings, e.mill_case.seed, draw ? &progress : nullptr);
+  if (draw) std::cerr << "\r" << std::string(90, ' ') << "\r" << std::flush;
+  e.objectives = objectives::compute_objectives(e.run, e.mill_case.scene);
+  return e;
+}
+
+nlohmann::json evaluation_json(const Config& c, const Evaluation& e) {
+  const dem::RunRecord& r = e.run;
+  const objectives::MillObjectives& o = e.objectives;
+  nlohmann::json j;
+  j["config"] = c.path;
+  j["liftopt_version"] = LIFTOPT_VERSION;
+  j["seed"] = e.mill_case.seed;
+  put(j, "net_power", "_W", o.net_power_W);
+  put(j, "net_power_work", "_W", o.net_power_work_W);
+  put(j, "torque", "_Nm", r.torque_N_m);
+  put(j, "kinetic_energy", "_J", o.kinetic_energy_J);
+  put(j, "translational_energy", "_J", r.translational_energy_J);
+  put(j, "rotational_energy", "_J", r.rotational_energy_J);
+  put(j, "dissipation", "_W", r.dissipation_W);
+  put(j, "milling_rate", "_J_per_contact", o.milling_rate_J_per_contact);
+  put(j, "impact_energy_rate", "_W", o.impact_energy_rate_W);
+  put(j, "cataracting_fraction", "", o.cataracting_fraction);
+  put(j, "rigid_fraction", "", o.rigid_fraction);
+  put(j, "shoulder_angle", "_deg", o.shoulder_angle_deg);
+  put(j, "toe_angle", "_deg", o.toe_angle_deg);
+  put(j, "charge_angle", "_deg", o.charge_angle_deg);
+  put(j, "relative_lifting_height", "", o.relative_lifting_height);
+  j["regime"] = std::string(objectives::regime_name(o.regime));
+  j["regime_reason"] = o.regime_reason;
+  j["contacts_per_s"] = number(o.contacts_per_s);
+  j["timestep_s"] = r.timestep_s;
+  j["rayleigh_time_s"] = number(r.rayleigh_time_s);
+  j["steps"] = r.steps;
+  j["measured_steps"] = r.measured_steps;
+  j["particles"] = r.particles;
+  j["threads"] = r.threads;
+  j["particle_steps_per_second"] = number(r.particle_steps_per_second);
+  j["wall_seconds"] = number(r.wall_seconds);
+  j["measured_time_s"] = r.measured_time_s;
+  j["charge_mass_kg"] = r.charge_mass_kg;
+  j["energy_balance"] = {{"wall_work_J", r.wall_work_J}, {"dissipated_J", r.dissipated_total_J},
+                         {"delta_mechanical_energy_J", r.delta_mechanical_energy_J},
+                         {"relative_error", number(r.energy_balance_error)}};
+  nlohmann::json dissipation;
+  for (int m = 0; m < dem::mechanism_count; ++m)
+    for (int k = 0; k < dem::pair_kind_count; ++k)
+      dissipation[std::string(dem::mechanism_names[m])][std::string(dem::pair_kind_names[k])] =
+          r.measured_time_s > 0 ? r.dissipated_J[m][k] / r.measured_time_s : 0.0;
+  j["dissipation_by_mechanism_and_pair_W"] = dissipation;
+  auto forces = [](const objectives::ForceStats& f) {
+    return nlohmann::json{{"mean_normal_N", number(f.mean_normal_N)}, {"p95_normal_N", number(f.p95_normal_N)},
+                          {"p99_normal_N", number(f.p99_normal_N)}, {"mean_tangential_N", number(f.mean_tangential_N)},
+                          {"p95_tangential_N", number(f.p95_tangential_N)}, {"p99_tangential_N", number(f.p99_tangential_N)},
+                          {"tangential_over_normal", number(f.tangential_over_normal)}, {"samples", f.samples}};
+  };
+  j["contact_forces"] = {{"ball_ball", forces(o.forces_ball_ball)}, {"ball_wall", forces(o.forces_ball_wall)}};
+  nlohmann::json lifters = nlohmann::json::array();
+  for (const auto& l : o.lifters)
+    lifters.push_back({{"mean_force_N", number(l.mean_force_N)}, {"peak_force_N", number(l.peak_force_N)},
+                       {"impact_power_W", number(l.impact_power_W)},
+                       {"impact_power_per_face_area_W_m2", number(l.impact_power_per_face_area_W_m2)}});
+  j["lifter_loads"] = lifters;
+  nlohmann::json spectrum = nlohmann::json::array();
+  for (const auto& b : o.collision_spectrum)
+    if (b.collisions_per_s > 0)
+      spectrum.push_back({{"lower_J", b.lower_J}, {"upper_J", b.upper_J}, {"collisions_per_s", b.collisions_per_s}});
+  j["collision_energy_spectrum"] = spectrum;
+  return j;
+}
+
+std::string evaluation_report(const Config& c, const Evaluation& e) {
+  const dem::RunRecord& r = e.run;
+  const objectives::MillObjectives& o = e.objectives;
+  std::ostringstream os;
+  os << "liftopt evaluate " << c.path << "\n  " << describe_mill(c, r.particles) << "\n";
+  os << "  time step " << format_number(r.timestep_s, 3) << " s";
+  if (r.rayleigh_time_s > 0) os << " (" << format_number(r.timestep_s / r.rayleigh_time_s, 2) << " of the Rayleigh time)";
+  os << ", " << r.steps << " steps, " << format_number(r.particle_steps_per_second / 1e6, 3)
+     << " M particle-steps/s on " << r.threads << " thread(s), wall time " << format_number(r.wall_seconds, 3) << " s\n";
+  os << "  measured " << format_number(r.measured_time_s, 3) << " s (" << c.run.measured_revolutions
+     << " revolutions after " << c.run.spinup_revolutions << " of spin-up); ± is one standard error over revolutions\n\n";
+  auto row = [&](const std::string& name, const dem::Estimate& x, const std::string& unit, int digits = 4) {
+    os << "  " << std::left << std::setw(34) << name << std::setw(24) << format_estimate(x.mean, x.stderr_, digits) << unit << "\n";
+  };
+  row("net power (torque x omega)", o.net_power_W, "W");
+  row("net power (work of the walls)", o.net_power_work_W, "W");
+  row("torque on the charge", r.torque_N_m, "N m");
+  row("kinetic energy", o.kinetic_energy_J, "J");
+  row("  translational", r.translational_energy_J, "J");
+  row("  rotational", r.rotational_energy_J, "J");
+  row("milling rate", o.milling_rate_J_per_contact, "J/contact");
+  row("impact energy rate", o.impact_energy_rate_W, "W");
+  row("cataracting fraction", o.cataracting_fraction, "of mass");
+  row("turning with the shell", o.rigid_fraction, "of mass");
+  row("shoulder angle", o.shoulder_angle_deg, "deg from bottom");
+  row("toe angle", o.toe_angle_deg, "deg from bottom");
+  if (c.lifters.count > 0) row("relative lifting height", o.relative_lifting_height, "x lifter height");
+  row("dissipation rate", r.dissipation_W, "W");
+  os << "  " << std::left << std::setw(34) << "contacts begun" << format_number(o.contacts_per_s, 4) << " per s\n";
+  os << "  " << std::left << std::setw(34) << "regime" << objectives::regime_name(o.regime) << "  (" << o.regime_reason << ")\n";
+  os << "\n  energy balance over the window: wall work " << format_number(r.wall_work_J, 4) << " J = dissipated "
+     << format_number(r.dissipated_total_J, 4) << " J + change of mechanical energy "
+     << format_number(r.delta_mechanical_energy_J, 3) << " J (mismatch " << format_number(100 * r.energy_balance_error, 2)
+     << " % of the work)\n";
+  os << "  drive power " << format_number(o.net_power_W.mean, 4) << " W against dissipation rate "
+     << format_number(r.dissipation_W.mean, 4) << " W\n";
+  const auto& bb = o.forces_ball_ball;
+  const auto& bw = o.forces_ball_wall;
+  os << "  contact forces ball-ball: mean " << format_number(bb.mean_normal_N, 3) << " N, p95 " << format_number(bb.p95_normal_N, 3)
+     << " N, p99 " << format_number(bb.p99_normal_N, 3) << " N, Ft/Fn " << format_number(bb.tangential_over_normal, 3) << "\n";
+  os << "  contact forces ball-wall: mean " << format_number(bw.mean_normal_N, 3) << " N, p95 " << format_number(bw.p95_normal_N, 3)
+     << " N, p99 " << format_number(bw.p99_normal_N, 3) << " N, Ft/Fn " << format_number(bw.tangential_over_normal, 3) << "\n";
+  if (!o.lifters.empty()) {
+    double mean = 0, peak = 0, wear = 0;
+    for (const auto& l : o.lifters) mean += l.mean_force_N / o.lifters.size(), peak = std::max(peak, l.peak_force_N),
+                                   wear += l.impact_power_per_face_area_W_m2 / o.lifters.size();
+    os << "  lifter loads: mean force " << format_number(mean, 3) << " N per lifter, peak " << format_number(peak, 3)
+       << " N, impact power " << format_number(wear, 3) << " W/m2 of face\n";
+  }
+  return os.str();
+}
+
+std::string time_series_csv(const Evaluation& e) {
+  std::ostringstream os;
+  os.precision(9);
+  os << "time_s,torque_Nm,power_W,power_work_W,kinetic_energy_J,rotational_energy_J,dissipation_W,contacts_ball_ball,"
+        "contacts_ball_wall,collisions_begun,x_cm_m,y_cm_m\n";
+  for (const dem::Sample& s : e.run.samples)
+    os << s.time_s << ',' << s.torque_N_m << ',' << s.power_W << ',' << s.power_work_W << ',' << s.kinetic_energy_J << ','
+       << s.rotational_energy_J << ',' << s.dissipation_W << ',' << s.contacts_ball_ball << ',' << s.contacts_ball_wall << ','
+       << s.collisions_begun << ',' << s.x_cm_m << ',' << s.y_cm_m << '\n';
+  return os.str();
+}
+
+}  // namespace liftopt::app

@@ -1,0 +1,31 @@
+#pragma once
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+
+#include "app/config.hpp"
+#include "app/mill_case.hpp"
+#include "dem/run_record.hpp"
+#include "objectives/mill_objectives.hpp"
+
+/// One design, simulated and measured: shared by evaluate, sweep, optimize and calibrate.
+namespace liftopt::app {
+
+struct Evaluation {
+  MillCase mill_case;
+  dem::RunRecord run;
+  objectives::MillObjectives objectives;
+};
+
+/// Runs the DEM for a config and computes its objectives. `show_progress` draws a progress line on stderr.
+Evaluation evaluate_config(const Config& config, bool show_progress);
+
+/// The evaluation under fixed keys (README: "JSON output"), e.g. net_power_W, net_power_stderr_W, ...
+nlohmann::json evaluation_json(const Config& config, const Evaluation& e);
+
+/// The human-readable report of an evaluation.
+std::string evaluation_report(const Config& config, const Evaluation& e);
+
+/// The time series as CSV: time, torque, power, kinetic energy, contacts.
+std::string time_series_csv(const Evaluation& e);
+
+}  // namespace liftopt::app

@@ -1,0 +1,69 @@
+#include "app/mill_case.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <omp.h>
+
+#include "core/units.hpp"
+
+namespace liftopt::app {
+
+MillCase build_mill_case(const Config& c) {
+  MillCase mc;
+  dem::Scene& s = mc.scene;
+  std::map<std::string, int> index;
+  for (const auto& [name, m] : c.materials) {
+    dem::Material d;
+    d.name = name;
+    d.density_kg_m3 = m.density_kg_m3;
+    if (m.kn_N_m) d.kn_N_m = *m.kn_N_m;
+    if (m.ks_N_m) d.ks_N_m = *m.ks_N_m;
+    if (m.youngs_modulus_Pa) d.youngs_modulus_Pa = *m.youngs_modulus_Pa;
+    if (m.poisson_ratio) d.poisson_ratio = *m.poisson_ratio;
+    d.restitution = m.restitution;
+    d.friction = m.friction;
+    d.rolling_friction = m.rolling_friction;
+    index[name] = static_cast<int>(s.materials.size());
+    s.materials.push_back(d);
+  }
+  for (const MediaConfig& m : c.media) {
+    dem::MediaClass k;
+    k.diameter_m = m.diameter_m;
+    k.material = index.at(m.material);
+    k.count = m.count.value_or(0);
+    k.fill_fraction = m.fill_fraction ? *m.fill_fraction * (1 - bed_porosity) : 0;
+    s.media.push_back(k);
+  }
+  dem::MillWalls walls;
+  walls.geometry = c.mill_geometry();
+  walls.shell_material = index.at(c.mill.shell_material);
+  walls.lid_material = c.mill.periodic_axial ? walls.shell_material : index.at(c.mill.lid_material);
+  walls.lifter_material = c.lifters.count > 0 ? index.at(c.lifters.material) : walls.shell_material;
+  s.mill = walls;
+  s.mill_speed_rad_s = core::rpm_to_rad_s(c.mill.speed_rpm);
+  if (c.contact.model == "linear") s.contact = dem::Linear{};
+  else s.contact = dem::HertzMindlin{};
+  s.rolling_friction = c.contact.rolling_friction;
+
+  dem::Settings& st = mc.settings;
+  st.timestep_s = c.run.timestep_s.value_or(0.0);
+  st.timestep_fraction = c.run.timestep_safety_factor;
+  st.spinup_revolutions = c.run.spinup_revolutions;
+  st.measured_revolutions = c.run.measured_revolutions;
+  st.samples_per_revolution = c.run.samples_per_revolution;
+  st.threads = c.run.threads > 0 ? c.run.threads : omp_get_max_threads();
+  st.overlap_limit_fraction = c.run.overlap_limit_fraction;
+  st.settle_max_s = c.run.settle_max_s;
+  // Snapshots feed the free-flight and shoulder/toe analyses: every second sample, thinned so that they stay
+  // under about 200 MB for big mills (44 bytes per particle per snapshot).
+  std::int64_t balls = 0;
+  for (const auto& m : c.media) balls += m.count.value_or(0);
+  if (balls == 0) balls = 20000;  // fill-fraction media: a conservative guess before filling
+  const double samples = st.samples_per_revolution * st.measured_revolutions;
+  const double budget = 200e6 / (44.0 * static_cast<double>(balls));
+  st.snapshot_every_samples = std::max(2, static_cast<int>(std::ceil(samples / std::max(budget, 1.0))));
+  mc.seed = static_cast<std::uint64_t>(c.run.seed);
+  return mc;
+}
+
+}  // namespace liftopt::app

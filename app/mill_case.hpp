@@ -1,0 +1,27 @@
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "app/config.hpp"
+#include "dem/scene.hpp"
+#include "dem/settings.hpp"
+
+/// Turns a checked Config into what the DEM kernel runs.
+namespace liftopt::app {
+
+/// Bed porosity used to turn a bulk fill fraction (the industry's "mill filling", seed 003 Table 2) into the
+/// solid ball volume the filler places: solid = bulk x (1 - 0.4), the usual random-packing assumption.
+inline constexpr double bed_porosity = 0.4;
+
+/// A DEM scene, its settings and seed, built from a config.
+struct MillCase {
+  dem::Scene scene;
+  dem::Settings settings;
+  std::uint64_t seed = 1;
+};
+
+/// Builds the scene (materials, media classes, mill walls, speed, contact model) and the run settings.
+MillCase build_mill_case(const Config& config);
+
+}  // namespace liftopt::app

@@ -1,0 +1,20 @@
+#pragma once
+#include <string>
+
+/// Small output helpers shared by the commands.
+namespace liftopt::app {
+
+/// Writes `content` to `path` through a temporary file in the same folder and a rename, so a failed or
+/// interrupted write never leaves a half-written file. Throws core::InputError naming the path on failure.
+void write_file_atomically(const std::string& path, const std::string& content);
+
+/// "12.3" style fixed formatting with `digits` significant digits; "n/a" for NaN.
+std::string format_number(double value, int digits = 4);
+
+/// "12.3 ± 0.4" with the standard error, or "12.3" when the error is unknown.
+std::string format_estimate(double mean, double stderr_value, int digits = 4);
+
+/// True when standard error is a terminal (progress lines are shown only there).
+bool stderr_is_terminal();
+
+}  // namespace liftopt::app

@@ -1,0 +1,304 @@
+#include "objectives/mill_objectives.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/units.hpp"
+
+namespace liftopt::objectives {
+namespace {
+
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+
+/// Batch index (whole revolution of the window) of a time since the window start.
+struct Batches {
+  double period_s;
+  int count;
+  int of(double t) const { return std::clamp(static_cast<int>(std::floor(t / period_s)), 0, count - 1); }
+};
+
+Batches batches_of(const dem::RunRecord& run) {
+  if (run.mill_speed_rad_s > 0) {
+    const double period = 2 * core::pi / run.mill_speed_rad_s;
+    const int n = std::max(1, static_cast<int>(std::lround(run.measured_time_s / period)));
+    return {run.measured_time_s / n, n};
+  }
+  const int n = 4;
+  return {std::max(run.measured_time_s, 1e-30) / n, n};
+}
+
+/// Batch means of per-batch sums num/den (a ratio estimate per batch).
+Estimate ratio_batches(const std::vector<double>& num, const std::vector<double>& den) {
+  std::vector<double> v;
+  for (std::size_t i = 0; i < num.size(); ++i)
+    if (den[i] > 0) v.push_back(num[i] / den[i]);
+  if (v.empty()) return {nan, nan, 0};
+  return dem::batch_means(v);
+}
+
+/// Batch means of values observed at instants (each batch: the mean of its observations).
+class InstantAverager {
+ public:
+  explicit InstantAverager(int batches) : sum_(batches, 0.0), n_(batches, 0) {}
+  void add(int batch, double value) {
+    if (!std::isfinite(value)) return;
+    sum_[batch] += value;
+    n_[batch] += 1;
+  }
+  Estimate estimate() const {
+    std::vector<double> v;
+    for (std::size_t i = 0; i < sum_.size(); ++i)
+      if (n_[i] > 0) v.push_back(sum_[i] / n_[i]);
+    if (v.empty()) return {nan, nan, 0};
+    return dem::batch_means(v);
+  }
+
+ private:
+  std::vector<double> sum_;
+  std::vector<int> n_;
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return nan;
+  std::sort(v.begin(), v.end());
+  const double x = p / 100.0 * (v.size() - 1);
+  const auto i = static_cast<std::size_t>(std::floor(x));
+  const double f = x - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+/// Position angle from the bottom of the mill, positive in the turning direction (core/frame.hpp: the mill
+/// turns counter-clockwise seen from +z, so the bottom moves towards +x): bottom 0, 3 o'clock +90 deg, top 180.
+double position_angle_deg(double x, double y) { return core::rad_to_deg(std::atan2(x, -y)); }
+
+ForceStats force_stats(const dem::ForceSamples& f) {
+  ForceStats s;
+  s.samples = f.normal_N.size();
+  if (f.normal_N.empty()) return s;
+  s.mean_normal_N = f.mean_normal_N();
+  s.p95_normal_N = f.percentile_normal_N(95);
+  s.p99_normal_N = f.percentile_normal_N(99);
+  s.mean_tangential_N = f.mean_tangential_N();
+  s.p95_tangential_N = f.percentile_tangential_N(95);
+  s.p99_tangential_N = f.percentile_tangential_N(99);
+  s.tangential_over_normal = s.mean_normal_N > 0 ? s.mean_tangential_N / s.mean_normal_N : nan;
+  return s;
+}
+
+/// Exposed surface of one lifter per unit length: the outline's perimeter without its buried base (v = 0).
+double exposed_perimeter_m(const geometry::MillGeometry& mill) {
+  const geometry::Outline o = geometry::profile_outline(mill.lifters.profile);
+  double length = 0;
+  for (std::size_t i = 0; i < o.edges.size(); ++i) {
+    const core::Vec2 a = o.edges[i].start, b = o.edges[(i + 1) % o.edges.size()].start;
+    if (std::abs(a.y()) < 1e-12 && std::abs(b.y()) < 1e-12) continue;  // the base, buried in the shell
+    if (const auto& c = o.edges[i].arc_center) {
+      const double r = (a - *c).norm();
+      double sweep = std::atan2((b - *c).y(), (b - *c).x()) - std::atan2((a - *c).y(), (a - *c).x());
+      if (sweep <= 0) sweep += 2 * core::pi;
+      length += r * sweep;
+    } else {
+      length += (b - a).norm();
+    }
+  }
+  return length;
+}
+
+}  // namespace
+
+std::string_view regime_name(Regime r) {
+  switch (r) {
+    case Regime::slipping: return "slipping";
+    case Regime::slumping: return "slumping";
+    case Regime::rolling: return "rolling";
+    case Regime::cascading: return "cascading";
+    case Regime::cataracting: return "cataracting";
+    case Regime::centrifuging: return "centrifuging";
+  }
+  return "?";
+}
+
+MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& scene, const ObjectiveSettings& settings) {
+  MillObjectives o;
+  o.net_power_W = run.net_power_W;
+  o.net_power_work_W = run.net_power_work_W;
+  o.kinetic_energy_J = run.kinetic_energy_J;
+  const Batches B = batches_of(run);
+  const double omega = run.mill_speed_rad_s;
+  const bool has_mill = scene.mill.has_value();
+  const double R = has_mill ? scene.mill->geometry.radius_m() : nan;
+
+  // Milling rate (seed 001 eq 9): dissipation in contacts over the contacts begun, per revolution.
+  {
+    std::vector<double> energy(B.count, 0.0), contacts(B.count, 0.0);
+    double previous_t = 0;
+    std::uint64_t begun = 0;
+    for (const dem::Sample& s : run.samples) {
+      const int b = B.of(0.5 * (previous_t + s.time_s));
+      energy[b] += s.dissipation_W * (s.time_s - previous_t);
+      contacts[b] += s.collisions_begun;
+      begun += s.collisions_begun;
+      previous_t = s.time_s;
+    }
+    o.milling_rate_J_per_contact = ratio_batches(energy, contacts);
+    o.contacts_per_s = run.measured_time_s > 0 ? begun / run.measured_time_s : 0;
+  }
+
+  // Impact energy rate: collisions that dissipated more than the threshold, per second.
+  {
+    std::vector<double> energy(B.count, 0.0), seconds(B.count, B.period_s);
+    for (const dem::Collision& c : run.collisions)
+      if (c.dissipated_J > settings.impact_energy_threshold_J) energy[B.of(c.begin_s)] += c.dissipated_J;
+    o.impact_energy_rate_W = ratio_batches(energy, seconds);
+  }
+
+  // Collision-energy spectrum, all pair kinds, per second of window.
+  {
+    const dem::EnergyHistogram& h = run.collision_energy;
+    std::size_t bins = 0;
+    for (const auto& c : h.counts) bins = std::max(bins, c.size());
+    for (std::size_t k = 0; k < bins; ++k) {
+      double n = 0;
+      for (const auto& c : h.counts) n += k < c.size() ? static_cast<double>(c[k]) : 0.0;
+      o.collision_spectrum.push_back({h.bin_lower_J(static_cast<int>(k)), h.bin_lower_J(static_cast<int>(k) + 1),
+                                      run.measured_time_s > 0 ? n / run.measured_time_s : 0});
+    }
+  }
+
+  // Charge angle from the centre of mass at every sample.
+  InstantAverager charge_angle(B.count);
+  std::vector<double> charge_angles;
+  for (const dem::Sample& s : run.samples) {
+    const double a = position_angle_deg(s.x_cm_m, s.y_cm_m);
+    charge_angle.add(B.of(s.time_s), a);
+    charge_angles.push_back(a);
+  }
+  o.charge_angle_deg = charge_angle.estimate();
+
+  // Snapshot analyses: free flight, rigid rotation with the shell, shoulder and toe, lift height.
+  InstantAverager airborne(B.count), rigid(B.count), rigid_upper(B.count), shoulder(B.count), toe(B.count),
+      lift(B.count);
+  if (!run.snapshots.empty() && has_mill) {
+    const std::size_t n = run.snapshots.front().particles.size();
+    std::vector<double> mass(n);
+    double total_mass = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& p = run.snapshots.front().particles[i];
+      const double rho = scene.materials.at(static_cast<std::size_t>(p.material)).density_kg_m3;
+      mass[i] = rho * 4.0 / 3.0 * core::pi * std::pow(static_cast<double>(p.radius_m), 3);
+      total_mass += mass[i];
+    }
+    // Free flight: the contact-free interval that contains the snapshot instant must last at least
+    // free_flight_diameters * sqrt(2 d / g). Its start is t - time_since_contact; its length is bounded below
+    // by the last snapshot that still sees the same interval (the snapshot spacing sets the resolution).
+    const double g = scene.gravity_m_s2.norm();
+    const std::size_t m = run.snapshots.size();
+    std::vector<std::vector<char>> in_flight(m, std::vector<char>(n, 0));
+    for (std::size_t i = 0; i < n; ++i) {
+      const double d = 2.0 * run.snapshots.front().particles[i].radius_m;
+      const double t_free = settings.free_flight_diameters * std::sqrt(2 * d / g);
+      std::size_t k = 0;
+      while (k < m) {
+        const auto& p = run.snapshots[k].particles[i];
+        if (p.in_contact) { ++k; continue; }
+        const double start = run.snapshots[k].time_s - p.time_since_contact_s;
+        std::size_t last = k;
+        const double tol = 1e-3 + 1e-4 * std::abs(start);
+        while (last + 1 < m) {
+          const auto& q = run.snapshots[last + 1].particles[i];
+          if (q.in_contact || std::abs(run.snapshots[last + 1].time_s - q.time_since_contact_s - start) > tol) break;
+          ++last;
+        }
+        if (run.snapshots[last].time_s - start >= t_free)
+          for (std::size_t j = k; j <= last; ++j) in_flight[j][i] = 1;
+        k = last + 1;
+      }
+    }
+    const double h_lifter = scene.mill->geometry.lifters.count > 0 ? geometry::profile_height_m(scene.mill->geometry.lifters.profile) : 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      const dem::Snapshot& s = run.snapshots[k];
+      const int b = B.of(s.time_s);
+      double air = 0, rig = 0, rig_up = 0;
+      std::vector<double> comoving_angles, heights;
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto& p = s.particles[i];
+        const double x = p.x_m, y = p.y_m, rho = std::hypot(x, y);
+        if (in_flight[k][i]) air += mass[i];
+        // Turning with the shell: velocity within 10 % of the shell speed of the velocity omega ez x r.
+        const double dvx = p.vx_m_s - (-omega * y), dvy = p.vy_m_s - (omega * x);
+        const bool with_shell = omega > 0 && std::hypot(dvx, dvy) < 0.1 * omega * R;
+        if (with_shell) {
+          rig += mass[i];
+          if (y > 0) rig_up += mass[i];
+        }
+        // Near the shell (within the lifter height plus two diameters) and carried: shoulder/toe candidates.
+        const bool near_shell = R - rho < h_lifter + 4.0 * p.radius_m;
+        const double tangential_speed = omega > 0 ? (-y * p.vx_m_s + x * p.vy_m_s) / std::max(rho, 1e-12) : 0;
+        if (near_shell && omega > 0 && tangential_speed > 0.5 * omega * rho)
+          comoving_angles.push_back(position_angle_deg(x, y));
+        heights.push_back(y + R);
+      }
+      airborne.add(b, air / total_mass);
+      rigid.add(b, rig / total_mass);
+      rigid_upper.add(b, rig_up / total_mass);
+      if (comoving_angles.size() >= 3) {
+        shoulder.add(b, percentile(comoving_angles, 97));
+        toe.add(b, percentile(comoving_angles, 3));
+      }
+      if (h_lifter > 0) lift.add(b, percentile(heights, 99) / h_lifter);
+    }
+  }
+  o.cataracting_fraction = airborne.estimate();
+  o.rigid_fraction = rigid.estimate();
+  o.shoulder_angle_deg = shoulder.estimate();
+  o.toe_angle_deg = toe.estimate();
+  o.relative_lifting_height = lift.estimate();
+
+  // Regime from the measured charge (not from the speed alone).
+  {
+    const double air = o.cataracting_fraction.mean, rig = o.rigid_fraction.mean;
+    const double rig_up = rigid_upper.estimate().mean;
+    double angle_sd = 0;
+    if (charge_angles.size() > 1) {
+      const double mean = o.charge_angle_deg.mean;
+      for (double a : charge_angles) angle_sd += (a - mean) * (a - mean);
+      angle_sd = std::sqrt(angle_sd / (charge_angles.size() - 1));
+    }
+    std::ostringstream why;
+    why.precision(3);
+    why << "airborne " << air << ", turning with shell " << rig << " (above axis " << rig_up << "), charge angle "
+        << o.charge_angle_deg.mean << " deg (sd " << angle_sd << ")";
+    if (std::isfinite(rig) && (rig_up >= 0.2 || rig >= 0.8)) o.regime = Regime::centrifuging;
+    else if (std::isfinite(air) && air >= settings.cataracting_threshold) o.regime = Regime::cataracting;
+    else if (std::abs(o.charge_angle_deg.mean) < 5) o.regime = Regime::slipping;
+    else if (angle_sd > 3 && air < 0.002) o.regime = Regime::slumping;
+    else if (air >= 0.002) o.regime = Regime::cascading;
+    else o.regime = Regime::rolling;
+    o.regime_reason = why.str();
+  }
+
+  o.forces_ball_ball = force_stats(run.forces_ball_ball);
+  o.forces_ball_wall = force_stats(run.forces_ball_wall);
+
+  if (has_mill && scene.mill->geometry.lifters.count > 0) {
+    const double face_area_m2 = exposed_perimeter_m(scene.mill->geometry) * scene.mill->geometry.length_m;
+    for (const dem::LifterLoad& l : run.lifter_loads)
+      o.lifters.push_back({l.mean_force_N, l.peak_force_N, l.impact_power_W,
+                           face_area_m2 > 0 ? l.impact_power_W / face_area_m2 : nan});
+  }
+  return o;
+}
+
+Estimate objective_by_name(const MillObjectives& o, std::string_view name) {
+  if (name == "net_power") return o.net_power_W;
+  if (name == "kinetic_energy") return o.kinetic_energy_J;
+  if (name == "milling_rate") return o.milling_rate_J_per_contact;
+  if (name == "cataracting_fraction") return o.cataracting_fraction;
+  if (name == "impact_energy_rate") return o.impact_energy_rate_W;
+  throw std::out_of_range("unknown objective '" + std::string(name) + "'");
+}
+
+}  // namespace liftopt::objectives

@@ -1,0 +1,80 @@
+#pragma once
+#include <string>
+#include <vector>
+
+#include "dem/run_record.hpp"
+#include "geometry/profiles.hpp"
+
+/// What the search optimises, computed from a DEM run (DESIGN.md section 4). Every figure is over the measured
+/// window only, with a standard error from batch means over whole revolutions.
+namespace liftopt::objectives {
+
+using dem::Estimate;
+
+/// Tunable definitions of the derived objectives (documented in the README, "How to read the objectives").
+struct ObjectiveSettings {
+  /// A collision that dissipates more than this counts towards impact_energy_rate_W (a breakage threshold).
+  double impact_energy_threshold_J = 1e-3;
+  /// A ball is in free flight when its contact-free interval lasts at least this many times the time it takes
+  /// to fall one of its own diameters from rest, sqrt(2 d / g): long enough that a bounce within the cascading
+  /// layer does not count, short against a cataracting flight (0.1-0.4 s in a lab mill). Independent of dt.
+  double free_flight_diameters = 1.0;
+  /// Airborne mass fraction from which the regime is called cataracting.
+  double cataracting_threshold = 0.03;
+};
+
+/// The flow regimes of Yang et al. (2008), as named in seed 000 section 4.
+enum class Regime { slipping, slumping, rolling, cascading, cataracting, centrifuging };
+std::string_view regime_name(Regime r);
+
+/// Contact-force statistics of one pair class (seed 003 section 3.3).
+struct ForceStats {
+  double mean_normal_N = 0, p95_normal_N = 0, p99_normal_N = 0;
+  double mean_tangential_N = 0, p95_tangential_N = 0, p99_tangential_N = 0;
+  double tangential_over_normal = 0;  ///< mean Ft / mean Fn
+  std::uint64_t samples = 0;
+};
+
+/// Load on one lifter (wear indicator).
+struct LifterWear {
+  double mean_force_N = 0, peak_force_N = 0;
+  double impact_power_W = 0;              ///< dissipation on the lifter per second
+  double impact_power_per_face_area_W_m2 = 0;  ///< the same per unit exposed face area
+};
+
+/// One log-spaced bin of the collision-energy spectrum.
+struct SpectrumBin {
+  double lower_J = 0, upper_J = 0;
+  double collisions_per_s = 0;            ///< all pair kinds
+};
+
+/// Every objective and diagnostic of one DEM run.
+struct MillObjectives {
+  Estimate net_power_W;                   ///< P = omega T (seed 003 eq 5)
+  Estimate net_power_work_W;              ///< from the work of the walls (seed 000 eqs 1-2)
+  Estimate kinetic_energy_J;              ///< translational + rotational (seed 000 eq 3)
+  /// Seed 001 eq 9, read as: energy dissipated in contacts in the window / contacts begun in the window.
+  Estimate milling_rate_J_per_contact;
+  Estimate impact_energy_rate_W;          ///< dissipation of collisions above the threshold, per second
+  Estimate cataracting_fraction;          ///< time-mean mass fraction in free flight
+  Estimate rigid_fraction;                ///< time-mean mass fraction turning with the shell
+  Estimate shoulder_angle_deg, toe_angle_deg;  ///< from the bottom of the mill, positive in the turning direction
+  Estimate charge_angle_deg;              ///< angle of the charge's centre of mass, same convention
+  Estimate relative_lifting_height;       ///< seed 001 Fig. 11: lift of the media / lifter height (NaN without lifters)
+  Regime regime = Regime::rolling;
+  std::string regime_reason;              ///< the measured figures that decided it
+  ForceStats forces_ball_ball, forces_ball_wall;
+  std::vector<LifterWear> lifters;
+  std::vector<SpectrumBin> collision_spectrum;
+  double contacts_per_s = 0;              ///< contacts begun per second, all kinds
+};
+
+/// Objectives of a finished run of `scene` (its materials give the masses, its mill the geometry).
+MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& scene,
+                                  const ObjectiveSettings& settings = {});
+
+/// An objective's value by its name in the config (`net_power`, `kinetic_energy`, `milling_rate`,
+/// `cataracting_fraction`, `impact_energy_rate`); throws std::out_of_range for an unknown name.
+Estimate objective_by_name(const MillObjectives& o, std::string_view name);
+
+}  // namespace liftopt::objectives
