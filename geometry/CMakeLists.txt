@@ -1,6 +1,7 @@
 # geometry: profiles, layouts, validity, wall distance queries, STL export. CGAL stays inside validity.cpp.
 add_library(liftopt_geometry
   profiles.cpp
+  exposed.cpp
   wall_query.cpp
 )
 add_library(liftopt::geometry ALIAS liftopt_geometry)

@@ -69,11 +69,20 @@ using LifterProfile = std::variant<Rectangular, Trapezoidal, Triangular, Ladder,
 
 /// Short names of every profile, in LifterProfile order (for error messages and configs).
 std::vector<std::string_view> profile_names();
+/// The short name of the profile held (`rectangular`, ..., `tilted_roof`).
 std::string_view profile_name(const LifterProfile& p);
+/// Total height above the base line (v = 0), m; the semicircle's radius, the tilted roof's base + tilted height.
 double profile_height_m(const LifterProfile& p);
+/// Base width along u, m; twice the radius for the semicircle.
 double profile_width_m(const LifterProfile& p);
+/// The exact CCW outline in the lifter's local frame (base on v = 0 from -w/2 to +w/2).
 Outline profile_outline(const LifterProfile& p);
+/// Every dimension problem of the profile, each naming the field, its value and what is allowed; empty if fine.
 std::vector<std::string> profile_problems(const LifterProfile& p);
+/// Closed-form area of the whole cross-section (including the part buried in the shell), m^2.
+double profile_area_m2(const LifterProfile& p);
+/// Area enclosed by a CCW outline (Green's theorem, arcs exact), m^2; equals profile_area_m2 for profile outlines.
+double outline_area_m2(const Outline& o);
 
 /// Lifters evenly spaced round the shell.
 struct LifterLayout {

@@ -1,6 +1,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/frame.hpp"
@@ -51,12 +52,13 @@ class WallQuery {
 
   const MillGeometry& mill() const { return mill_; }
 
+  struct Impl;  ///< opaque precomputed tables (defined in wall_query.cpp)
+
  private:
-  struct Impl;
   MillGeometry mill_;
-  // Implementation data lives in flat arrays (see wall_query.cpp), owned here so queries touch no heap.
-  std::vector<double> data_;
-  std::vector<int> ints_;
+  // Precomputed, immutable feature tables (see wall_query.cpp); shared by copies, never touched by a query's
+  // allocator.
+  std::shared_ptr<const Impl> impl_;
 };
 
 }  // namespace liftopt::geometry

@@ -1,0 +1,424 @@
+#include "geometry/wall_query.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <limits>
+
+#include "core/units.hpp"
+#include "geometry/exposed.hpp"
+
+namespace liftopt::geometry {
+namespace {
+
+using core::Vec2;
+using core::Vec3;
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+// Capacity of the per-query scratch flags: a 100-step ladder has 202 edges.
+constexpr int max_pieces = 256;
+
+// atan2 with |error| < 1.1e-5 rad (odd minimax polynomial on [0, 1] plus octant folding). It only selects
+// candidate lifters; every distance is then computed exactly, and the selection widens its window by
+// angle_margin so the approximation can never drop a lifter that is within range.
+inline double fast_atan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
+  if (mx == 0) return 0;
+  const double a = mn / mx, s = a * a;
+  double r = ((-0.0464964749 * s + 0.15931422) * s - 0.327622764) * s * a + a;
+  if (ay > ax) r = core::pi / 2 - r;
+  if (x < 0) r = core::pi - r;
+  return y < 0 ? -r : r;
+}
+constexpr double angle_margin = 1e-4;
+
+}  // namespace
+
+struct WallQuery::Impl {
+  double R = 0, L = 0;
+  bool lids = true;
+  int n = 0;
+  double spacing = 0;  // 2 pi / n
+  double phi0 = 0;
+  bool helical = false;
+  double k = 0;  // twist rate 2 pi / pitch, rad/m
+  Outline outline;
+  ExposedBoundary ex;
+  double u_abs_max = 0;
+  std::vector<int> vertex_in_piece, vertex_out_piece;  // adjacent exposed pieces of each exposed vertex
+  std::vector<double> cos_j, sin_j;  // straight: angle phi0 + j spacing; helical: j spacing (phase added per query)
+};
+
+namespace {
+
+// Safeguarded Newton for the minimum of a smooth f on [lo, hi], starting at 0 (clamped). eval(s, f, f', f'').
+// Newton steps that leave the bracket of the minimum are replaced by bisection; a bracket end that is a domain
+// bound is tested once, so a minimum on the bound (a lid clamps z') is found without bisecting down to it.
+template <class Eval>
+double minimize_1d(Eval&& eval, double lo, double hi) {
+  if (!(lo < hi)) return std::clamp(0.0, std::min(lo, hi), std::max(lo, hi));
+  double s = std::clamp(0.0, lo, hi), a = lo, b = hi;
+  double f, g, h;
+  eval(s, f, g, h);
+  bool lo_tested = false, hi_tested = false;
+  for (int it = 0; it < 200; ++it) {
+    if (g > 0)
+      b = s;
+    else if (g < 0)
+      a = s;
+    else
+      return s;
+    double sn = h > 0 ? s - g / h : (g > 0 ? a : b);
+    if (!(sn > a && sn < b)) {
+      if (sn <= a && a == lo && !lo_tested) {
+        lo_tested = true;
+        double fe, ge, he;
+        eval(lo, fe, ge, he);
+        if (ge >= 0) return lo;
+      } else if (sn >= b && b == hi && !hi_tested) {
+        hi_tested = true;
+        double fe, ge, he;
+        eval(hi, fe, ge, he);
+        if (ge <= 0) return hi;
+      }
+      sn = 0.5 * (a + b);
+    }
+    if (std::abs(sn - s) < 1e-14 || b - a < 1e-14) return sn;
+    s = sn;
+    eval(s, f, g, h);
+  }
+  return s;
+}
+
+// The query point seen in one lifter's local frame at axial offset s from its own slice (helical lifters: the
+// lifter section at z + s is rotated by k s). A = R - v = rho cos(alpha), B = u = rho sin(alpha).
+struct SlicePoint {
+  double A0, B0, R, k;
+  void at(double s, Vec2& q, Vec2& dq, Vec2& ddq, double& cks, double& sks) const {
+    cks = std::cos(k * s);
+    sks = std::sin(k * s);
+    const double As = A0 * cks + B0 * sks, Bs = B0 * cks - A0 * sks;
+    q = Vec2(Bs, R - As);
+    dq = -k * Vec2(As, Bs);
+    ddq = k * k * Vec2(-Bs, As);
+  }
+};
+
+// Local (u, v) on the lifter whose centre line is at (c, s) -> mill frame.
+inline Vec3 to_mill(double R, double c, double s, const Vec2& f, double z) {
+  const double r = R - f.y();
+  return Vec3(r * c - f.x() * s, r * s + f.x() * c, z);
+}
+inline Vec3 dir_to_mill(double c, double s, const Vec2& n) {
+  return Vec3(-n.x() * s - n.y() * c, n.x() * c - n.y() * s, 0);
+}
+
+constexpr unsigned char beyond_end = 1, before_start = 2;
+
+// Contacts with one lifter. Straight: everything in the slice z. Helical: each feature's distance is the exact
+// min over s of [in-slice distance^2 + s^2]; the Voronoi tests are made in the slice of that minimum.
+template <bool Helical, class Sink>
+void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, const Vec3& p, double range,
+                     Sink&& sink) {
+  const double A = p.x() * c + p.y() * s, B = -p.x() * s + p.y() * c;
+  const Vec2 q0(B, m.R - A);
+  // A helical feature within range lies at |s| < range, where the slice point has moved by at most rho k range.
+  const double rho = std::sqrt(A * A + B * B);
+  const double infl = Helical ? range * (1 + std::abs(m.k) * rho) : range;
+  // The slice point moves at most rho |k| per metre of s, so a feature at in-slice distance d0 (s = 0) is at
+  // least d0 / sqrt(1 + (rho k)^2) away in 3D: features beyond range by that bound are skipped.
+  [[maybe_unused]] const double lb_scale = 1 / std::sqrt(1 + m.k * m.k * rho * rho);
+  if (q0.x() < m.ex.u_min - infl || q0.x() > m.ex.u_max + infl || q0.y() > m.ex.v_max + infl ||
+      q0.y() < m.ex.v_min - infl)
+    return;
+  const bool inside = outline_contains(m.outline, q0);
+  double lo = -inf, hi = inf;
+  if constexpr (Helical) {
+    if (m.lids) lo = -p.z(), hi = m.L - p.z();
+    if (!inside) lo = std::max(lo, -range), hi = std::min(hi, range);
+  }
+  const SlicePoint sp{A, B, m.R, m.k};
+
+  // Emits a contact whose closest point is local foot f in the slice at offset ss (rotation cks, sks).
+  auto emit = [&](double gap, const Vec2& f, const Vec2& n_local, double ss, double cks, double sks) {
+    WallContact w;
+    w.kind = WallKind::lifter;
+    w.index = index;
+    w.gap_m = gap;
+    const double cc = c * cks - s * sks, sc = s * cks + c * sks;  // lifter angle at z + ss
+    w.point_m = to_mill(m.R, cc, sc, f, p.z() + ss);
+    const Vec3 d = p - w.point_m;
+    const double dn = d.norm();
+    if (Helical && dn > 1e-13)
+      w.normal = (gap < 0 ? -1.0 : 1.0) * d / dn;
+    else
+      w.normal = dir_to_mill(cc, sc, n_local);  // straight: exact; helical on the surface: in-slice normal
+    sink(w);
+  };
+
+  double best_gap = inf;  // inside the solid: only the nearest exposed feature is reported
+  Vec2 best_f, best_n;
+  double best_s = 0, best_c = 1, best_sn = 0;
+  std::array<unsigned char, max_pieces> flags;
+  const int np = static_cast<int>(m.ex.pieces.size());
+
+  for (int i = 0; i < np; ++i) {
+    const ExposedPiece& pc = m.ex.pieces[i];
+    double ss = 0, cks = 1, sks = 0;
+    Vec2 q = q0, dq, ddq;
+    if constexpr (Helical) {
+      if (!inside) {
+        double d0;
+        if (pc.is_arc) {
+          d0 = std::min((q0 - pc.start).norm(), (q0 - pc.end).norm());
+          double ang = std::atan2(q0.y() - pc.center.y(), q0.x() - pc.center.x());
+          while (ang < pc.a0) ang += 2 * core::pi;
+          if (ang <= pc.a1) d0 = std::abs((q0 - pc.center).norm() - pc.radius);
+        } else {
+          const double t = std::clamp((q0 - pc.origin).dot(pc.dir), pc.t0, pc.t1);
+          d0 = (q0 - pc.origin - t * pc.dir).norm();
+        }
+        if (d0 * lb_scale >= range) {
+          flags[i] = 0;  // too far for a contact; its corners are too (they lie on the piece)
+          continue;
+        }
+      }
+      // Distance to the supporting line/circle swept along the helix.
+      const double D0 = pc.is_arc ? (q0 - pc.center).norm() - pc.radius : (q0 - pc.origin).dot(pc.normal);
+      const double bound = std::abs(D0);
+      ss = minimize_1d(
+          [&](double x, double& f, double& g, double& h) {
+            Vec2 qq, d1, d2;
+            double cc, sc;
+            sp.at(x, qq, d1, d2, cc, sc);
+            double D, Dp, Dpp;
+            if (pc.is_arc) {
+              const Vec2 w = qq - pc.center;
+              const double dl = std::max(w.norm(), 1e-300), wd = w.dot(d1);
+              D = dl - pc.radius;
+              Dp = wd / dl;
+              Dpp = (d1.squaredNorm() + w.dot(d2)) / dl - wd * wd / (dl * dl * dl);
+            } else {
+              D = (qq - pc.origin).dot(pc.normal);
+              Dp = d1.dot(pc.normal);
+              Dpp = d2.dot(pc.normal);
+            }
+            f = D * D + x * x;
+            g = 2 * D * Dp + 2 * x;
+            h = 2 * Dp * Dp + 2 * D * Dpp + 2;
+          },
+          std::max(lo, -bound), std::min(hi, bound));
+      sp.at(ss, q, dq, ddq, cks, sks);
+    }
+    Vec2 foot, n_local;
+    double D;
+    bool in;
+    unsigned char fl = 0;
+    if (!pc.is_arc) {
+      const Vec2 d = q - pc.origin;
+      const double t = d.dot(pc.dir);
+      D = d.dot(pc.normal);
+      in = t >= pc.t0 && t <= pc.t1;
+      if (t > pc.t1) fl = beyond_end;
+      if (t < pc.t0) fl = before_start;
+      foot = pc.origin + t * pc.dir;
+      n_local = pc.normal;
+    } else {
+      const Vec2 w = q - pc.center;
+      const double dl = w.norm();
+      D = dl - pc.radius;
+      double a = std::atan2(w.y(), w.x());
+      while (a < pc.a0) a += 2 * core::pi;
+      while (a >= pc.a0 + 2 * core::pi) a -= 2 * core::pi;
+      in = dl > 0 && a <= pc.a1;
+      if (!in) fl = (a - pc.a1 < pc.a0 + 2 * core::pi - a) ? beyond_end : before_start;
+      n_local = dl > 0 ? Vec2(w / dl) : Vec2(0, 1);
+      foot = pc.center + pc.radius * n_local;
+    }
+    flags[i] = fl;
+    if (!in) continue;
+    const double gap = Helical ? std::copysign(std::sqrt(D * D + ss * ss), D) : D;
+    if (!inside) {
+      if (D >= 0 && gap < range) emit(gap, foot, n_local, ss, cks, sks);
+    } else if (D <= 0 && -gap < best_gap) {
+      best_gap = -gap, best_f = foot, best_n = n_local, best_s = ss, best_c = cks, best_sn = sks;
+    }
+  }
+
+  const int nv = static_cast<int>(m.ex.vertices.size());
+  for (int i = 0; i < nv; ++i) {
+    const ExposedVertex& vx = m.ex.vertices[i];
+    if (!inside) {
+      // A convex corner owns the points beyond the end of its incoming face and before its outgoing one.
+      if (!vx.convex || !(flags[m.vertex_in_piece[i]] & beyond_end) || !(flags[m.vertex_out_piece[i]] & before_start))
+        continue;
+    }
+    double ss = 0, cks = 1, sks = 0;
+    Vec2 q = q0, dq, ddq;
+    if constexpr (Helical) {
+      const double bound = (q0 - vx.p).norm();
+      if (!inside && bound * lb_scale >= range) continue;
+      ss = minimize_1d(
+          [&](double x, double& f, double& g, double& h) {
+            Vec2 qq, d1, d2;
+            double cc, sc;
+            sp.at(x, qq, d1, d2, cc, sc);
+            const Vec2 w = qq - vx.p;
+            f = w.squaredNorm() + x * x;
+            g = 2 * w.dot(d1) + 2 * x;
+            h = 2 * (d1.squaredNorm() + w.dot(d2)) + 2;
+          },
+          std::max(lo, -bound), std::min(hi, bound));
+      sp.at(ss, q, dq, ddq, cks, sks);
+    }
+    const Vec2 d = q - vx.p;
+    const double dist = Helical ? std::sqrt(d.squaredNorm() + ss * ss) : d.norm();
+    const double dl = d.norm();
+    // On the corner itself the normal bisects the two faces' outward normals.
+    const Vec2 bis = Vec2(vx.t_in.y() + vx.t_out.y(), -vx.t_in.x() - vx.t_out.x()).normalized();
+    if (!inside) {
+      if (dist < range) emit(dist, vx.p, dl > 0 ? Vec2(d / dl) : bis, ss, cks, sks);
+    } else if (dist < best_gap) {
+      best_gap = dist, best_f = vx.p, best_n = dl > 0 ? Vec2(-d / dl) : bis, best_s = ss, best_c = cks,
+      best_sn = sks;
+    }
+  }
+  if (inside && best_gap < inf) emit(-best_gap, best_f, best_n, best_s, best_c, best_sn);
+}
+
+template <class Sink>
+void all_contacts(const WallQuery::Impl& m, const Vec3& p, double range, bool every_lifter, Sink&& sink) {
+  const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
+  {
+    WallContact w;
+    w.kind = WallKind::shell;
+    w.index = 0;
+    w.gap_m = m.R - rho;
+    if (w.gap_m < range) {
+      // On the axis every direction is as near; pick +x so the normal stays a unit vector.
+      const Vec2 e = rho > 0 ? Vec2(p.x() / rho, p.y() / rho) : Vec2(1, 0);
+      w.normal = Vec3(-e.x(), -e.y(), 0);
+      w.point_m = Vec3(m.R * e.x(), m.R * e.y(), p.z());
+      sink(w);
+    }
+  }
+  if (m.lids) {
+    if (p.z() < range) {
+      WallContact w;
+      w.kind = WallKind::lid;
+      w.index = 0;
+      w.gap_m = p.z();
+      w.normal = Vec3(0, 0, 1);
+      w.point_m = Vec3(p.x(), p.y(), 0);
+      sink(w);
+    }
+    if (m.L - p.z() < range) {
+      WallContact w;
+      w.kind = WallKind::lid;
+      w.index = 1;
+      w.gap_m = m.L - p.z();
+      w.normal = Vec3(0, 0, -1);
+      w.point_m = Vec3(p.x(), p.y(), m.L);
+      sink(w);
+    }
+  }
+  if (m.n == 0 || m.ex.pieces.empty()) return;
+  // v = R - rho cos(alpha) >= R - rho in every slice, and no feature lies above v_max.
+  if (rho < m.R - m.ex.v_max - range) return;
+
+  const double phase = m.phi0 + m.k * p.z();
+  double cp = 1, sp = 0;
+  if (m.helical) cp = std::cos(phase), sp = std::sin(phase);
+  auto visit = [&](int j) {
+    if (m.helical) {
+      const double c = cp * m.cos_j[j] - sp * m.sin_j[j], s = sp * m.cos_j[j] + cp * m.sin_j[j];
+      lifter_contacts<true>(m, j, c, s, p, range, sink);
+    } else {
+      lifter_contacts<false>(m, j, m.cos_j[j], m.sin_j[j], p, range, sink);
+    }
+  };
+  const double denom = m.R - m.ex.v_max - range;
+  bool all = every_lifter || !(denom > 0);
+  long jlo = 0, jhi = 0;
+  if (!all) {
+    // Any point within range of a lifter's features lies in its inflated box |u| <= u_abs_max + range,
+    // R - v >= denom > 0, so its angle from the lifter's centre line is at most beta.
+    const double beta = fast_atan2(m.u_abs_max + range, denom) + angle_margin + std::abs(m.k) * range;
+    const double theta = fast_atan2(p.y(), p.x());
+    jlo = static_cast<long>(std::ceil((theta - beta - phase) / m.spacing));
+    jhi = static_cast<long>(std::floor((theta + beta - phase) / m.spacing));
+    all = beta >= core::pi || jhi - jlo + 1 >= m.n;
+  }
+  if (all) {
+    for (int j = 0; j < m.n; ++j) visit(j);
+    return;
+  }
+  for (long j = jlo; j <= jhi; ++j) visit(static_cast<int>(((j % m.n) + m.n) % m.n));
+}
+
+}  // namespace
+
+WallQuery::WallQuery(const MillGeometry& mill) : mill_(mill) {
+  auto impl = std::make_shared<Impl>();
+  Impl& m = *impl;
+  m.R = mill.radius_m();
+  m.L = mill.length_m;
+  m.lids = !mill.periodic_axial;
+  m.n = std::max(0, mill.lifters.count);
+  m.phi0 = mill.lifters.first_lifter_angle_rad;
+  m.helical = mill.lifters.is_helical();
+  m.k = m.helical ? 2 * core::pi / mill.lifters.helical_pitch_m : 0;
+  if (m.n > 0) {
+    m.spacing = 2 * core::pi / m.n;
+    m.outline = profile_outline(mill.lifters.profile);
+    m.ex = exposed_boundary(m.outline, m.R);
+    assert(m.ex.pieces.size() <= static_cast<std::size_t>(max_pieces));
+    if (m.ex.pieces.size() > static_cast<std::size_t>(max_pieces)) m.ex.pieces.resize(max_pieces);
+    m.u_abs_max = std::max(std::abs(m.ex.u_min), std::abs(m.ex.u_max));
+    for (const ExposedVertex& v : m.ex.vertices) {
+      int in = 0, out = 0;
+      double din = inf, dout = inf;
+      for (int i = 0; i < static_cast<int>(m.ex.pieces.size()); ++i) {
+        const double a = (m.ex.pieces[i].end - v.p).norm(), b = (m.ex.pieces[i].start - v.p).norm();
+        if (a < din) din = a, in = i;
+        if (b < dout) dout = b, out = i;
+      }
+      m.vertex_in_piece.push_back(in);
+      m.vertex_out_piece.push_back(out);
+    }
+    for (int j = 0; j < m.n; ++j) {
+      const double a = (m.helical ? 0.0 : m.phi0) + j * m.spacing;
+      m.cos_j.push_back(std::cos(a));
+      m.sin_j.push_back(std::sin(a));
+    }
+  }
+  impl_ = std::move(impl);
+}
+
+void WallQuery::query(const Vec3& p, double range_m, WallContacts& out) const {
+  out.count = 0;
+  all_contacts(*impl_, p, range_m, false, [&](const WallContact& w) {
+    if (out.count < max_wall_contacts) {
+      out.items[out.count++] = w;
+      return;
+    }
+    // Full: keep the nearest max_wall_contacts features.
+    int worst = 0;
+    for (int i = 1; i < out.count; ++i)
+      if (out.items[i].gap_m > out.items[worst].gap_m) worst = i;
+    if (w.gap_m < out.items[worst].gap_m) out.items[worst] = w;
+  });
+}
+
+WallContact WallQuery::nearest(const Vec3& p) const {
+  WallContact best;
+  best.gap_m = inf;
+  all_contacts(*impl_, p, inf, true, [&](const WallContact& w) {
+    if (w.gap_m < best.gap_m) best = w;
+  });
+  return best;
+}
+
+}  // namespace liftopt::geometry
