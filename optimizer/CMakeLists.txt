@@ -1,1 +1,14 @@
 # optimizer: design space, Gaussian processes, acquisition, Pareto, archive. Knows nothing of mills.
+add_library(liftopt_optimizer
+  acquisition.cpp
+  archive.cpp
+  design_space.cpp
+  executor.cpp
+  gaussian_process.cpp
+  pareto.cpp
+  search.cpp
+  test_problems.cpp)
+add_library(liftopt::optimizer ALIAS liftopt_optimizer)
+target_link_libraries(liftopt_optimizer
+  PUBLIC liftopt::core Eigen3::Eigen
+  PRIVATE NLopt::nlopt SQLite::SQLite3 Threads::Threads liftopt_warnings)

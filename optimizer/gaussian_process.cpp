@@ -1,0 +1,309 @@
+#include "optimizer/gaussian_process.hpp"
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include <nlopt.hpp>
+
+namespace liftopt::optimizer {
+namespace {
+
+constexpr double kSqrt5 = 2.23606797749978969640;
+constexpr double kLog2Pi = 1.83787706640934548356;
+
+// Unit-variance Matern-5/2 as a function of the scaled distance r.
+inline double matern52(double r) { return (1.0 + kSqrt5 * r + 5.0 / 3.0 * r * r) * std::exp(-kSqrt5 * r); }
+// -(1/r) dk/dr: the factor shared by every length-scale and input derivative.
+inline double matern52_dr_over_r(double r) { return 5.0 / 3.0 * (1.0 + kSqrt5 * r) * std::exp(-kSqrt5 * r); }
+
+// Factorises k (jitter added on failure, up to 1e-2 relative); returns the jitter used, or -1.
+double factorise(Eigen::MatrixXd& k, Eigen::LLT<Eigen::MatrixXd>& llt, double scale) {
+  double jitter = 0;
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    if (attempt > 0) {
+      const double next = scale * std::pow(10.0, attempt - 10);  // 1e-9 .. 1e-2
+      k.diagonal().array() += next - jitter;
+      jitter = next;
+    }
+    llt.compute(k);
+    if (llt.info() == Eigen::Success) return jitter;
+  }
+  return -1;
+}
+
+struct FitData {
+  const GaussianProcess* gp;
+  double best = -std::numeric_limits<double>::infinity();
+  std::vector<double> best_x;
+};
+
+double nlopt_objective(const std::vector<double>& x, std::vector<double>& grad, void* data) noexcept {
+  auto* fd = static_cast<FitData*>(data);
+  try {
+    Eigen::Map<const Eigen::VectorXd> theta(x.data(), static_cast<Eigen::Index>(x.size()));
+    Eigen::VectorXd g;
+    const double f = fd->gp->log_marginal_likelihood(theta, grad.empty() ? nullptr : &g);
+    if (!std::isfinite(f)) {
+      for (auto& v : grad) v = 0;
+      return -1e30;
+    }
+    for (std::size_t i = 0; i < grad.size(); ++i) grad[i] = std::isfinite(g[i]) ? g[i] : 0.0;
+    if (f > fd->best) {
+      fd->best = f;
+      fd->best_x = x;
+    }
+    return f;
+  } catch (...) {
+    for (auto& v : grad) v = 0;
+    return -1e30;
+  }
+}
+
+}  // namespace
+
+Eigen::VectorXd GpHyperparameters::packed() const {
+  Eigen::VectorXd t(log_lengthscales.size() + 2);
+  t << log_lengthscales, log_signal_variance, log_nugget;
+  return t;
+}
+
+GpHyperparameters GpHyperparameters::unpack(const Eigen::VectorXd& theta) {
+  const auto d = theta.size() - 2;
+  return {theta.head(d), theta[d], theta[d + 1]};
+}
+
+GaussianProcess::GaussianProcess(Eigen::MatrixXd x, Eigen::VectorXd y, Eigen::VectorXd noise_variance,
+                                 GpHyperparameters h)
+    : x_(x.transpose()), y_(std::move(y)), noise_(std::move(noise_variance)), h_(std::move(h)) {
+  standardise();
+  condition();
+}
+
+void GaussianProcess::standardise() {
+  const auto n = y_.size();
+  y_mean_ = n ? y_.mean() : 0.0;
+  const double var = n > 1 ? (y_.array() - y_mean_).square().sum() / double(n) : 0.0;
+  y_scale_ = var > 1e-24 ? std::sqrt(var) : 1.0;
+  ys_ = (y_.array() - y_mean_) / y_scale_;
+  noise_s_ = noise_ / (y_scale_ * y_scale_);
+}
+
+double GaussianProcess::log_marginal_likelihood(const Eigen::VectorXd& theta, Eigen::VectorXd* gradient) const {
+  const auto d = x_.rows();
+  const auto n = x_.cols();
+  const Eigen::ArrayXd inv_l = (-theta.head(d).array()).exp();
+  const double s = std::exp(theta[d]);
+  const double nugget = std::exp(theta[d + 1]);
+  const Eigen::MatrixXd xs = x_.array().colwise() * inv_l;
+  Eigen::MatrixXd c(n, n), e(gradient ? n : 0, gradient ? n : 0);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    c(j, j) = 1.0;
+    if (gradient) e(j, j) = 0.0;
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      const double r = (xs.col(i) - xs.col(j)).norm();
+      c(i, j) = c(j, i) = matern52(r);
+      if (gradient) e(i, j) = e(j, i) = matern52_dr_over_r(r);
+    }
+  }
+  Eigen::MatrixXd k = s * c;
+  k.diagonal().array() += noise_s_.array() + nugget;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  if (factorise(k, llt, s) < 0) return -std::numeric_limits<double>::infinity();
+  const Eigen::VectorXd alpha = llt.solve(ys_);
+  const double log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+  const double lml = -0.5 * ys_.dot(alpha) - 0.5 * log_det - 0.5 * double(n) * kLog2Pi;
+  if (gradient) {
+    // d lml / d theta = 0.5 tr((alpha alpha^T - K^-1) dK/dtheta)  (Rasmussen & Williams eq. 5.9)
+    Eigen::MatrixXd w = llt.solve(Eigen::MatrixXd::Identity(n, n));
+    w = alpha * alpha.transpose() - w;
+    gradient->resize(d + 2);
+    (*gradient)[d] = 0.5 * s * (w.array() * c.array()).sum();
+    (*gradient)[d + 1] = 0.5 * nugget * w.diagonal().sum();
+    // dK_ab/dlog l_j = s * matern52_dr_over_r(r) * (x_aj - x_bj)^2 / l_j^2
+    const Eigen::MatrixXd m = s * (w.array() * e.array()).matrix();
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(d);
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (Eigen::Index i = j + 1; i < n; ++i) g += m(i, j) * (xs.col(i) - xs.col(j)).array().square().matrix();
+    gradient->head(d) = g;  // 0.5 * 2 (both triangles)
+  }
+  return lml;
+}
+
+void GaussianProcess::condition() {
+  const auto d = x_.rows();
+  const auto n = x_.cols();
+  if (h_.log_lengthscales.size() != d) h_.log_lengthscales = Eigen::VectorXd::Constant(d, std::log(0.5));
+  inv_l_ = (-h_.log_lengthscales.array()).exp();
+  signal_ = std::exp(h_.log_signal_variance);
+  const Eigen::MatrixXd xs = x_.array().colwise() * inv_l_.array();
+  Eigen::MatrixXd k(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    k(j, j) = signal_;
+    for (Eigen::Index i = j + 1; i < n; ++i) k(i, j) = k(j, i) = signal_ * matern52((xs.col(i) - xs.col(j)).norm());
+  }
+  k.diagonal().array() += noise_s_.array() + std::exp(h_.log_nugget);
+  jitter_ = factorise(k, llt_, signal_);
+  ok_ = jitter_ >= 0;
+  if (!ok_) {
+    // Last resort: a diagonal covariance keeps the search going (predictions revert to the prior).
+    k = Eigen::MatrixXd::Identity(n, n) * (signal_ + 1.0);
+    llt_.compute(k);
+    jitter_ = 1.0;
+  }
+  alpha_ = llt_.solve(ys_);
+}
+
+GaussianProcess GaussianProcess::fit(Eigen::MatrixXd x, Eigen::VectorXd y, Eigen::VectorXd noise_variance,
+                                     const GpFitOptions& o, const std::optional<GpHyperparameters>& warm_start) {
+  GaussianProcess gp;
+  gp.x_ = x.transpose();
+  gp.y_ = std::move(y);
+  gp.noise_ = std::move(noise_variance);
+  gp.standardise();
+  const auto d = gp.x_.rows();
+  const auto dim = static_cast<unsigned>(d + 2);
+  std::vector<double> lo(dim), hi(dim);
+  for (Eigen::Index j = 0; j < d; ++j) {
+    lo[j] = std::log(o.min_lengthscale);
+    hi[j] = std::log(o.max_lengthscale);
+  }
+  lo[d] = std::log(o.min_signal_variance);
+  hi[d] = std::log(o.max_signal_variance);
+  lo[d + 1] = std::log(o.min_nugget);
+  hi[d + 1] = std::log(o.max_nugget);
+
+  std::vector<std::vector<double>> starts;
+  auto clamp_start = [&](std::vector<double> t) {
+    for (unsigned i = 0; i < dim; ++i) t[i] = std::min(hi[i], std::max(lo[i], t[i]));
+    return t;
+  };
+  if (warm_start && warm_start->log_lengthscales.size() == d) {
+    const Eigen::VectorXd t = warm_start->packed();
+    starts.push_back(clamp_start(std::vector<double>(t.data(), t.data() + t.size())));
+  }
+  {
+    std::vector<double> t(dim, std::log(0.3));
+    t[d] = 0.0;
+    t[d + 1] = std::log(1e-4);
+    starts.push_back(clamp_start(t));
+  }
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  while (static_cast<int>(starts.size()) < std::max(o.starts, 1)) {
+    std::vector<double> t(dim);
+    for (Eigen::Index j = 0; j < d; ++j) t[j] = std::log(0.05) + u(rng) * (std::log(2.0) - std::log(0.05));
+    t[d] = std::log(0.3) + u(rng) * (std::log(3.0) - std::log(0.3));
+    t[d + 1] = std::log(1e-6) + u(rng) * (std::log(1e-3) - std::log(1e-6));
+    starts.push_back(clamp_start(t));
+  }
+  starts.resize(static_cast<std::size_t>(std::max(o.starts, 1)));
+
+  FitData data{&gp, -std::numeric_limits<double>::infinity(), starts.front()};
+  for (auto& start : starts) {
+    nlopt::opt opt(nlopt::LD_LBFGS, dim);
+    opt.set_lower_bounds(lo);
+    opt.set_upper_bounds(hi);
+    opt.set_max_objective(nlopt_objective, &data);
+    opt.set_maxeval(o.max_evaluations);
+    opt.set_ftol_rel(1e-7);
+    opt.set_xtol_rel(1e-5);
+    double f = 0;
+    try {
+      opt.optimize(start, f);
+    } catch (const std::exception&) {
+      // roundoff or a failed line search: data.best_x still holds the best point seen
+    }
+  }
+  Eigen::Map<const Eigen::VectorXd> best(data.best_x.data(), dim);
+  gp.h_ = GpHyperparameters::unpack(best);
+  gp.condition();
+  return gp;
+}
+
+void GaussianProcess::add_observation(const Eigen::VectorXd& x, double y, double noise_variance) {
+  const auto n = x_.cols();
+  x_.conservativeResize(Eigen::NoChange, n + 1);
+  x_.col(n) = x;
+  y_.conservativeResize(n + 1);
+  y_[n] = y;
+  noise_.conservativeResize(n + 1);
+  noise_[n] = noise_variance;
+  ys_.conservativeResize(n + 1);
+  ys_[n] = (y - y_mean_) / y_scale_;
+  noise_s_.conservativeResize(n + 1);
+  noise_s_[n] = noise_variance / (y_scale_ * y_scale_);
+  condition();
+}
+
+Eigen::VectorXd GaussianProcess::kernel_column(const Eigen::VectorXd& x) const {
+  const auto n = x_.cols();
+  Eigen::VectorXd k(n);
+  const Eigen::ArrayXd xs = x.array() * inv_l_.array();
+  for (Eigen::Index i = 0; i < n; ++i)
+    k[i] = signal_ * matern52(std::sqrt((x_.col(i).array() * inv_l_.array() - xs).square().sum()));
+  return k;
+}
+
+GpPrediction GaussianProcess::predict(const Eigen::VectorXd& x) const {
+  if (x_.cols() == 0) return {y_mean_, signal_ * y_scale_ * y_scale_};
+  const Eigen::VectorXd k = kernel_column(x);
+  const double mean = k.dot(alpha_);
+  const Eigen::VectorXd v = llt_.matrixL().solve(k);
+  const double var = std::max(signal_ - v.squaredNorm(), 1e-12 * signal_);
+  return {y_mean_ + y_scale_ * mean, var * y_scale_ * y_scale_};
+}
+
+void GaussianProcess::predict(const Eigen::MatrixXd& xs, Eigen::VectorXd& mean, Eigen::VectorXd& variance) const {
+  const auto m = xs.rows();
+  const auto n = x_.cols();
+  if (n == 0) {
+    mean = Eigen::VectorXd::Constant(m, y_mean_);
+    variance = Eigen::VectorXd::Constant(m, signal_ * y_scale_ * y_scale_);
+    return;
+  }
+  // Squared scaled distances by the expansion |a|^2 + |b|^2 - 2 a.b (one matrix product).
+  const Eigen::MatrixXd a = xs * inv_l_.asDiagonal();                 // m x D
+  const Eigen::MatrixXd b = inv_l_.asDiagonal() * x_;                 // D x n
+  Eigen::MatrixXd r2 = -2.0 * a * b;                                   // m x n
+  r2.colwise() += a.rowwise().squaredNorm();
+  r2.rowwise() += b.colwise().squaredNorm();
+  const Eigen::ArrayXXd r = r2.array().max(0.0).sqrt();
+  const Eigen::MatrixXd ks = (signal_ * (1.0 + kSqrt5 * r + 5.0 / 3.0 * r.square()) * (-kSqrt5 * r).exp()).matrix();
+  mean = (ks * alpha_).array() * y_scale_ + y_mean_;
+  const Eigen::MatrixXd v = llt_.matrixL().solve(ks.transpose());      // n x m
+  variance = ((signal_ - v.colwise().squaredNorm().transpose().array()).max(1e-12 * signal_) * y_scale_ * y_scale_)
+                 .matrix();
+}
+
+void GaussianProcess::predict_gradient(const Eigen::VectorXd& x, GpPrediction& p, Eigen::VectorXd& d_mean,
+                                       Eigen::VectorXd& d_variance) const {
+  const auto n = x_.cols();
+  const auto d = x_.rows();
+  d_mean = Eigen::VectorXd::Zero(d);
+  d_variance = Eigen::VectorXd::Zero(d);
+  if (n == 0) {
+    p = predict(x);
+    return;
+  }
+  Eigen::VectorXd k(n);
+  Eigen::MatrixXd dk(d, n);  // dk_i/dx
+  const Eigen::ArrayXd inv_l2 = inv_l_.array().square();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::ArrayXd diff = x.array() - x_.col(i).array();
+    const double r = std::sqrt((diff.square() * inv_l2).sum());
+    k[i] = signal_ * matern52(r);
+    dk.col(i) = (-signal_ * matern52_dr_over_r(r) * diff * inv_l2).matrix();
+  }
+  const Eigen::VectorXd v = llt_.matrixL().solve(k);
+  const Eigen::VectorXd kinv_k = llt_.matrixL().transpose().solve(v);
+  p.mean = y_mean_ + y_scale_ * k.dot(alpha_);
+  const double var = signal_ - v.squaredNorm();
+  p.variance = std::max(var, 1e-12 * signal_) * y_scale_ * y_scale_;
+  d_mean = y_scale_ * (dk * alpha_);
+  d_variance = var > 1e-12 * signal_ ? Eigen::VectorXd(-2.0 * y_scale_ * y_scale_ * (dk * kinv_k))
+                                     : Eigen::VectorXd(Eigen::VectorXd::Zero(d));
+}
+
+}  // namespace liftopt::optimizer

@@ -1,0 +1,108 @@
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "optimizer/archive.hpp"
+#include "optimizer/design_space.hpp"
+#include "optimizer/executor.hpp"
+#include "optimizer/gaussian_process.hpp"
+#include "optimizer/pareto.hpp"
+
+/// The search driver: initial Latin hypercube, then rounds of GP-surrogate proposals (EHVI for 2-3 objectives,
+/// ParEGO for 4 or more), evaluated through an executor and committed to the archive one by one.
+namespace liftopt::optimizer {
+
+/// What is searched: the design space and the objective names (all minimised; the caller flips maximised ones).
+struct SearchSpec {
+  DesignSpace space;
+  std::vector<std::string> objectives;
+  /// Text identifying the search (variables and objectives), stored in and checked against the archive.
+  std::string definition() const;
+};
+
+/// How the acquisition is maximised: a candidate pool (random designs + perturbations of the incumbent front),
+/// then BOBYQA polish of the continuous variables of the best few.
+struct AcquisitionOptions {
+  int random_candidates = 1000;
+  int perturbed_candidates = 400;
+  int polish_starts = 4;
+  int polish_evaluations = 150;
+  double parego_rho = 0.05;
+};
+
+/// One line of progress: the evaluation just finished and where the search stands.
+struct Progress {
+  const EvaluationRecord* record = nullptr;
+  int finished = 0;        ///< evaluations run (ok + failed), including those of a resumed archive
+  int budget = 0;
+  double hypervolume = 0;  ///< of the ok evaluations so far, w.r.t. the current reference point
+  double elapsed_s = 0;
+  double remaining_s = 0;  ///< estimate from this session's evaluation rate
+};
+
+/// Which executor runs the evaluations.
+enum class ExecutorKind { processes, threads };
+
+/// Settings of a search (Ceres-style options; every field has a usable default).
+struct SearchOptions {
+  int budget = 50;                      ///< evaluations to run (ok + failed; invalid designs are not run)
+  int batch_q = 1;                      ///< proposals per round (kriging believer)
+  int jobs = 1;                         ///< evaluations at once
+  int initial_designs = 0;              ///< Latin hypercube size; 0: 2 (d + 1) for d variables, at least 6
+  std::uint64_t seed = 1;
+  std::string archive_path;             ///< "" or ":memory:" keeps the archive in memory
+  bool resume = false;
+  ExecutorKind executor = ExecutorKind::processes;
+  /// Hypervolume reference point (minimised units). Empty: the worst observed value of each objective over the
+  /// ok evaluations plus 10 % of its observed range (1e-12 + 10 % of |worst| when the range is zero).
+  std::vector<double> reference_point;
+  GpFitOptions gp;
+  AcquisitionOptions acquisition;
+  std::function<void(const Progress&)> progress;
+  /// Problems with these options (empty when fine).
+  std::vector<std::string> problems() const;
+};
+
+/// What a search returns: the whole archive, the Pareto front and its hypervolume.
+struct SearchResult {
+  std::vector<EvaluationRecord> evaluations;  ///< archive order (includes failed and invalid)
+  std::vector<std::size_t> pareto;            ///< indices into evaluations of the reported Pareto front
+  /// Values the front was chosen on: the observed means, or the GP posterior means when any evaluation reports a
+  /// standard error (noisy objectives), one row per evaluation (empty rows for failed/invalid).
+  std::vector<std::vector<double>> front_values;
+  std::vector<double> reference_point;
+  double hypervolume = 0;                     ///< of front_values over the front
+  int ok = 0, failed = 0, invalid = 0;
+  double wall_s = 0;
+  bool exhausted = false;                     ///< stopped early: no new valid design could be found
+};
+
+/// State carried from one proposal round to the next (warm-start hyperparameters, random stream).
+struct ProposalState {
+  std::mt19937_64 rng{1};
+  std::vector<std::optional<GpHyperparameters>> hyper;  ///< per objective
+  std::optional<GpHyperparameters> scalarised_hyper;    ///< ParEGO
+};
+
+/// Chooses `q` new designs given the finished evaluations and the ones still running (fantasised at their
+/// posterior mean). Exposed for benchmarks and tests; run_search calls it.
+std::vector<Design> propose_batch(const SearchSpec& spec, const std::vector<EvaluationRecord>& finished,
+                                  const std::vector<Design>& running, std::size_t q,
+                                  const std::vector<double>& reference_point, const SearchOptions& options,
+                                  ProposalState& state);
+
+/// The reference point of SearchOptions::reference_point when it is empty (see there).
+std::vector<double> automatic_reference_point(const std::vector<std::vector<double>>& values, std::size_t objectives);
+
+/// Runs (or resumes) a search. Invalid designs never reach the evaluator; a failed evaluation does not stop it.
+SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, const SearchOptions& options);
+
+/// Result of a finished/stored search without running anything (front, hypervolume) from archive records.
+SearchResult summarise(const SearchSpec& spec, std::vector<EvaluationRecord> evaluations,
+                       const SearchOptions& options);
+
+}  // namespace liftopt::optimizer
