@@ -2,17 +2,22 @@
 # Cross-check of liftopt against LIGGGHTS 3.8 (issue 3, item 6 and Speed): the same mill, particles, Hertz-Mindlin
 # parameters and time step in both codes; prints net power, kinetic energy, torque vs M g x_cm and speed.
 #
-#   cross_check.sh run [--stl FILE | --config CONFIG] [--liftopt] [--workdir DIR] [physics options...]
-#       one case. --stl: the mill mesh (metres, axis z, lids z = 0 and L). --config: take the mesh from
-#       `liftopt geometry CONFIG --stl`. --liftopt: also run `liftopt evaluate CONFIG --json` first, use its
-#       timestep_s (unless --dt is given) and print both codes side by side. Physics options (all also env vars,
-#       see `lg_cross.py deck -h`): --youngs --poisson --restitution --friction --rolling --wall-* --density
-#       --n-big --d-big --n-small --d-small --diameter --length --rpm --dt --dt-safety --skin --spinup-revs
-#       --measure-revs --settle-ke --settle-max --seed --case
+#   cross_check.sh run [--config CONFIG] [--set KEY=VALUE]... [--stl FILE] [--liftopt] [options]
+#       One case. Both codes read the same liftopt config (default configs/tehran_lab_mill.toml) with the same
+#       --set overrides (contact.model=hertz_mindlin and contact.rolling_friction=true come first), e.g.
+#       --set lifters.count=0.
+#       --stl FILE      the mill mesh (metres, axis z, lids z = 0 and L); default: `liftopt geometry --stl`
+#       --chord-tolerance M  passed to `liftopt geometry` (STL facet accuracy; LIGGGHTS' speed depends on it)
+#       --liftopt       also run `liftopt evaluate --json` first (1 thread), give LIGGGHTS its timestep_s
+#                       (unless --dt) and print both codes side by side
+#       --case NAME --workdir DIR (default /tmp/liftopt_liggghts/NAME)
+#       LIGGGHTS-side options (see `lg_cross.py deck -h`): --dt S --skin M --spinup-revs N --measure-revs N
+#       --blocks-per-rev N --settle-ke-per-particle J --settle-min S
+#       Environment: CROSS_SET='k=v k=v' (more overrides), LIGGGHTS=, LIFTOPT= (binaries), DT=, SKIN=.
 #   cross_check.sh compare LIGGGHTS_RESULT.json LIFTOPT.json     side by side from existing results
 #   cross_check.sh rows RESULT.json...                           the LIGGGHTS table, one row per case
 #
-# LIGGGHTS runs serially (one core, no MPI). Work files go to ${WORKDIR:-/tmp/liftopt_liggghts/CASE}.
+# LIGGGHTS runs serially (one core, no MPI).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -25,41 +30,50 @@ die() { echo "cross_check: $*" >&2; exit 2; }
 now() { date +%s.%N; }
 
 cmd="${1:-}"
-[[ -n "$cmd" ]] || { sed -n '2,17p' "$0"; exit 2; }
+[[ -n "$cmd" ]] || { awk 'NR > 1 && /^#/ {print} /^set /{exit}' "$0"; exit 2; }
 shift
 case "$cmd" in
   compare) exec python3 "$py" compare "$@" ;;
   rows) exec python3 "$py" rows "$@" ;;
   run) ;;
-  -h|--help|help) sed -n '2,17p' "$0"; exit 0 ;;
+  -h|--help|help) awk 'NR > 1 && /^#/ {print} /^set /{exit}' "$0"; exit 0 ;;
   *) die "unknown command '$cmd' (run, compare, rows)" ;;
 esac
 
-stl="" config="" with_liftopt=0 workdir="${WORKDIR:-}" case_name="${CASE:-}" dt_given=0
+stl="" config="$repo/configs/tehran_lab_mill.toml" with_liftopt=0 workdir="${WORKDIR:-}" case_name="${CASE:-}"
+dt_given=0 chord=""
+# both codes run Hertz-Mindlin with CDT rolling friction and the same overrides (later ones win);
+# CROSS_SET='k=v k=v' adds overrides from the environment
+sets=(--set contact.model=hertz_mindlin --set contact.rolling_friction=true)
+for kv in ${CROSS_SET:-}; do sets+=(--set "$kv"); done
 fwd=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --stl) stl="$2"; shift 2 ;;
     --config) config="$2"; shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
     --liftopt) with_liftopt=1; shift ;;
     --workdir) workdir="$2"; shift 2 ;;
     --case) case_name="$2"; shift 2 ;;
+    --chord-tolerance) chord="$2"; shift 2 ;;
     --dt) dt_given=1; fwd+=("$1" "$2"); shift 2 ;;
     *) fwd+=("$1"); shift ;;
   esac
 done
-[[ -n "$case_name" ]] || case_name="$(basename "${config:-${stl:-lab}}" | sed 's/\.[^.]*$//')"
+[[ -f "$config" ]] || die "config '$config' not found"
+[[ -n "$case_name" ]] || case_name="$(basename "$config" .toml)"
 [[ -n "$workdir" ]] || workdir="/tmp/liftopt_liggghts/$case_name"
 mkdir -p "$workdir"
 command -v "$LIGGGHTS" >/dev/null || die "no LIGGGHTS ('apt-get install -y --no-install-recommends liggghts')"
+printf '%s\n' "${sets[@]}" | paste -sd' ' > "$workdir/overrides.txt"
 
 # liftopt first (if asked), so that LIGGGHTS uses exactly its time step; both runs happen in this one script
 if [[ $with_liftopt -eq 1 ]]; then
-  [[ -n "$config" ]] || die "--liftopt needs --config"
   [[ -x "$LIFTOPT" ]] || die "liftopt binary '$LIFTOPT' not found (build it, or set LIFTOPT=)"
-  echo "== liftopt evaluate $config (1 thread)"
+  echo "== liftopt evaluate $config ${sets[*]} (1 thread)"
   t0=$(now)
-  OMP_NUM_THREADS=1 "$LIFTOPT" evaluate "$config" --json "$workdir/liftopt.json" > "$workdir/liftopt.txt"
+  OMP_NUM_THREADS=1 "$LIFTOPT" evaluate "$config" "${sets[@]}" --quiet --json "$workdir/liftopt.json" \
+    > "$workdir/liftopt.txt" || { cat "$workdir/liftopt.txt" >&2; die "liftopt evaluate failed"; }
   echo "   done in $(python3 -c "print(f'{$(now)-$t0:.1f}')") s"
   if [[ $dt_given -eq 0 ]]; then
     dt=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['timestep_s'])" "$workdir/liftopt.json")
@@ -68,14 +82,14 @@ if [[ $with_liftopt -eq 1 ]]; then
 fi
 
 if [[ -z "$stl" ]]; then
-  [[ -n "$config" ]] || die "give --stl FILE or --config CONFIG"
   [[ -x "$LIFTOPT" ]] || die "liftopt binary '$LIFTOPT' not found; give --stl"
   stl="$workdir/liftopt_mill.stl"
-  "$LIFTOPT" geometry "$config" --stl "$stl" > "$workdir/geometry.txt"
+  "$LIFTOPT" geometry "$config" "${sets[@]}" --stl "$stl" ${chord:+--chord-tolerance "$chord"} \
+    > "$workdir/geometry.txt" || { cat "$workdir/geometry.txt" >&2; die "liftopt geometry failed"; }
 fi
 
 echo "== LIGGGHTS case $case_name"
-python3 "$py" deck "$workdir" --stl "$stl" --case "$case_name" "${fwd[@]}"
+python3 "$py" deck "$workdir" --config "$config" "${sets[@]}" --stl "$stl" --case "$case_name" "${fwd[@]}"
 # wall and CPU seconds of the LIGGGHTS process (CPU/wall < 1 means the machine was oversubscribed)
 python3 - "$workdir" "$LIGGGHTS" <<'PY' || { tail -20 "$workdir/screen.txt" >&2; die "LIGGGHTS failed (see $workdir/screen.txt)"; }
 import os, subprocess, sys, time

@@ -19,68 +19,108 @@ import re
 import statistics
 import struct
 import sys
+import tomllib
 
 G = 9.81
 
 
 # ----------------------------------------------------------------------------------------------------------------
-# parameters
-def add_physics_args(ap):
-    """Every physical/numerical parameter of the run; defaults = seed-000 lab mill, env vars override defaults."""
-    def env(name, default, cast=float):
-        v = os.environ.get(name)
-        return cast(v) if v not in (None, "") else default
-
-    ap.add_argument("--case", default=env("CASE", "lab", str), help="label of the table row")
-    ap.add_argument("--stl", default=env("STL", "", str), help="mill wall mesh, metres, axis z (from liftopt geometry)")
-    ap.add_argument("--diameter", type=float, default=env("MILL_D", 0.25), help="mill inner diameter D, m")
-    ap.add_argument("--length", type=float, default=env("MILL_L", 0.20), help="effective length L (lid gap), m")
-    ap.add_argument("--rpm", type=float, default=env("RPM", 71.0))
-    ap.add_argument("--lifter-height", type=float, default=env("LIFTER_H", 0.0),
-                    help="largest lifter height, m: the initial packing stays this far inside the shell")
-    ap.add_argument("--n-big", type=int, default=env("N_BIG", 90, int))
-    ap.add_argument("--d-big", type=float, default=env("D_BIG", 0.025))
-    ap.add_argument("--n-small", type=int, default=env("N_SMALL", 500, int))
-    ap.add_argument("--d-small", type=float, default=env("D_SMALL", 0.016))
-    ap.add_argument("--density", type=float, default=env("DENSITY", 2500.0), help="ball density, kg/m3")
-    ap.add_argument("--youngs", type=float, default=env("YOUNGS", 5e7), help="ball Young's modulus, Pa")
-    ap.add_argument("--poisson", type=float, default=env("POISSON", 0.25))
-    ap.add_argument("--restitution", type=float, default=env("RESTITUTION", 0.5), help="ball-ball e")
-    ap.add_argument("--friction", type=float, default=env("FRICTION", 0.5), help="ball-ball sliding mu")
-    ap.add_argument("--rolling", type=float, default=env("ROLLING", 0.01), help="ball-ball rolling mu_r (cdt)")
-    ap.add_argument("--wall-youngs", type=float, default=env("WALL_YOUNGS", -1.0), help="default: = ball")
-    ap.add_argument("--wall-poisson", type=float, default=env("WALL_POISSON", -1.0), help="default: = ball")
-    ap.add_argument("--wall-restitution", type=float, default=env("WALL_RESTITUTION", -1.0), help="default: = ball")
-    ap.add_argument("--wall-friction", type=float, default=env("WALL_FRICTION", -1.0), help="default: = ball")
-    ap.add_argument("--wall-rolling", type=float, default=env("WALL_ROLLING", -1.0), help="default: = ball")
-    ap.add_argument("--dt", type=float, default=env("DT", 0.0), help="time step, s (0: safety x Rayleigh time)")
-    ap.add_argument("--dt-safety", type=float, default=env("DT_SAFETY", 0.2),
-                    help="fraction of the Rayleigh time of the smallest ball (seed 003 eq 6)")
-    ap.add_argument("--skin", type=float, default=env("SKIN", 0.004), help="neighbour skin, m")
-    ap.add_argument("--spinup-revs", type=int, default=env("SPINUP_REVS", 1, int))
-    ap.add_argument("--measure-revs", type=int, default=env("MEASURE_REVS", 3, int))
-    ap.add_argument("--blocks-per-rev", type=int, default=env("BLOCKS_PER_REV", 40, int),
-                    help="averaging blocks per revolution in the time series")
-    ap.add_argument("--settle-ke", type=float, default=env("SETTLE_KE", 1e-4),
-                    help="settling ends when total kinetic energy < this, J")
-    ap.add_argument("--settle-max", type=float, default=env("SETTLE_MAX", 1.5), help="settling time limit, s")
-    ap.add_argument("--seed", type=int, default=env("SEED", 1, int), help="seed of the initial packing order")
+# the case: liftopt's own TOML config (same keys, same --set overrides), so both codes read one parameter set
+def set_key(cfg, assignment):
+    """Apply one `a.b.c=value` override (liftopt's --set syntax); the value is read as TOML, else as a string."""
+    if "=" not in assignment:
+        sys.exit(f"--set '{assignment}': expected key=value")
+    key, raw = assignment.split("=", 1)
+    try:
+        value = tomllib.loads("v = " + raw)["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    node = cfg
+    parts = key.strip().split(".")
+    for k in parts[:-1]:
+        if isinstance(node, list):
+            k = int(k)
+            node = node[k]
+        else:
+            node = node.setdefault(k, {})
+    last = parts[-1]
+    if isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
 
 
-def resolved(a):
-    """Fill the wall defaults from the ball material and derive the time step."""
-    for k in ("youngs", "poisson", "restitution", "friction", "rolling"):
-        if getattr(a, "wall_" + k) < 0:
-            setattr(a, "wall_" + k, getattr(a, k))
-    a.rayleigh_s = rayleigh_time(min(a.d_small, a.d_big) / 2, a.density, a.youngs, a.poisson)
-    if a.dt <= 0:
-        a.dt = a.dt_safety * a.rayleigh_s
-    a.period_s = 60.0 / a.rpm
-    a.omega = 2 * math.pi / a.period_s
-    # whole blocks per revolution; one revolution = blocks_per_rev * block steps (within half a block of 60/rpm)
-    a.block_steps = max(10, 10 * round(a.period_s / a.dt / a.blocks_per_rev / 10))
-    a.rev_steps = a.block_steps * a.blocks_per_rev
-    return a
+def load_case(a):
+    """The config with --set applied, resolved to the numbers the deck needs (defaults as liftopt's reader)."""
+    with open(a.config, "rb") as f:
+        cfg = tomllib.load(f)
+    for s in a.set:
+        set_key(cfg, s)
+    mill, lifters, run = cfg.get("mill", {}), cfg.get("lifters", {}), cfg.get("run", {})
+    contact, mats = cfg.get("contact", {}), cfg.get("materials", {})
+    if contact.get("model", "hertz_mindlin") != "hertz_mindlin":
+        sys.exit("config: the LIGGGHTS cross-check runs Hertz-Mindlin; add --set contact.model=hertz_mindlin")
+    if mill.get("axial_boundary", "lids") != "lids":
+        sys.exit("config: only mills closed by lids are supported (axial_boundary = \"lids\")")
+
+    def material(name):
+        if name not in mats:
+            sys.exit(f"config: material '{name}' is not defined under [materials]")
+        m = mats[name]
+        nu = m.get("poisson_ratio")
+        E = m.get("youngs_modulus_Pa")
+        if E is None and m.get("shear_modulus_Pa") is not None and nu is not None:
+            E = 2 * m["shear_modulus_Pa"] * (1 + nu)
+        if E is None or nu is None:
+            sys.exit(f"config: material '{name}' needs youngs_modulus_Pa (or shear_modulus_Pa) and poisson_ratio")
+        return {"name": name, "density": m.get("density_kg_m3", 0.0), "E": E, "nu": nu,
+                "e": m.get("restitution", 0.5), "mu": m.get("friction", 0.5),
+                "mur": m.get("rolling_friction", 0.0) if contact.get("rolling_friction", True) else 0.0}
+    media = []
+    for md in cfg.get("media", []):
+        if "count" not in md:
+            sys.exit(f"config: medium '{md.get('name')}' is given by fill_fraction; give a count")
+        media.append({"name": md.get("name", "medium"), "d": md["diameter_m"], "count": int(md["count"]),
+                      "mat": material(md["material"])})
+    if not media:
+        sys.exit("config: no [[media]]")
+    D, L = mill["diameter_m"], mill["length_m"]
+    if "speed_rpm" in mill:
+        rpm = mill["speed_rpm"]
+    else:  # Nc = 42.3 / sqrt(D - d), d the largest ball (core/units.hpp)
+        rpm = mill["speed_fraction_critical"] * 42.3 / math.sqrt(D - max(m["d"] for m in media))
+    shell = material(mill["shell_material"])
+    lid = material(mill.get("lid_material", mill["shell_material"]))
+    lifter = material(lifters["material"]) if lifters.get("count", 0) and lifters.get("material") else shell
+    c = {"D": D, "L": L, "rpm": rpm, "media": media, "walls": {"shell": shell, "lid": lid, "lifter": lifter},
+         "spinup_revs": int(math.ceil(run.get("spinup_revolutions", 1))),
+         "measure_revs": int(math.ceil(run.get("measured_revolutions", 3))),
+         "safety": run.get("timestep_safety_factor", 0.2), "dt": run.get("timestep_s", 0.0),
+         "seed": int(run.get("seed", 1)), "settle_max": run.get("settle_max_s", 8.0),
+         "lifter_count": lifters.get("count", 0), "lifter_height": lifters.get("height_m", 0.0)}
+    # Rayleigh time (seed 003 eq 6) of the smallest one among the media, as liftopt's automatic step
+    c["rayleigh_s"] = min(rayleigh_time(m["d"] / 2, m["mat"]["density"], m["mat"]["E"], m["mat"]["nu"])
+                          for m in media)
+    if a.dt > 0:
+        c["dt"] = a.dt
+    elif not c["dt"]:
+        c["dt"] = c["safety"] * c["rayleigh_s"]
+    if a.spinup_revs is not None:
+        c["spinup_revs"] = a.spinup_revs
+    if a.measure_revs is not None:
+        c["measure_revs"] = a.measure_revs
+    c["period_s"] = 60.0 / rpm
+    c["omega"] = 2 * math.pi / c["period_s"]
+    # whole blocks per revolution; one revolution = blocks_per_rev x block steps (within half a block of 60/rpm)
+    c["block_steps"] = max(10, 10 * round(c["period_s"] / c["dt"] / a.blocks_per_rev / 10))
+    c["blocks_per_rev"] = a.blocks_per_rev
+    c["rev_steps"] = c["block_steps"] * a.blocks_per_rev
+    n = sum(m["count"] for m in media)
+    c["settle_ke"] = a.settle_ke_per_particle * n
+    c["settle_min"] = a.settle_min
+    c["skin"] = a.skin if a.skin > 0 else 0.3 * min(m["d"] for m in media) / 2
+    c["case"] = a.case
+    return c
 
 
 def rayleigh_time(radius_m, density, youngs, poisson):
@@ -91,30 +131,28 @@ def rayleigh_time(radius_m, density, youngs, poisson):
 
 # ----------------------------------------------------------------------------------------------------------------
 # initial packing: balls dropped one by one, in a seeded random size order, onto the lowest free site of a grid
-def packing(a):
-    R = a.diameter / 2 - a.lifter_height - 0.001
-    L = a.length
-    rb, rs = a.d_big / 2, a.d_small / 2
+def packing(c, clearance):
+    R = c["D"] / 2 - clearance - 0.001
+    L = c["L"]
+    sizes = [(m["d"] / 2, t) for t, m in enumerate(c["media"], 1) for _ in range(m["count"])]
+    random.Random(c["seed"]).shuffle(sizes)
+    rs = min(r for r, _ in sizes)
+    rb = max(r for r, _ in sizes)
     gap = 0.0005
-    sizes = [rb] * a.n_big + [rs] * a.n_small
-    random.Random(a.seed).shuffle(sizes)
-    step = 0.003
+    step = max(0.001, min(0.003, rs / 3))
+    rng = random.Random(c["seed"] + 1)
     cand = []
-    ny = int(2 * R / step)
-    nx = int(2 * R / step)
-    nz = int(L / step)
-    rng = random.Random(a.seed + 1)
-    for iy in range(ny + 1):
+    n_xy = int(2 * R / step)
+    for iy in range(n_xy + 1):
         y = -R + rs + iy * step
-        for ix in range(nx + 1):
+        for ix in range(n_xy + 1):
             x = -R + rs + ix * step
             if x * x + y * y > (R - rs) ** 2:
                 continue
-            for iz in range(nz + 1):
+            for iz in range(int(L / step) + 1):
                 z = rs + gap + iz * step
-                if z > L - rs - gap:
-                    continue
-                cand.append((y + rng.uniform(-1e-4, 1e-4), x, z))
+                if z <= L - rs - gap:
+                    cand.append((y + rng.uniform(-1e-4, 1e-4), x, z))
     cand.sort()
     dead = bytearray(len(cand))
     cell = 2 * rb + gap
@@ -122,62 +160,84 @@ def packing(a):
     placed = []
     first = 0
 
+    def key(x, y, z):
+        return int(math.floor(x / cell)), int(math.floor(y / cell)), int(math.floor(z / cell))
+
     def fits(x, y, z, r):
         if x * x + y * y > (R - r) ** 2 or z < r + gap or z > L - r - gap:
             return False
-        cx, cy, cz = int(math.floor(x / cell)), int(math.floor(y / cell)), int(math.floor(z / cell))
+        cx, cy, cz = key(x, y, z)
         for i in (cx - 1, cx, cx + 1):
             for j in (cy - 1, cy, cy + 1):
                 for k in (cz - 1, cz, cz + 1):
-                    for (px, py, pz, pr) in grid.get((i, j, k), ()):
+                    for (px, py, pz, pr, _) in grid.get((i, j, k), ()):
                         if (px - x) ** 2 + (py - y) ** 2 + (pz - z) ** 2 < (pr + r + gap) ** 2:
                             return False
         return True
 
-    for r in sizes:
+    for r, t in sizes:
         while first < len(cand) and dead[first]:
             first += 1
-        ok = False
-        for c in range(first, len(cand)):
-            if dead[c]:
+        found = -1
+        for ci in range(first, len(cand)):
+            if dead[ci]:
                 continue
-            y, x, z = cand[c]
+            y, x, z = cand[ci]
             if fits(x, y, z, r):
-                ok = True
+                found = ci
                 break
             if r == rs or not fits(x, y, z, rs):
-                dead[c] = 1  # blocked for the smallest ball, hence for every later ball too
-        if not ok:
+                dead[ci] = 1  # blocked for the smallest ball, hence for every later ball too
+        if found < 0:
             sys.exit(f"packing: no room for ball {len(placed) + 1} of {len(sizes)}; mill too full")
-        dead[c] = 1
-        placed.append((x, y, z, r))
-        grid.setdefault((int(math.floor(x / cell)), int(math.floor(y / cell)), int(math.floor(z / cell))),
-                        []).append((x, y, z, r))
+        dead[found] = 1
+        y, x, z = cand[found]
+        placed.append((x, y, z, r, t))
+        grid.setdefault(key(x, y, z), []).append((x, y, z, r, t))
     return placed
 
 
-def write_data(a, path, placed):
+def write_data(c, path, placed, ntypes):
     pad = 0.01
-    Rb = a.diameter / 2 + pad
+    Rb = c["D"] / 2 + pad
     with open(path, "w") as f:
         f.write("LIGGGHTS data file written by lg_cross.py (initial packing)\n\n")
-        f.write(f"{len(placed)} atoms\n2 atom types\n\n")
+        f.write(f"{len(placed)} atoms\n{ntypes} atom types\n\n")
         f.write(f"{-Rb:.6f} {Rb:.6f} xlo xhi\n{-Rb:.6f} {Rb:.6f} ylo yhi\n")
-        f.write(f"{-pad:.6f} {a.length + pad:.6f} zlo zhi\n\nAtoms\n\n")
-        for i, (x, y, z, r) in enumerate(placed, 1):
-            f.write(f"{i} 1 {2 * r:.9g} {a.density:.9g} {x:.9g} {y:.9g} {z:.9g}\n")
+        f.write(f"{-pad:.6f} {c['L'] + pad:.6f} zlo zhi\n\nAtoms\n\n")
+        for i, (x, y, z, r, t) in enumerate(placed, 1):
+            rho = c["media"][t - 1]["mat"]["density"]
+            f.write(f"{i} {t} {2 * r:.9g} {rho:.9g} {x:.9g} {y:.9g} {z:.9g}\n")
 
 
-def deck_text(a, stl_path):
-    nb = a.block_steps
-    spin = a.spinup_revs * a.rev_steps
-    meas = a.measure_revs * a.rev_steps
-    settle_chunks = max(1, math.ceil(a.settle_max / (nb * a.dt)))
+def deck_text(c, types, parts):
+    """types: material per atom type (media first, then wall parts); parts: [(name, stl path, type)]."""
+    nb = c["block_steps"]
+    spin = c["spinup_revs"] * c["rev_steps"]
+    meas = c["measure_revs"] * c["rev_steps"]
+    settle_chunks = max(1, math.ceil(c["settle_max"] / (nb * c["dt"])))
+    min_chunks = max(1, math.ceil(c["settle_min"] / (nb * c["dt"])))
+    n = len(types)
 
-    def pair(bb, bw):
-        return f"{bb:.9g} {bw:.9g} {bw:.9g} {bw:.9g}"
-    return f"""# LIGGGHTS 3.8 input written by lg_cross.py, case {a.case}
-# mill D={a.diameter} m, L={a.length} m, {a.rpm} rpm CCW about +z; gravity -y; type 1 = balls, type 2 = walls
+    def peratom(k):
+        return " ".join(f"{m[k]:.9g}" for m in types)
+
+    def pairmin(k):  # liftopt's rule: a pair's e, mu and mu_r are the smaller of the two materials' values
+        return " ".join(f"{min(types[i][k], types[j][k]):.9g}" for i in range(n) for j in range(n))
+    meshes = "\n".join(
+        f"fix {name} all mesh/surface/stress file {path} type {t} stress on reference_point 0.0 0.0 0.0"
+        for name, path, t in parts)
+    names = " ".join(name for name, _, _ in parts)
+    moves = "\n".join(
+        f"fix rot_{name} all move/mesh mesh {name} rotate origin 0.0 0.0 0.0 axis 0.0 0.0 1.0 "
+        f"period {c['period_s']:.12g}" for name, _, _ in parts)
+    torque_cols = " ".join(f"f_{name}[1] f_{name}[2] f_{name}[6]" for name, _, _ in parts)
+    unfix = "\n".join([f"unfix rot_{name}" for name, _, _ in parts] + ["unfix walls"]
+                      + [f"unfix {name}" for name, _, _ in parts])
+    tz = "+".join(f"f_{name}[6]" for name, _, _ in parts)
+    return f"""# LIGGGHTS 3.8 input written by lg_cross.py, case {c['case']}
+# mill D={c['D']} m, L={c['L']} m, {c['rpm']:.6g} rpm CCW about +z; gravity -y
+# atom types: {", ".join(f"{i + 1}={m['role']}({m['name']})" for i, m in enumerate(types))}
 atom_style      granular
 atom_modify     map array
 boundary        f f f
@@ -185,24 +245,24 @@ newton          off
 communicate     single vel yes
 units           si
 read_data       data.fill
-neighbor        {a.skin:.9g} bin
+neighbor        {c['skin']:.9g} bin
 neigh_modify    delay 0
 
 # Hertz-Mindlin: normal hertz (damping from e), tangential spring history + Coulomb, rolling friction cdt
-fix m1 all property/global youngsModulus peratomtype {a.youngs:.9g} {a.wall_youngs:.9g}
-fix m2 all property/global poissonsRatio peratomtype {a.poisson:.9g} {a.wall_poisson:.9g}
-fix m3 all property/global coefficientRestitution peratomtypepair 2 {pair(a.restitution, a.wall_restitution)}
-fix m4 all property/global coefficientFriction peratomtypepair 2 {pair(a.friction, a.wall_friction)}
-fix m5 all property/global coefficientRollingFriction peratomtypepair 2 {pair(a.rolling, a.wall_rolling)}
+fix m1 all property/global youngsModulus peratomtype {peratom('E')}
+fix m2 all property/global poissonsRatio peratomtype {peratom('nu')}
+fix m3 all property/global coefficientRestitution peratomtypepair {n} {pairmin('e')}
+fix m4 all property/global coefficientFriction peratomtypepair {n} {pairmin('mu')}
+fix m5 all property/global coefficientRollingFriction peratomtypepair {n} {pairmin('mur')}
 pair_style      gran model hertz tangential history rolling_friction cdt
 pair_coeff      * *
-timestep        {a.dt:.9g}
+timestep        {c['dt']:.9g}
 fix gravi all gravity {G} vector 0.0 -1.0 0.0
 
-# walls: one mesh (shell + lifters + lids); stress module gives total force [1-3] and torque [4-6] of the
-# particles ON the mesh about the reference point (the origin, on the axis)
-fix mill all mesh/surface/stress file {stl_path} type 2 stress on reference_point 0.0 0.0 0.0
-fix walls all wall/gran model hertz tangential history rolling_friction cdt mesh n_meshes 1 meshes mill
+# walls: one mesh per part; the stress module gives the total force [1-3] and torque [4-6] of the particles
+# ON the mesh about the reference point (the origin, on the axis)
+{meshes}
+fix walls all wall/gran model hertz tangential history rolling_friction cdt mesh n_meshes {len(parts)} meshes {names}
 fix integr all nve/sphere
 
 compute ket all ke
@@ -211,25 +271,27 @@ compute cm all com
 variable kesum equal c_ket+c_ker
 variable msum equal mass(all)
 variable st equal step
-thermo_style    custom step atoms c_ket c_ker f_mill[6] c_cm[1] cpu
+variable tz equal {tz}
+thermo_style    custom step atoms c_ket c_ker v_tz c_cm[1] cpu
 thermo          {nb}
 thermo_modify   lost error norm no
 
-# settling with the mill at rest, in whole blocks, until KE < {a.settle_ke:g} J or {a.settle_max:g} s
+# settling with the mill at rest, in whole blocks, for at least {c['settle_min']:g} s and until KE <
+# {c['settle_ke']:.3g} J (liftopt's per-particle threshold), at most {c['settle_max']:g} s
 variable i loop {settle_chunks}
 label settle
 run {nb}
 print "SETTLE step ${{st}} ke ${{kesum}}"
-if "${{kesum}} < {a.settle_ke:.9g}" then "jump SELF settled"
+if "${{i}} >= {min_chunks} && ${{kesum}} < {c['settle_ke']:.9g}" then "jump SELF settled"
 next i
 jump SELF settle
 label settled
 print "SETTLED step ${{st}} ke ${{kesum}} mass ${{msum}}"
 
-# spin the mesh up at once: CCW seen from +z, period 60/rpm
-fix rot all move/mesh mesh mill rotate origin 0.0 0.0 0.0 axis 0.0 0.0 1.0 period {a.period_s:.12g}
-# every-step averages of the wall force/torque, 10-step averages of KE and centre of mass, per block
-fix tq all ave/time 1 {nb} {nb} f_mill[1] f_mill[2] f_mill[3] f_mill[4] f_mill[5] f_mill[6] file torque.dat
+# spin the meshes up at once: CCW seen from +z (right-hand rule about +z), period 60/rpm
+{moves}
+# every-step averages of the wall forces/torques, 10-step averages of KE and centre of mass, per block
+fix tq all ave/time 1 {nb} {nb} v_tz {torque_cols} file torque.dat
 fix kin all ave/time 10 {nb // 10} {nb} c_ket c_ker c_cm[1] c_cm[2] c_cm[3] file kinetic.dat
 print "PHASE spinup steps {spin}"
 run {spin}
@@ -240,9 +302,7 @@ print "DONE"
 # overhead probe: the same run without the mesh walls (balls fall freely for one block); its "Other" time per
 # step is the part of "Other" that is not the mesh walls (integration, gravity, KE/centre-of-mass sampling)
 unfix tq
-unfix rot
-unfix walls
-unfix mill
+{unfix}
 thermo_style    custom step atoms c_ket c_ker c_cm[1] cpu
 print "PHASE probe steps {nb}"
 run {nb}
@@ -271,67 +331,85 @@ def write_ascii_stl(path, tris):
             u = [q[i] - p[i] for i in range(3)]
             v = [r[i] - p[i] for i in range(3)]
             n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
-            m = math.sqrt(sum(c * c for c in n)) or 1.0
-            f.write(" facet normal {:.7e} {:.7e} {:.7e}\n  outer loop\n".format(*(c / m for c in n)))
+            m = math.sqrt(sum(x * x for x in n)) or 1.0
+            f.write(" facet normal {:.7e} {:.7e} {:.7e}\n  outer loop\n".format(*(x / m for x in n)))
             for w in (p, q, r):
                 f.write("   vertex {:.10e} {:.10e} {:.10e}\n".format(*w))
             f.write("  endloop\n endfacet\n")
         f.write("endsolid mill\n")
 
 
-def check_stl(a, tris):
-    """The mesh must be the mill of the parameters: axis z, lids at z = 0 and L, shell radius D/2.
+def split_stl(c, tris):
+    """Split the mill mesh into lids (in z = 0 or z = L), shell (all vertices on r = D/2) and lifters (the rest).
 
-    Also returns the clearance the initial packing keeps from the shell: the deepest non-lid vertex (a lifter top).
+    Also checks that the mesh is the configured mill and returns the clearance the initial packing keeps from
+    the shell: the depth of the innermost non-lid face (a lifter top).
     """
     zs = [w[2] for t in tris for w in t]
-    rmax = max(math.hypot(w[0], w[1]) for t in tris for w in t)
     zmin, zmax = min(zs), max(zs)
-    tol = 1e-6
-    for name, got, want in (("zmin", zmin, 0.0), ("zmax", zmax, a.length)):
+    R = c["D"] / 2
+    for name, got, want in (("zmin", zmin, 0.0), ("zmax", zmax, c["L"])):
         if abs(got - want) > 0.002:
-            sys.exit(f"deck: STL {name} = {got:.5f} m but the mill has lids at z = 0 and L = {a.length} m")
-    if abs(rmax - a.diameter / 2) > 0.01 * a.diameter:
-        print(f"deck: warning: STL outer radius {rmax:.5f} m vs D/2 = {a.diameter / 2:.5f} m", file=sys.stderr)
+            sys.exit(f"deck: STL {name} = {got:.5f} m but the mill has lids at z = 0 and L = {c['L']} m")
+    rmax = max(math.hypot(w[0], w[1]) for t in tris for w in t)
+    if abs(rmax - R) > 0.01 * c["D"]:
+        print(f"deck: warning: STL outer radius {rmax:.5f} m vs D/2 = {R:.5f} m", file=sys.stderr)
+    ztol, rtol = 1e-6 + 1e-6 * c["L"], 5e-5 + 1e-4 * R
+    parts = {"shell": [], "lid": [], "lifter": []}
+    for t in tris:
+        if all(abs(w[2] - zmin) < ztol for w in t) or all(abs(w[2] - zmax) < ztol for w in t):
+            parts["lid"].append(t)
+        elif all(abs(math.hypot(w[0], w[1]) - R) < rtol for w in t):
+            parts["shell"].append(t)
+        else:
+            parts["lifter"].append(t)
 
     def seg_axis_distance(p, q):
         dx, dy = q[0] - p[0], q[1] - p[1]
         ll = dx * dx + dy * dy
         s = 0.0 if ll == 0 else max(0.0, min(1.0, -(p[0] * dx + p[1] * dy) / ll))
         return math.hypot(p[0] + s * dx, p[1] + s * dy)
-    # lids excluded; every other face is (nearly) parallel to the axis, so its edges bound its axis distance
-    inner = [seg_axis_distance(t[i], t[(i + 1) % 3]) for t in tris
-             if not all(abs(w[2] - zmin) < tol for w in t) and not all(abs(w[2] - zmax) < tol for w in t)
-             for i in range(3)]
-    return max(0.0, a.diameter / 2 - min(inner)) if inner else 0.0
+    # every non-lid face is (nearly) parallel to the axis, so its edges bound its distance from the axis
+    inner = [seg_axis_distance(t[i], t[(i + 1) % 3]) for t in parts["shell"] + parts["lifter"] for i in range(3)]
+    clearance = max(0.0, R - min(inner)) if inner else 0.0
+    return parts, clearance
 
 
 def cmd_deck(a):
-    a = resolved(a)
-    os.makedirs(a.workdir, exist_ok=True)
+    c = load_case(a)
+    wd = os.path.abspath(a.workdir)
+    os.makedirs(wd, exist_ok=True)
     if not a.stl or not os.path.exists(a.stl):
         sys.exit(f"deck: STL '{a.stl}' not found")
     tris = read_stl(a.stl)
-    depth = check_stl(a, tris)
-    a.lifter_height = max(a.lifter_height, depth)
-    a.stl_triangles = len(tris)
-    stl_path = os.path.join(os.path.abspath(a.workdir), "mill.stl")
-    write_ascii_stl(stl_path, tris)  # LIGGGHTS 3.8 reads ASCII STL
+    parts_tris, clearance = split_stl(c, tris)
+    types = [dict(m["mat"], role="medium:" + m["name"]) for m in c["media"]]
+    parts = []
+    for name in ("shell", "lifter", "lid"):
+        if parts_tris[name]:
+            types.append(dict(c["walls"][name], role=name))
+            path = os.path.join(wd, f"{name}.stl")
+            write_ascii_stl(path, parts_tris[name])  # LIGGGHTS 3.8 reads ASCII STL
+            parts.append((name, path, len(types)))
+    if c["lifter_count"] and not parts_tris["lifter"]:
+        print(f"deck: warning: the config has {c['lifter_count']} lifters but the STL has none", file=sys.stderr)
+    placed = packing(c, clearance)
+    write_data(c, os.path.join(wd, "data.fill"), placed, len(types))
+    with open(os.path.join(wd, "in.mill"), "w") as f:
+        f.write(deck_text(c, types, parts))
     try:
-        a.load_average = os.getloadavg()[0]
+        c["load_average"] = os.getloadavg()[0]
     except OSError:
-        a.load_average = None
-    placed = packing(a)
-    write_data(a, os.path.join(a.workdir, "data.fill"), placed)
-    with open(os.path.join(a.workdir, "in.mill"), "w") as f:
-        f.write(deck_text(a, stl_path))
-    params = {k: v for k, v in vars(a).items() if k != "func"}
-    params["mass_kg"] = sum(4 / 3 * math.pi * r ** 3 * a.density for (_, _, _, r) in placed)
-    with open(os.path.join(a.workdir, "params.json"), "w") as f:
-        json.dump(params, f, indent=1)
-    print(f"deck: {len(placed)} balls, dt = {a.dt:.4g} s ({a.dt / a.rayleigh_s:.3g} x Rayleigh "
-          f"{a.rayleigh_s:.4g} s), {a.rev_steps} steps/rev, block {a.block_steps} steps, "
-          f"{a.stl_triangles} triangles, lifter clearance {a.lifter_height * 1000:.1f} mm -> {a.workdir}")
+        c["load_average"] = None
+    c["stl_triangles"] = {k: len(v) for k, v in parts_tris.items()}
+    c["mass_kg"] = sum(4 / 3 * math.pi * r ** 3 * c["media"][t - 1]["mat"]["density"] for (_, _, _, r, t) in placed)
+    c["parts"] = [name for name, _, _ in parts]
+    c["types"] = types
+    with open(os.path.join(wd, "params.json"), "w") as f:
+        json.dump(c, f, indent=1)
+    print(f"deck: {len(placed)} balls ({c['mass_kg']:.3f} kg), dt = {c['dt']:.4g} s ({c['dt'] / c['rayleigh_s']:.3g} x "
+          f"Rayleigh {c['rayleigh_s']:.4g} s), {c['rpm']:.4g} rpm, {c['rev_steps']} steps/rev, "
+          f"triangles {c['stl_triangles']}, lifter clearance {clearance * 1000:.1f} mm -> {wd}")
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -411,11 +489,14 @@ def cmd_analyse(a):
         sys.exit("analyse: no whole measured revolution in the series")
     omega, M = p["omega"], p["mass_kg"]
     torque_rev, power_rev, ke_rev, gtq_rev, xcm_rev = [], [], [], [], []
+    part_torque = {name: [] for name in p["parts"]}
     for r in range(nrev):
         t_blk = tq_m[r * bpr:(r + 1) * bpr]
         k_blk = kin_m[r * bpr:(r + 1) * bpr]
-        # column 6 = z torque of the particles on the mesh; the walls act on the charge with the opposite torque
-        t_walls = -statistics.fmean(row[6] for row in t_blk)
+        # column 1 = z torque of the particles on all meshes; the walls act on the charge with the opposite torque
+        t_walls = -statistics.fmean(row[1] for row in t_blk)
+        for i, name in enumerate(p["parts"]):
+            part_torque[name].append(-statistics.fmean(row[2 + 3 * i + 2] for row in t_blk))
         xcm = statistics.fmean(row[3] for row in k_blk)
         torque_rev.append(t_walls)
         power_rev.append(omega * t_walls)
@@ -455,6 +536,8 @@ def cmd_analyse(a):
                                              / max(1e-12, sum(r["loop_s"] for r in settle_runs))),
         "stl_triangles": p.get("stl_triangles"), "load_average": p.get("load_average"),
         "power_per_rev_W": power_rev, "kinetic_energy_per_rev_J": ke_rev,
+        "torque_by_part_Nm": {k: statistics.fmean(v) for k, v in part_torque.items()},
+        "rpm": p["rpm"], "skin_m": p["skin"],
     }
     with open(os.path.join(wd, "result.json"), "w") as f:
         json.dump(res, f, indent=1)
@@ -544,9 +627,24 @@ def cmd_compare(a):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    d = sub.add_parser("deck")
+    d = sub.add_parser("deck", help="write the LIGGGHTS deck for a liftopt config")
     d.add_argument("workdir")
-    add_physics_args(d)
+    d.add_argument("--config", required=True, help="liftopt TOML config (the same file liftopt evaluates)")
+    d.add_argument("--set", action="append", default=os.environ.get("CROSS_SET", "").split(),
+                   metavar="KEY=VALUE", help="liftopt-style override, e.g. lifters.count=0 (repeatable; "
+                   "env CROSS_SET='k=v k=v' adds more)")
+    d.add_argument("--stl", required=True, help="mill mesh, metres, axis z, lids z = 0 and L (liftopt geometry)")
+    d.add_argument("--case", default="case", help="label of the table row")
+    d.add_argument("--dt", type=float, default=float(os.environ.get("DT", 0) or 0),
+                   help="time step, s (default: run.timestep_s, else safety factor x Rayleigh time)")
+    d.add_argument("--spinup-revs", type=int, default=None, help="default: run.spinup_revolutions")
+    d.add_argument("--measure-revs", type=int, default=None, help="default: run.measured_revolutions")
+    d.add_argument("--skin", type=float, default=float(os.environ.get("SKIN", 0) or 0),
+                   help="LIGGGHTS neighbour skin, m (default: 0.3 x smallest radius, as liftopt)")
+    d.add_argument("--blocks-per-rev", type=int, default=40, help="averaging blocks per revolution")
+    d.add_argument("--settle-ke-per-particle", type=float, default=1e-6,
+                   help="settled when KE per particle < this, J (liftopt's default)")
+    d.add_argument("--settle-min", type=float, default=0.1, help="settle at least this long, s (liftopt's default)")
     d.set_defaults(func=cmd_deck)
     an = sub.add_parser("analyse")
     an.add_argument("workdir")
