@@ -1,0 +1,272 @@
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <set>
+#include <stdexcept>
+#include <thread>
+
+#include "core/error.hpp"
+#include "optimizer/search.hpp"
+#include "optimizer/test_problems.hpp"
+
+namespace opt = liftopt::optimizer;
+
+namespace {
+
+std::string temp_path(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("liftopt_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto p = dir / name;
+  std::filesystem::remove(p);
+  std::filesystem::remove(p.string() + "-wal");
+  std::filesystem::remove(p.string() + "-shm");
+  return p.string();
+}
+
+opt::SearchSpec two_variable_spec(opt::Constraint c = {}) {
+  return {opt::DesignSpace({{"a", opt::Continuous{0, 1}, {}}, {"b", opt::Continuous{0, 1}, {}}}, std::move(c)),
+          {"f1", "f2"}};
+}
+
+opt::Evaluation simple(const opt::Design& d) {
+  const double a = d.values[0], b = d.values[1];
+  return {{a, (1 + b) * (1 - std::sqrt(a))}, {0, 0}, ""};
+}
+
+opt::SearchOptions quick(int budget) {
+  opt::SearchOptions o;
+  o.budget = budget;
+  o.initial_designs = 8;
+  o.acquisition.random_candidates = 200;
+  o.acquisition.perturbed_candidates = 100;
+  o.acquisition.polish_starts = 2;
+  o.acquisition.polish_evaluations = 40;
+  o.gp.starts = 2;
+  o.gp.max_evaluations = 40;
+  o.reference_point = {1.1, 2.2};
+  return o;
+}
+
+std::set<std::vector<double>> keys(const std::vector<opt::EvaluationRecord>& r) {
+  std::set<std::vector<double>> k;
+  for (const auto& x : r) k.insert(x.design.values);
+  return k;
+}
+
+}  // namespace
+
+TEST(Search, InvalidDesignNeverReachesTheEvaluator) {
+  auto constraint = [](const opt::Design& d) -> std::string {
+    return d.values[0] + d.values[1] > 1.0 ? "a + b > 1 (got " + std::to_string(d.values[0] + d.values[1]) + ")" : "";
+  };
+  std::atomic<int> calls{0}, bad{0};
+  const opt::Evaluator ev = [&](const opt::Design& d, std::uint64_t) {
+    ++calls;
+    if (d.values[0] + d.values[1] > 1.0) ++bad;
+    return simple(d);
+  };
+  auto o = quick(20);
+  o.executor = opt::ExecutorKind::threads;
+  const auto r = opt::run_search(two_variable_spec(constraint), ev, o);
+  EXPECT_EQ(bad.load(), 0);
+  EXPECT_EQ(calls.load(), 20);
+  EXPECT_EQ(r.ok, 20);
+  // a Latin hypercube of 8 on the unit square puts about half its points above a + b = 1: they are recorded
+  EXPECT_GT(r.invalid, 0);
+  for (const auto& e : r.evaluations) {
+    if (e.status == opt::Status::invalid) {
+      EXPECT_NE(e.error.find("a + b > 1"), std::string::npos);
+    }
+  }
+  EXPECT_EQ(keys(r.evaluations).size(), r.evaluations.size());  // no design twice
+}
+
+TEST(Search, ThrowingAndCrashingEvaluationsAreFailuresNotCrashes) {
+  // In worker processes: an exception, an abort() and a segfault each become a failed evaluation.
+  const opt::Evaluator ev = [](const opt::Design& d, std::uint64_t) -> opt::Evaluation {
+    const double a = d.values[0];
+    if (a < 0.1) throw liftopt::core::RunError("ball left the mill at t = 0.3 s");
+    if (a > 0.95) std::abort();
+    if (a > 0.9) std::raise(SIGSEGV);
+    return simple(d);
+  };
+  auto o = quick(24);
+  o.jobs = 2;
+  o.batch_q = 2;
+  const auto r = opt::run_search(two_variable_spec(), ev, o);
+  EXPECT_EQ(r.ok + r.failed, 24);
+  int thrown = 0, signalled = 0;
+  for (const auto& e : r.evaluations) {
+    if (e.status != opt::Status::failed) continue;
+    if (e.error.find("ball left the mill") != std::string::npos) ++thrown;
+    if (e.error.find("signal") != std::string::npos) ++signalled;
+  }
+  // which designs fail depends on where the search goes; check that exactly those with a < 0.1 or a > 0.9 did,
+  // and that each failure carries its cause
+  for (const auto& e : r.evaluations) {
+    if (e.status == opt::Status::ok) {
+      EXPECT_TRUE(e.design.values[0] >= 0.1 && e.design.values[0] <= 0.9);
+    } else if (e.status == opt::Status::failed) {
+      EXPECT_TRUE(e.design.values[0] < 0.1 || e.design.values[0] > 0.9);
+    }
+  }
+  EXPECT_EQ(thrown + signalled, r.failed);
+  EXPECT_GT(thrown, 0);
+  EXPECT_GT(signalled, 0);
+  // threads: an exception is a failure too
+  auto ot = quick(12);
+  ot.executor = opt::ExecutorKind::threads;
+  const opt::Evaluator always = [](const opt::Design&, std::uint64_t) -> opt::Evaluation {
+    throw std::runtime_error("no DEM today");
+  };
+  const auto rt = opt::run_search(two_variable_spec(), always, ot);
+  EXPECT_EQ(rt.failed, 12);
+  EXPECT_EQ(rt.ok, 0);
+  EXPECT_EQ(rt.evaluations.front().error, "no DEM today");
+}
+
+TEST(Search, KilledSearchResumesWithoutLosingOrRepeatingEvaluations) {
+  const int budget = 30;
+  const std::string path = temp_path("killed.sqlite");
+  auto o = quick(budget);
+  o.archive_path = path;
+  o.executor = opt::ExecutorKind::threads;
+  // the child counts its evaluations in shared memory so the parent knows when to kill it
+  auto* started = static_cast<std::atomic<int>*>(
+      mmap(nullptr, sizeof(std::atomic<int>), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0));
+  ASSERT_NE(started, MAP_FAILED);
+  new (started) std::atomic<int>(0);
+  const opt::Evaluator slow = [started](const opt::Design& d, std::uint64_t) {
+    started->fetch_add(1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(15));
+    return simple(d);
+  };
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    try {
+      opt::run_search(two_variable_spec(), slow, o);
+    } catch (...) {
+      _exit(2);
+    }
+    _exit(0);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (started->load() < 14 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_EQ(::kill(child, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the search finished before it could be killed";
+
+  std::vector<opt::EvaluationRecord> before;
+  {
+    opt::Archive a(path, two_variable_spec().definition(), true);
+    before = a.load();
+  }
+  // evaluation 14 had started, so at least the first 13 were committed; the kill came before the budget
+  EXPECT_GE(static_cast<int>(before.size()), 13);
+  EXPECT_LT(static_cast<int>(before.size()), budget);
+
+  std::atomic<int> resumed_calls{0};
+  std::set<std::vector<double>> seen_before = keys(before), repeated;
+  const opt::Evaluator counting = [&](const opt::Design& d, std::uint64_t) {
+    ++resumed_calls;
+    if (seen_before.count(d.values)) repeated.insert(d.values);
+    return simple(d);
+  };
+  o.resume = true;
+  const auto r = opt::run_search(two_variable_spec(), counting, o);
+  EXPECT_TRUE(repeated.empty()) << "a finished evaluation was run again";
+  EXPECT_EQ(resumed_calls.load(), budget - static_cast<int>(before.size()));
+  ASSERT_EQ(static_cast<int>(r.evaluations.size()), budget);
+  for (std::size_t i = 0; i < before.size(); ++i) {  // nothing finished was lost or changed
+    EXPECT_EQ(r.evaluations[i].design, before[i].design);
+    EXPECT_EQ(r.evaluations[i].means, before[i].means);
+  }
+  // an uninterrupted search reaches the same archive size
+  auto o2 = quick(budget);
+  o2.executor = opt::ExecutorKind::threads;
+  o2.archive_path = temp_path("uninterrupted.sqlite");
+  const auto u = opt::run_search(two_variable_spec(),
+                                 [](const opt::Design& d, std::uint64_t) { return simple(d); }, o2);
+  EXPECT_EQ(u.evaluations.size(), r.evaluations.size());
+  EXPECT_EQ(keys(r.evaluations).size(), r.evaluations.size());
+  munmap(started, sizeof(std::atomic<int>));
+}
+
+TEST(Search, ArchiveRefusesADifferentSearchAndAnUnrequestedResume) {
+  const std::string path = temp_path("mismatch.sqlite");
+  auto o = quick(9);
+  o.archive_path = path;
+  o.executor = opt::ExecutorKind::threads;
+  const auto ev = [](const opt::Design& d, std::uint64_t) { return simple(d); };
+  opt::run_search(two_variable_spec(), ev, o);
+  EXPECT_THROW(opt::run_search(two_variable_spec(), ev, o), liftopt::core::InputError);  // resume not asked
+  o.resume = true;
+  opt::SearchSpec other = two_variable_spec();
+  other.objectives = {"f1", "f3"};
+  EXPECT_THROW(opt::run_search(other, ev, o), liftopt::core::InputError);
+  // resuming a finished search runs nothing more
+  int calls = 0;
+  const auto r = opt::run_search(two_variable_spec(), [&](const opt::Design& d, std::uint64_t) {
+    ++calls;
+    return simple(d);
+  }, o);
+  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(r.ok, 9);
+}
+
+TEST(Search, MixedConditionalSpaceNeverRepeatsADesign) {
+  // count 0..2 with a categorical profile that exists only when count != 0: few distinct designs when count = 0,
+  // so repeats would be likely without canonicalisation.
+  const opt::SearchSpec spec{
+      opt::DesignSpace({{"count", opt::Integer{0, 2}, {}},
+                        {"profile", opt::Categorical{{"bar", "wedge"}}, opt::WhenNonZero{"count"}},
+                        {"height", opt::Continuous{0, 1}, opt::WhenChoice{"profile", {"bar"}}},
+                        {"speed", opt::Continuous{0, 1}, {}}}),
+      {"cost", "loss"}};
+  const opt::Evaluator ev = [](const opt::Design& d, std::uint64_t) {
+    const double c = d.values[0], p = d.values[1], h = d.values[2], s = d.values[3];
+    return opt::Evaluation{{c + s + 0.5 * p, (1 - s) * (1 + 0.3 * (2 - c)) + 0.2 * (h - 0.6) * (h - 0.6)}, {0, 0}, ""};
+  };
+  auto o = quick(25);
+  o.reference_point.clear();  // automatic
+  o.executor = opt::ExecutorKind::threads;
+  const auto r = opt::run_search(spec, ev, o);
+  EXPECT_EQ(r.ok, 25);
+  EXPECT_EQ(keys(r.evaluations).size(), r.evaluations.size());
+  for (const auto& e : r.evaluations) {
+    EXPECT_EQ(spec.space.canonical(e.design), e.design);
+    if (e.design.values[0] == 0) {
+      EXPECT_EQ(e.design_json.find("profile"), std::string::npos);
+    }
+  }
+  EXPECT_FALSE(r.pareto.empty());
+  EXPECT_GT(r.hypervolume, 0);
+}
+
+TEST(Search, Zdt1ShortRunBeatsItsInitialDesign) {
+  // 40 evaluations (16 initial): the surrogate phase must add hypervolume over the Latin hypercube alone, and
+  // the true-front ratio of this short run is far above what the initial design gives (< 0.5 typically).
+  opt::TestRunOptions t;
+  t.problem = "zdt1";
+  t.budget = 40;
+  t.seed = 3;
+  t.initial_designs = 16;
+  const auto r = opt::run_test_problem(t);
+  t.budget = 16;
+  const auto init = opt::run_test_problem(t);
+  EXPECT_EQ(r.evaluations, 40);
+  EXPECT_GT(r.hypervolume_ratio, init.hypervolume_ratio + 0.2);
+  EXPECT_GT(r.hypervolume_ratio, 0.8);
+}
