@@ -3,6 +3,9 @@ add_library(liftopt_geometry
   profiles.cpp
   exposed.cpp
   wall_query.cpp
+  properties.cpp
+  mesh.cpp
+  validity.cpp
 )
 add_library(liftopt::geometry ALIAS liftopt_geometry)
-target_link_libraries(liftopt_geometry PUBLIC liftopt::core)
+target_link_libraries(liftopt_geometry PUBLIC liftopt::core PRIVATE CGAL::CGAL)

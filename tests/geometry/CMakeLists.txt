@@ -1,1 +1,4 @@
 # tests for the geometry layer (see tests/CMakeLists.txt for liftopt_test)
+liftopt_test(geometry_tests LIBS liftopt::geometry SOURCES
+  test_profiles.cpp
+)

@@ -1,0 +1,78 @@
+#include "geometry/properties.hpp"
+
+#include <cmath>
+
+#include "core/units.hpp"
+#include "geometry/exposed.hpp"
+
+namespace liftopt::geometry {
+namespace {
+
+struct FaceAngles {
+  double leading, trailing;
+};
+
+FaceAngles face_angles(const LifterProfile& p) {
+  struct V {
+    FaceAngles operator()(const Rectangular&) const { return {0, 0}; }
+    FaceAngles operator()(const Trapezoidal& x) const {
+      const double a = std::atan2(0.5 * (x.width_m - x.top_width_m), x.height_m);
+      return {a, a};
+    }
+    FaceAngles operator()(const Triangular& x) const {
+      const double a = std::atan2(0.5 * x.width_m, x.height_m);
+      return {a, a};
+    }
+    // The leading face is vertical; the trailing side's chord runs from (-w/2, 0) to the top step's trailing
+    // corner (w/2 - w/n, h).
+    FaceAngles operator()(const Ladder& x) const {
+      const int n = x.step_count < 1 ? 1 : x.step_count;
+      return {0, std::atan2(x.width_m * (n - 1) / n, x.height_m)};
+    }
+    FaceAngles operator()(const Semicircle&) const { return {core::pi / 4, core::pi / 4}; }
+    FaceAngles operator()(const TiltedRoof& x) const {
+      const double a = std::atan2(0.5 * x.width_m, x.base_height_m + x.tilted_height_m);
+      return {a, a};
+    }
+  };
+  return std::visit(V{}, p);
+}
+
+}  // namespace
+
+MillProperties mill_properties(const MillGeometry& mill) {
+  MillProperties r;
+  const double R = mill.radius_m(), L = mill.length_m;
+  const int n = mill.lifters.count > 0 ? mill.lifters.count : 0;
+  r.open_area_m2 = core::pi * R * R;
+  r.open_volume_m3 = r.open_area_m2 * L;
+  if (n == 0) return r;
+  const LifterProfile& prof = mill.lifters.profile;
+  const Outline o = profile_outline(prof);
+  r.lifter_height_m = profile_height_m(prof);
+  r.lifter_width_m = profile_width_m(prof);
+  r.profile_area_m2 = profile_area_m2(prof);
+  r.exposed_area_m2 = outline_disc_intersection_area_m2(o, core::Vec2(0, R), R);
+  r.lifter_area_ratio = n * r.exposed_area_m2 / (core::pi * R * R);
+  r.open_area_m2 -= n * r.exposed_area_m2;
+  r.open_volume_m3 = r.open_area_m2 * L;
+  const double rho = mill.lifters.density_kg_m3;
+  r.mass_per_lifter_kg = rho * r.exposed_area_m2 * L;
+  r.mass_per_length_kg_m = rho * n * r.exposed_area_m2;
+  r.total_lifter_mass_kg = r.mass_per_lifter_kg * n;
+  const FaceAngles fa = face_angles(prof);
+  r.leading_face_angle_rad = fa.leading;
+  r.trailing_face_angle_rad = fa.trailing;
+  const ExposedBoundary ex = exposed_boundary(o, R);
+  if (!ex.pieces.empty()) {
+    // The chain starts where the leading face enters the shell (u > 0) and ends where the trailing side leaves it.
+    const core::Vec2 a = ex.pieces.front().start, b = ex.pieces.back().end;
+    r.footprint_angle_rad = std::atan2(a.x(), R - a.y()) - std::atan2(b.x(), R - b.y());
+  }
+  const double gap_angle = 2 * core::pi / n - r.footprint_angle_rad;
+  r.gap_at_shell_m = R * gap_angle;
+  r.gap_chord_at_shell_m = 2 * R * std::sin(0.5 * gap_angle);
+  return r;
+}
+
+}  // namespace liftopt::geometry
