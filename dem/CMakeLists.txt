@@ -1,1 +1,11 @@
 # dem: particles, contacts, walls, integrator, measurements. Knows the geometry layer's wall query only.
+add_library(liftopt_dem
+  simulate.cpp
+  fill.cpp
+  record.cpp
+)
+add_library(liftopt::dem ALIAS liftopt_dem)
+target_link_libraries(liftopt_dem PUBLIC liftopt::geometry PRIVATE OpenMP::OpenMP_CXX liftopt_warnings)
+# -O3 lets GCC vectorise the per-particle loops; portable (no -march). LIFTOPT_DEM_NATIVE opts into -march=native.
+option(LIFTOPT_DEM_NATIVE "Build the DEM kernel with -march=native (not portable)" OFF)
+target_compile_options(liftopt_dem PRIVATE $<$<CONFIG:Release>:-O3> $<$<BOOL:${LIFTOPT_DEM_NATIVE}>:-march=native>)

@@ -1,0 +1,103 @@
+// Throughput of the DEM kernel: particle-steps per second on the 590-ball lab mill of seed 000 and on a mill of
+// 10,000 balls, on 1 and 2 threads, plus memory per particle. A plain program printing figures (not a test).
+//   bench_dem            both mills, 1 and 2 threads
+//   bench_dem lab 1      one case
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "core/units.hpp"
+#include "dem/simulate.hpp"
+
+using namespace liftopt;
+
+namespace {
+
+// Glass balls and a Plexiglas shell (seed 000). E is softened from ~60 GPa (glass) to 1 GPa, which raises the
+// Rayleigh time step ~7.7x; seed 000 itself used stiffnesses (Kn 6e5 N/m) that are softer still.
+dem::Material glass() {
+  dem::Material m;
+  m.name = "glass";
+  m.density_kg_m3 = 2500;
+  m.youngs_modulus_Pa = 1e9;
+  m.poisson_ratio = 0.25;
+  m.restitution = 0.5;
+  m.friction = 0.45;
+  m.rolling_friction = 0.01;
+  return m;
+}
+dem::Material plexiglas() {
+  dem::Material m;
+  m.name = "plexiglas";
+  m.density_kg_m3 = 1190;
+  m.youngs_modulus_Pa = 1e9;
+  m.poisson_ratio = 0.35;
+  m.restitution = 0.5;
+  m.friction = 0.85;
+  m.rolling_friction = 0.01;
+  return m;
+}
+
+dem::Scene lab_mill() {
+  dem::Scene s;
+  s.materials = {glass(), plexiglas()};
+  s.contact = dem::HertzMindlin{};
+  geometry::MillGeometry g;
+  g.diameter_m = 0.25;
+  g.length_m = 0.2;
+  g.lifters.count = 4;
+  g.lifters.profile = geometry::Rectangular{0.006, 0.020};
+  s.mill = dem::MillWalls{g, 1, 1, 1};
+  s.media = {{0.025, 0, 90, 0}, {0.016, 0, 500, 0}};
+  s.mill_speed_rad_s = core::rpm_to_rad_s(71);
+  return s;
+}
+
+dem::Scene big_mill() {
+  dem::Scene s;
+  s.materials = {glass(), plexiglas()};
+  s.contact = dem::HertzMindlin{};
+  geometry::MillGeometry g;
+  g.diameter_m = 0.5;
+  g.length_m = 0.5;
+  g.lifters.count = 8;
+  g.lifters.profile = geometry::Rectangular{0.012, 0.030};
+  s.mill = dem::MillWalls{g, 1, 1, 1};
+  s.media = {{0.016, 0, 10000, 0}};
+  s.mill_speed_rad_s = 0.75 * core::rpm_to_rad_s(core::critical_speed_rpm(0.5, 0.016));
+  return s;
+}
+
+void run(const char* name, const dem::Scene& scene, int threads, double spinup, double measured) {
+  dem::Settings st;
+  st.threads = threads;
+  st.spinup_revolutions = spinup;
+  st.measured_revolutions = measured;
+  st.record_collisions = false;
+  const dem::RunRecord r = dem::simulate(scene, st, 1);
+  const double ps = static_cast<double>(r.particles) * static_cast<double>(r.measured_steps) / r.measured_wall_seconds;
+  std::printf(
+      "%-4s threads %d: %5d particles, dt %.3g s (%.0f %% Rayleigh), %lld steps, settle %.3f s sim, wall %.2f s\n"
+      "     particle-steps/s: %.3g whole run, %.3g measured window; rebuilds %lld\n"
+      "     net power %.3f +- %.3f W (work %.3f W), KE %.4f J, energy balance error %.2e\n"
+      "     memory: %zu B/particle + contacts %zu B (%.0f B/particle)\n",
+      name, threads, r.particles, r.timestep_s, 100 * r.timestep_s / r.rayleigh_time_s, static_cast<long long>(r.steps),
+      r.settle_time_s, r.wall_seconds, r.particle_steps_per_second, ps, static_cast<long long>(r.neighbour_rebuilds),
+      r.net_power_W.mean, r.net_power_W.stderr_, r.net_power_work_W.mean, r.kinetic_energy_J.mean,
+      r.energy_balance_error, r.bytes_per_particle, r.contact_bytes,
+      static_cast<double>(r.contact_bytes) / r.particles);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string which = argc > 1 ? argv[1] : "all";
+  const int only_threads = argc > 2 ? std::atoi(argv[2]) : 0;
+  for (int t : {1, 2}) {
+    if (only_threads && t != only_threads) continue;
+    if (which == "all" || which == "lab") run("lab", lab_mill(), t, 1, 3);
+    if (which == "all" || which == "big") run("big", big_mill(), t, 0.1, 0.25);
+  }
+  return 0;
+}

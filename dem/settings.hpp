@@ -1,0 +1,46 @@
+#pragma once
+#include <cstddef>
+#include <string>
+#include <vector>
+
+/// How a run is carried out (numerics, phases, probes). Defaults suit the lab mill.
+namespace liftopt::dem {
+
+/// Run settings. A run is: fill (if Scene::media) -> settle (mill at rest) -> spin-up (discarded) -> measured
+/// window. With mill_speed_rad_s > 0 the phases are counted in revolutions; otherwise in seconds.
+struct Settings {
+  // --- time step
+  double timestep_s = 0;            ///< 0 = automatic: timestep_fraction x (Rayleigh time | sqrt(m_min/k_max))
+  double timestep_fraction = 0.2;   ///< seed 003 uses 20 % of the Rayleigh time
+  // --- neighbour search
+  double skin_fraction = 0.3;       ///< Verlet skin as a fraction of the smallest radius
+  int reorder_every_rebuilds = 25;  ///< sort particles along the cells every this many list rebuilds (0 = never)
+  int threads = 1;                  ///< OpenMP threads (results independent of this beyond round-off)
+  // --- settling (mill at rest) when media are filled or settle_given_particles is true
+  bool settle_given_particles = false;
+  double settle_kinetic_energy_per_particle_J = 1e-6;  ///< settled when mean KE per particle falls below this
+  double settle_min_s = 0.1;        ///< settle at least this long
+  double settle_max_s = 8.0;        ///< RunError if not settled by then
+  // --- rotating mill: phases in revolutions
+  double spinup_revolutions = 1;    ///< discarded
+  double measured_revolutions = 3;  ///< measured window; one batch per revolution
+  int samples_per_revolution = 72;
+  // --- mill at rest: phases in seconds
+  double spinup_s = 0;
+  double measured_s = 0;
+  double sample_interval_s = 0;     ///< 0 = every step
+  int batches = 4;                  ///< batch count of the measured window (batch means)
+  // --- safety
+  double overlap_limit_fraction = 0.25;  ///< RunError if an overlap exceeds this fraction of the smaller radius
+  // --- probes (cheap, optional)
+  int snapshot_every_samples = 0;   ///< particle snapshots every k samples of the window (0 = none)
+  bool record_collisions = true;    ///< per-collision log (energy dissipated over each contact's life)
+  std::size_t max_collision_records = 200000;  ///< raw log is capped; the histogram and counts are complete
+  std::size_t force_sample_capacity = 20000;   ///< reservoir size per force class (ball-ball, ball-wall)
+  bool record_time_series = true;
+
+  /// Problems with the settings (empty when valid).
+  std::vector<std::string> problems() const;
+};
+
+}  // namespace liftopt::dem
