@@ -1,4 +1,5 @@
 # tests for the geometry layer (see tests/CMakeLists.txt for liftopt_test)
 liftopt_test(geometry_tests LIBS liftopt::geometry SOURCES
   test_profiles.cpp
+  test_wall_query.cpp
 )

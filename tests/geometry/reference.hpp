@@ -9,7 +9,7 @@
 #include "core/units.hpp"
 #include "geometry/profiles.hpp"
 
-namespace liftopt::geometry::testing {
+namespace liftopt::geometry::reference {
 
 inline double dist_point_segment(const core::Vec2& p, const core::Vec2& a, const core::Vec2& b) {
   const core::Vec2 d = b - a;
@@ -102,4 +102,4 @@ inline double brute_force_gap(const MillGeometry& mill, const core::Vec3& p) {
   return best;
 }
 
-}  // namespace liftopt::geometry::testing
+}  // namespace liftopt::geometry::reference
