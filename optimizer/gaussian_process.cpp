@@ -5,6 +5,7 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/LU>
 #include <nlopt.hpp>
 
 namespace liftopt::optimizer {
@@ -18,6 +19,15 @@ inline double matern52(double r) { return (1.0 + kSqrt5 * r + 5.0 / 3.0 * r * r)
 // -(1/r) dk/dr: the factor shared by every length-scale and input derivative.
 inline double matern52_dr_over_r(double r) { return 5.0 / 3.0 * (1.0 + kSqrt5 * r) * std::exp(-kSqrt5 * r); }
 
+// Pairwise distances between the columns of xs, by |a|^2 + |b|^2 - 2 a.b (one matrix product), diagonal 0.
+void scaled_distances(const Eigen::MatrixXd& xs, Eigen::MatrixXd& r2, Eigen::ArrayXXd& r) {
+  const Eigen::VectorXd sq = xs.colwise().squaredNorm().transpose();
+  r2.noalias() = -2.0 * xs.transpose() * xs;
+  r2.colwise() += sq;
+  r2.rowwise() += sq.transpose();
+  r2.diagonal().setZero();
+  r = r2.array().max(0.0).sqrt();
+}
 // Factorises k (jitter added on failure, up to 1e-2 relative); returns the jitter used, or -1.
 double factorise(Eigen::MatrixXd& k, Eigen::LLT<Eigen::MatrixXd>& llt, double scale) {
   double jitter = 0;
@@ -91,42 +101,48 @@ void GaussianProcess::standardise() {
 }
 
 double GaussianProcess::log_marginal_likelihood(const Eigen::VectorXd& theta, Eigen::VectorXd* gradient) const {
+  // n x n buffers reused across calls: on this kind of VM fresh 300 kB allocations cost more in page faults than
+  // the arithmetic (measured), and the optimiser calls this hundreds of times per fit.
+  struct Workspace {
+    Eigen::MatrixXd xs, r2, k, w, mx;
+    Eigen::ArrayXXd r, ex, c;
+    Eigen::LLT<Eigen::MatrixXd> llt;
+    Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  };
+  thread_local Workspace ws;
   const auto d = x_.rows();
   const auto n = x_.cols();
   const Eigen::ArrayXd inv_l = (-theta.head(d).array()).exp();
   const double s = std::exp(theta[d]);
   const double nugget = std::exp(theta[d + 1]);
-  const Eigen::MatrixXd xs = x_.array().colwise() * inv_l;
-  Eigen::MatrixXd c(n, n), e(gradient ? n : 0, gradient ? n : 0);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    c(j, j) = 1.0;
-    if (gradient) e(j, j) = 0.0;
-    for (Eigen::Index i = j + 1; i < n; ++i) {
-      const double r = (xs.col(i) - xs.col(j)).norm();
-      c(i, j) = c(j, i) = matern52(r);
-      if (gradient) e(i, j) = e(j, i) = matern52_dr_over_r(r);
-    }
-  }
-  Eigen::MatrixXd k = s * c;
-  k.diagonal().array() += noise_s_.array() + nugget;
-  Eigen::LLT<Eigen::MatrixXd> llt;
-  if (factorise(k, llt, s) < 0) return -std::numeric_limits<double>::infinity();
-  const Eigen::VectorXd alpha = llt.solve(ys_);
-  const double log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+  ws.xs = x_.array().colwise() * inv_l;  // D x n, scaled inputs
+  scaled_distances(ws.xs, ws.r2, ws.r);
+  ws.ex = (-kSqrt5 * ws.r).exp();
+  ws.c = (1.0 + kSqrt5 * ws.r + 5.0 / 3.0 * ws.r.square()) * ws.ex;
+  ws.k = s * ws.c.matrix();
+  ws.k.diagonal().array() += noise_s_.array() + nugget;
+  if (factorise(ws.k, ws.llt, s) < 0) return -std::numeric_limits<double>::infinity();
+  const Eigen::VectorXd alpha = ws.llt.solve(ys_);
+  const double log_det = 2.0 * ws.llt.matrixLLT().diagonal().array().log().sum();
   const double lml = -0.5 * ys_.dot(alpha) - 0.5 * log_det - 0.5 * double(n) * kLog2Pi;
   if (gradient) {
     // d lml / d theta = 0.5 tr((alpha alpha^T - K^-1) dK/dtheta)  (Rasmussen & Williams eq. 5.9)
-    Eigen::MatrixXd w = llt.solve(Eigen::MatrixXd::Identity(n, n));
-    w = alpha * alpha.transpose() - w;
+    // K^-1 by LU: for n ~ 200 Eigen's blocked LU inverse is ~2x faster than two triangular solves on the
+    // identity, and K (jitter included) is symmetric positive definite, where partial pivoting is stable.
+    ws.lu.compute(ws.k);
+    ws.w = ws.lu.inverse();
+    ws.w *= -1.0;
+    ws.w.noalias() += alpha * alpha.transpose();
     gradient->resize(d + 2);
-    (*gradient)[d] = 0.5 * s * (w.array() * c.array()).sum();
-    (*gradient)[d + 1] = 0.5 * nugget * w.diagonal().sum();
-    // dK_ab/dlog l_j = s * matern52_dr_over_r(r) * (x_aj - x_bj)^2 / l_j^2
-    const Eigen::MatrixXd m = s * (w.array() * e.array()).matrix();
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(d);
-    for (Eigen::Index j = 0; j < n; ++j)
-      for (Eigen::Index i = j + 1; i < n; ++i) g += m(i, j) * (xs.col(i) - xs.col(j)).array().square().matrix();
-    gradient->head(d) = g;  // 0.5 * 2 (both triangles)
+    (*gradient)[d] = 0.5 * s * (ws.w.array() * ws.c).sum();
+    (*gradient)[d + 1] = 0.5 * nugget * ws.w.diagonal().sum();
+    // dK_ab/dlog l_j = s * (5/3)(1 + sqrt5 r) exp(-sqrt5 r) * (xs_ja - xs_jb)^2, so with M = W o that factor,
+    // 0.5 sum_ab M_ab (xs_ja - xs_jb)^2 = sum_a (M 1)_a xs_ja^2 - xs_j^T M xs_j  (M symmetric). M reuses w.
+    ws.w.array() *= (s * 5.0 / 3.0) * (1.0 + kSqrt5 * ws.r) * ws.ex;
+    const Eigen::VectorXd row = ws.w.rowwise().sum();
+    ws.mx.noalias() = ws.xs * ws.w;  // D x n
+    for (Eigen::Index j = 0; j < d; ++j)
+      (*gradient)[j] = ws.xs.row(j).array().square().matrix().dot(row) - ws.mx.row(j).dot(ws.xs.row(j));
   }
   return lml;
 }
@@ -138,11 +154,10 @@ void GaussianProcess::condition() {
   inv_l_ = (-h_.log_lengthscales.array()).exp();
   signal_ = std::exp(h_.log_signal_variance);
   const Eigen::MatrixXd xs = x_.array().colwise() * inv_l_.array();
-  Eigen::MatrixXd k(n, n);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    k(j, j) = signal_;
-    for (Eigen::Index i = j + 1; i < n; ++i) k(i, j) = k(j, i) = signal_ * matern52((xs.col(i) - xs.col(j)).norm());
-  }
+  Eigen::MatrixXd r2;
+  Eigen::ArrayXXd r;
+  scaled_distances(xs, r2, r);
+  Eigen::MatrixXd k = (signal_ * (1.0 + kSqrt5 * r + 5.0 / 3.0 * r.square()) * (-kSqrt5 * r).exp()).matrix();
   k.diagonal().array() += noise_s_.array() + std::exp(h_.log_nugget);
   jitter_ = factorise(k, llt_, signal_);
   ok_ = jitter_ >= 0;
