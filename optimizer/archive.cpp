@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -143,6 +144,41 @@ Archive::~Archive() {
 }
 
 std::string Archive::definition() const { return impl_->meta("definition"); }
+std::string Archive::meta(const std::string& key) const { return impl_->meta(key.c_str()); }
+void Archive::set_meta(const std::string& key, const std::string& value) { impl_->set_meta(key.c_str(), value); }
+
+ArchiveContents read_archive(const std::string& path) {
+  std::error_code ec;
+  if (path.empty() || path == ":memory:" || !std::filesystem::exists(path, ec))
+    throw core::InputError("archive " + path + ": no such file");
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(db);
+    throw core::InputError("archive " + path + ": cannot open");
+  }
+  sqlite3_stmt* st = nullptr;
+  std::string definition;
+  if (sqlite3_prepare_v2(db, "SELECT value FROM meta WHERE key = 'definition'", -1, &st, nullptr) == SQLITE_OK &&
+      sqlite3_step(st) == SQLITE_ROW)
+    definition = text(st, 0);
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  if (definition.empty()) throw core::InputError("archive " + path + ": not a liftopt search archive");
+  Archive a(path, definition, true);
+  ArchiveContents c;
+  c.definition = definition;
+  auto lines = [](const std::string& s) {
+    std::vector<std::string> v;
+    std::istringstream in(s);
+    for (std::string l; std::getline(in, l);)
+      if (!l.empty()) v.push_back(l);
+    return v;
+  };
+  c.objectives = lines(a.meta("objectives"));
+  c.variables = lines(a.meta("variables"));
+  c.evaluations = a.load();
+  return c;
+}
 
 std::vector<EvaluationRecord> Archive::load() const {
   sqlite3_stmt* st = impl_->prepare(

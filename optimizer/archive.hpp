@@ -45,10 +45,26 @@ class Archive {
   void append(EvaluationRecord& record);
   /// The stored search definition.
   std::string definition() const;
+  /// A value of the archive's key/value table ("" when absent), e.g. "objectives" or "variables".
+  std::string meta(const std::string& key) const;
+  /// Sets a value of the key/value table (committed at once).
+  void set_meta(const std::string& key, const std::string& value);
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// What `read_archive` finds in a stored search.
+struct ArchiveContents {
+  std::string definition;                 ///< variables and objectives, as text
+  std::vector<std::string> objectives;    ///< names, in order (minimised sense)
+  std::vector<std::string> variables;     ///< names, in order (the order of Design::values)
+  std::vector<EvaluationRecord> evaluations;
+};
+
+/// Reads a stored search without knowing its definition (for `liftopt pareto ARCHIVE`); throws
+/// core::InputError when the file is missing or is not a liftopt archive.
+ArchiveContents read_archive(const std::string& path);
 
 }  // namespace liftopt::optimizer

@@ -431,6 +431,14 @@ SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, cons
   const auto& space = spec.space;
   const std::size_t m = spec.objectives.size();
   Archive archive(options.archive_path, spec.definition(), options.resume);
+  {
+    std::string names;
+    for (const auto& o : spec.objectives) names += o + "\n";
+    archive.set_meta("objectives", names);
+    names.clear();
+    for (const auto& v : space.variables()) names += v.name + "\n";
+    archive.set_meta("variables", names);
+  }
   std::vector<EvaluationRecord> records = archive.load();
   DesignSet seen;
   int finished = 0;
@@ -450,9 +458,11 @@ SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, cons
   ProposalState state;
   state.rng.seed(splitmix64(options.seed));
 
-  auto executor = options.executor == ExecutorKind::processes
-                      ? make_process_pool(evaluator, static_cast<std::size_t>(options.jobs))
-                      : make_thread_pool(evaluator, static_cast<std::size_t>(options.jobs));
+  const auto jobs = static_cast<std::size_t>(options.jobs);
+  auto executor = options.make_executor ? options.make_executor(evaluator, jobs)
+                  : options.executor == ExecutorKind::processes ? make_process_pool(evaluator, jobs)
+                                                                : make_thread_pool(evaluator, jobs);
+  if (!executor) throw core::InputError("make_executor returned no executor");
   std::map<std::uint64_t, std::pair<Design, std::uint64_t>> pending;  // ticket -> design, seed
   std::uint64_t next_ticket = 1;
   int submitted = finished, empty_refills = 0;

@@ -1,6 +1,7 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <random>
 #include <string>
@@ -57,6 +58,8 @@ struct SearchOptions {
   std::string archive_path;             ///< "" or ":memory:" keeps the archive in memory
   bool resume = false;
   ExecutorKind executor = ExecutorKind::processes;
+  /// When set, builds the executor instead (e.g. MPI ranks); `executor` is then ignored.
+  std::function<std::unique_ptr<Executor>(const Evaluator&, std::size_t jobs)> make_executor;
   /// Hypervolume reference point (minimised units). Empty: the worst observed value of each objective over the
   /// ok evaluations plus 10 % of its observed range (1e-12 + 10 % of |worst| when the range is zero).
   std::vector<double> reference_point;

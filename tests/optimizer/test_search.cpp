@@ -270,3 +270,40 @@ TEST(Search, Zdt1ShortRunBeatsItsInitialDesign) {
   EXPECT_GT(r.hypervolume_ratio, init.hypervolume_ratio + 0.2);
   EXPECT_GT(r.hypervolume_ratio, 0.8);
 }
+
+TEST(Search, FourObjectivesUseParegoAndTheArchiveReadsBack) {
+  // 4 objectives (DTLZ2-like sphere in 4D on 3 variables + distance): ParEGO path. It must run, never repeat a
+  // design, and beat its own Latin hypercube's hypervolume.
+  const opt::SearchSpec spec{opt::DesignSpace({{"u", opt::Continuous{0, 1}, {}},
+                                               {"v", opt::Continuous{0, 1}, {}},
+                                               {"w", opt::Continuous{0, 1}, {}},
+                                               {"g", opt::Continuous{0, 1}, {}}}),
+                             {"f1", "f2", "f3", "f4"}};
+  const opt::Evaluator ev = [](const opt::Design& d, std::uint64_t) {
+    const double h = std::acos(-1.0) / 2, g = 1 + (d.values[3] - 0.5) * (d.values[3] - 0.5);
+    const double a = d.values[0] * h, b = d.values[1] * h, c = d.values[2] * h;
+    return opt::Evaluation{{g * std::cos(a) * std::cos(b) * std::cos(c), g * std::cos(a) * std::cos(b) * std::sin(c),
+                            g * std::cos(a) * std::sin(b), g * std::sin(a)},
+                           {0, 0, 0, 0},
+                           "{\"note\": 1}"};
+  };
+  auto o = quick(24);
+  o.initial_designs = 10;
+  o.reference_point = {1.5, 1.5, 1.5, 1.5};
+  o.executor = opt::ExecutorKind::threads;
+  o.archive_path = temp_path("parego.sqlite");
+  const auto r = opt::run_search(spec, ev, o);
+  EXPECT_EQ(r.ok, 24);
+  EXPECT_EQ(keys(r.evaluations).size(), r.evaluations.size());
+  std::vector<opt::Point> initial;
+  for (int i = 0; i < 10; ++i) initial.push_back(r.evaluations[static_cast<std::size_t>(i)].means);
+  EXPECT_GT(r.hypervolume, opt::hypervolume(initial, o.reference_point));
+  const auto c = opt::read_archive(o.archive_path);
+  EXPECT_EQ(c.objectives, spec.objectives);
+  EXPECT_EQ(c.variables, (std::vector<std::string>{"u", "v", "w", "g"}));
+  ASSERT_EQ(c.evaluations.size(), r.evaluations.size());
+  EXPECT_EQ(c.evaluations.back().means, r.evaluations.back().means);
+  EXPECT_EQ(c.evaluations.back().extra_json, "{\"note\": 1}");
+  EXPECT_EQ(c.evaluations.back().version, LIFTOPT_VERSION);
+  EXPECT_THROW(opt::read_archive(temp_path("absent.sqlite")), liftopt::core::InputError);
+}
