@@ -45,12 +45,15 @@ Vec2 arc_point(const Edge& e, double a) { return e.c + e.r * Vec2(std::cos(a), s
 
 // Parameter interval (t in [0, 1] along a -> b) of the segment strictly inside the disc; empty if lo >= hi.
 Interval segment_inside(const Vec2& a, const Vec2& b, const Vec2& C, double R) {
-  const Vec2 d = b - a, f = a - C;
-  const double A = d.squaredNorm(), B = d.dot(f), Cc = f.squaredNorm() - R * R;
-  const double disc = B * B - A * Cc;
-  if (!(A > 0) || disc <= 0) return {1, 0};
-  const double sq = std::sqrt(disc);
-  return {std::max(0.0, (-B - sq) / A), std::min(1.0, (-B + sq) / A)};
+  // Through the perpendicular distance of C from the line, so a tangent line (the lifter base) gives exactly
+  // one touching point and no exposed length.
+  const double len = (b - a).norm();
+  if (!(len > 0)) return {1, 0};
+  const Vec2 u = (b - a) / len, f = C - a;
+  const double foot = f.dot(u), dperp = std::abs(cross(u, f));
+  if (dperp >= R) return {1, 0};
+  const double half = std::sqrt((R - dperp) * (R + dperp));
+  return {std::max(0.0, (foot - half) / len), std::min(1.0, (foot + half) / len)};
 }
 
 // Angle intervals (within [a0, a1]) of the arc strictly inside the disc: up to two.
@@ -113,7 +116,8 @@ ExposedBoundary exposed_boundary(const Outline& outline, double R) {
     const Edge e = edge_of(outline, i);
     if (!e.is_arc) {
       const Interval t = segment_inside(e.a, e.b, C, R);
-      if (!(t.lo < t.hi)) continue;
+      // The base line is tangent to the shell circle: rounding may leave a zero-length "exposed" touch point.
+      if (!((t.hi - t.lo) * (e.b - e.a).norm() > 1e-12 * R)) continue;
       ExposedPiece p;
       p.is_arc = false;
       p.edge = static_cast<int>(i);
@@ -134,6 +138,7 @@ ExposedBoundary exposed_boundary(const Outline& outline, double R) {
       Interval iv[2];
       const int m = arc_inside(e, C, R, iv);
       for (int k = 0; k < m; ++k) {
+        if (!((iv[k].hi - iv[k].lo) * e.r > 1e-12 * R)) continue;
         ExposedPiece p;
         p.is_arc = true;
         p.edge = static_cast<int>(i);

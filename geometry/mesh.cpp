@@ -8,6 +8,8 @@
 #include <fstream>
 #include <unordered_map>
 
+#include <Eigen/Geometry>
+
 #include "core/error.hpp"
 #include "core/units.hpp"
 #include "geometry/exposed.hpp"
@@ -131,7 +133,7 @@ Built build(const MillGeometry& mill, const MeshOptions& opt) {
   auto& T = b.mesh.triangles;
   V.reserve(static_cast<std::size_t>(m) * (nz + 1));
   for (int r = 0; r <= nz; ++r) {
-    const double z = L * r / nz, c = std::cos(k * z), s = std::sin(k * z);
+    const double z = r == nz ? L : L * r / nz, c = std::cos(k * z), s = std::sin(k * z);
     for (const Vec2& q : loop) V.emplace_back(c * q.x() - s * q.y(), s * q.x() + c * q.y(), z);
   }
   const auto lid = triangulate(loop);

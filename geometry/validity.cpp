@@ -114,8 +114,11 @@ Verdict check_validity(const MillGeometry& mill, const ValidityLimits& lim) {
   }
   if (!(L.density_kg_m3 >= 0))
     error("density_negative", "lifters.density_kg_m3 = " + num(L.density_kg_m3) + " is out of range (allowed: >= 0; 0 = unknown)");
-  if (!std::isfinite(L.first_lifter_angle_rad))
-    error("first_angle_invalid", "lifters.first_lifter_angle_rad = " + num(L.first_lifter_angle_rad) + " is not finite");
+  if (!std::isfinite(L.first_lifter_angle_rad)) {
+    error("first_angle_invalid", "lifters.first_lifter_angle_rad = " + num(L.first_lifter_angle_rad) +
+                                     " is out of range (allowed: a finite angle)");
+    dims_ok = false;
+  }
   if (std::isnan(L.helical_pitch_m) || L.helical_pitch_m == 0) {
     error("helical_pitch_invalid", "lifters.helical_pitch_m = " + num(L.helical_pitch_m) +
                                        " is out of range (allowed: any nonzero length; +inf = straight bars)");
@@ -139,13 +142,9 @@ Verdict check_validity(const MillGeometry& mill, const ValidityLimits& lim) {
                                  num(lim.max_height_fraction * R) + " m)");
   const Outline o = profile_outline(L.profile);
   const ExposedBoundary ex = exposed_boundary(o, R);
-  if (ex.chain_count == 0) {
-    error("lifter_buried", std::string(profile_name(L.profile)) + " lifter of height " + num(h) + " m and width " +
-                               num(profile_width_m(L.profile)) + " m lies entirely inside the shell of radius " +
-                               num(R) + " m (it must rise above the shell)");
-    return v;
-  }
-  if (ex.chain_count > 1)
+  // Every profile has positive height over its base midpoint, where the base touches the shell, so it always
+  // shows above the shell (chain_count >= 1); a wide flat ladder can show in several separate pieces.
+  if (ex.chain_count != 1)
     error("lifter_exposed_in_pieces", std::string(profile_name(L.profile)) + " lifter rises above the shell in " +
                                           std::to_string(ex.chain_count) +
                                           " separate pieces (too wide and flat for the shell radius " + num(R) +

@@ -2,4 +2,6 @@
 liftopt_test(geometry_tests LIBS liftopt::geometry SOURCES
   test_profiles.cpp
   test_wall_query.cpp
+  test_mesh.cpp
+  test_validity.cpp
 )

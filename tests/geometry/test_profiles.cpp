@@ -123,6 +123,22 @@ TEST(Profiles, ExposedAreaOfEveryProfileMatchesIntegration) {
   }
 }
 
+// Every sensible lifter stands above the shell as one chain that starts and ends on the shell circle (the base
+// line only touches the circle, so it contributes nothing).
+TEST(Profiles, ExposedBoundaryIsOneChainFromShellToShell) {
+  const double R = 0.125;
+  for (const auto& p : sample_profiles()) {
+    const ExposedBoundary ex = exposed_boundary(profile_outline(p), R);
+    EXPECT_EQ(ex.chain_count, 1) << profile_name(p);
+    ASSERT_FALSE(ex.pieces.empty());
+    EXPECT_NEAR((ex.pieces.front().start - core::Vec2(0, R)).norm(), R, 1e-15) << profile_name(p);
+    EXPECT_NEAR((ex.pieces.back().end - core::Vec2(0, R)).norm(), R, 1e-15) << profile_name(p);
+    EXPECT_GT(ex.pieces.front().start.x(), 0) << profile_name(p);  // leading (+u) side first
+    EXPECT_LT(ex.pieces.back().end.x(), 0) << profile_name(p);
+    for (const auto& pc : ex.pieces) EXPECT_NE(pc.edge, 0) << profile_name(p);  // the base is buried
+  }
+}
+
 // 12 rectangular lifters 12 x 4 mm in a 250 mm mill of length 0.1 m, steel 7800 kg/m^3:
 // exposed area A per lifter from the hand formula; ratio 12 A / (pi R^2); mass 7800 A 0.1 per lifter.
 TEST(Properties, AreaRatioAndMassByHand) {
