@@ -72,6 +72,7 @@ class Cvode {
     roots_ = count;
   }
   void set_stop_time(double t) { check(CVodeSetStopTime(mem_, t), "CVodeSetStopTime"); }
+  void set_max_step(double h) { check(CVodeSetMaxStep(mem_, h), "CVodeSetMaxStep"); }
 
   /// Advances towards tout; returns true if a root stopped it (then root_found(i) tells which).
   bool advance(double tout) {
@@ -206,6 +207,9 @@ struct Model {
     return gravity + omega * omega * p - 2 * omega * z_cross(w);
   }
   double lab_angle(double theta, const Vec2& p) const { return theta + std::atan2(p.y(), p.x()); }
+  // At phi = 1 the shell's normal force omega^2 rho - g sin(theta) only touches zero at the top; rounding
+  // (~1e-16 g) must not turn that tangency into a release. 1e-12 g moves a real release by < 1e-12 rad.
+  double tangency_margin() const { return 1e-12 * in.gravity_m_s2; }
 };
 
 Model& model_of(void* user) { return *static_cast<Model*>(user); }
@@ -219,18 +223,21 @@ void stuck_conditions(const Model& m, double theta, double* g) {
   if (m.smooth) {
     // Davis: held by shell friction without slip; N/m = omega^2 rho - g sin(angle) vanishes at sin = phi^2.
     const Vec2 p(m.rho, 0);
-    g[0] = m.force(theta, p, Vec2::Zero()).dot(p.normalized());
-    g[1] = m.lab_angle(theta, p) - core::pi / 2;
+    g[0] = m.force(theta, p, Vec2::Zero()).dot(p.normalized()) + m.tangency_margin();
     return;
   }
   const PathPoint q = m.path.at(m.s);
   const Vec2 f = m.force(theta, q.p, Vec2::Zero());
   const double normal = -f.dot(q.normal);
   const double friction_capacity = m.in.friction * std::max(normal, 0.0);
-  g[0] = f.dot(q.tangent) - friction_capacity;                     // starts sliding inward
-  g[1] = m.s > 0 ? -f.dot(q.tangent) - friction_capacity : -1.0;   // sliding back out (the shell blocks at s=0)
-  g[2] = m.s > 0 ? normal : 1.0;                                   // leaves the face from rest
-  g[3] = m.lab_angle(theta, q.p) - core::pi / 2;                   // carried over the top
+  // Starts sliding along the lifter (inward, or back out; the shell blocks that at s = 0) when the force along
+  // the path beats friction, and only while the lifter is pressed: an unpressed face guides nothing.
+  g[0] = std::min(f.dot(q.tangent) - friction_capacity, normal);
+  g[1] = m.s > 0 ? std::min(-f.dot(q.tangent) - friction_capacity, normal) : -1.0;
+  // Leaves the lifter from rest: on the face when its normal force vanishes; in the corner only when neither
+  // the lifter nor the shell is pressed any more (past the top, or off an undercut face). While the shell alone
+  // is pressed the ball stays in the corner: shell friction holds it without slip, as on a smooth shell.
+  g[2] = m.s > 0 ? normal : std::max(normal, f.dot(q.p.normalized()) + m.tangency_margin());
 }
 int roots_stuck(sunrealtype, N_Vector y, sunrealtype* g, void* user) {
   stuck_conditions(model_of(user), N_VGetArrayPointer(y)[0], g);
@@ -288,6 +295,12 @@ int roots_flight(sunrealtype, N_Vector y, sunrealtype* g, void* user) {
   return 0;
 }
 
+// A ball that goes a whole revolution without leaving the lifter centrifuges at or above the critical speed;
+// below it, it is trapped (an undercut face, high friction) and carried round.
+TrajectoryOutcome not_released(double phi) {
+  return phi >= 1 ? TrajectoryOutcome::centrifuging : TrajectoryOutcome::carried_over;
+}
+
 bool on_charge_arc(const ChargeSurface& c, double angle_rad) {
   const double from_toe = wrap_0_2pi(angle_rad - c.toe_angle_rad);
   return from_toe <= wrap_0_2pi(c.shoulder_angle_rad - c.toe_angle_rad);
@@ -303,7 +316,7 @@ void set_flight_nan(TrajectoryResult& r) {
   r.impact_position_m = r.impact_velocity_m_s = Vec2::Constant(nan);
 }
 
-void fly(Model& m, SUNContext ctx, TrajectoryResult& r) {
+void fly(Model& m, SUNContext ctx, double max_step, TrajectoryResult& r) {
   const TrajectoryInput& in = m.in;
   const std::array<double, 4> y0 = {r.release_position_m.x(), r.release_position_m.y(), r.release_velocity_m_s.x(),
                                     r.release_velocity_m_s.y()};
@@ -314,6 +327,7 @@ void fly(Model& m, SUNContext ctx, TrajectoryResult& r) {
   std::array<int, 2> dirs = {+1, +1};
   cv.set_roots(2, roots_flight, dirs.data());
   cv.set_stop_time(t_max);
+  cv.set_max_step(max_step);
   if (!cv.advance(t_max)) throw core::RunError("trajectory: the ball never met the shell or the charge within " + fmt_double(t_max) + " s of flight");
   r.cvode_steps += cv.steps();
   r.flight_time_s = cv.t();
@@ -326,9 +340,10 @@ void fly(Model& m, SUNContext ctx, TrajectoryResult& r) {
   const Vec2 toe = in.mill_radius_m * Vec2(std::cos(c.toe_angle_rad), std::sin(c.toe_angle_rad));
   const Vec2 shoulder = in.mill_radius_m * Vec2(std::cos(c.shoulder_angle_rad), std::sin(c.shoulder_angle_rad));
   const bool on_chord = cv.root_found(1) && !cv.root_found(0);
-  if (!on_chord && r.flight_time_s < 1e-6 * two_pi / m.omega) {
-    // Released onto a path that never leaves the shell (phi >= 1 at the top): the ball stays on the shell.
-    r.outcome = TrajectoryOutcome::centrifuging;
+  if (!on_chord && r.flight_time_s < 1e-2 * two_pi / m.omega) {
+    // A hop back onto the shell within 1 % of a revolution is no throw: the ball was let go where it is
+    // weightless in the mill frame (phi = 1 at the top) and stays on the shell.
+    r.outcome = not_released(in.speed_fraction);
     set_flight_nan(r);
     return;
   }
@@ -363,6 +378,7 @@ std::string_view outcome_name(TrajectoryOutcome outcome) {
     case TrajectoryOutcome::released_in_charge: return "released_in_charge";
     case TrajectoryOutcome::rolls_back: return "rolls_back";
     case TrajectoryOutcome::centrifuging: return "centrifuging";
+    case TrajectoryOutcome::carried_over: return "carried_over";
   }
   return "unknown";
 }
@@ -429,6 +445,10 @@ TrajectoryResult simulate_trajectory(const TrajectoryInput& in) {
   // Start with the ball at the bottom of the mill, at rest on the lifter; give up after one revolution.
   double t = 0, theta = -core::pi / 2 - std::atan2(corner.y(), corner.x());
   const double t_limit = two_pi / omega;
+  // CVODE sees a root only as a sign change between step ends, and on these smooth, nearly polynomial
+  // solutions its steps would grow to a large part of a revolution, long enough for a root function to dip
+  // below zero and back unseen. 1/720 of a revolution (0.5 deg of mill rotation) bounds that window.
+  const double max_step = t_limit / 720;
   bool stuck = true;
   double s = 0, sdot = 0;
   Vec2 release_p_mill, release_w_mill;
@@ -439,7 +459,7 @@ TrajectoryResult simulate_trajectory(const TrajectoryInput& in) {
       m.s = s;
       std::array<double, 4> g{};
       stuck_conditions(m, theta, g.data());
-      if (s > 0 && g[2] < 0) {
+      if (g[2] < 0) {
         release_p_mill = m.path.at(s).p;
         release_w_mill = Vec2::Zero();
         break;
@@ -453,17 +473,17 @@ TrajectoryResult simulate_trajectory(const TrajectoryInput& in) {
     if (stuck) {
       m.s = s;
       Cvode cv(sun.ctx, 1, rhs_stuck, &m, t, &theta, in.relative_tolerance, in.absolute_tolerance);
-      std::array<int, 4> dirs = smooth ? std::array<int, 4>{-1, +1, 0, 0} : std::array<int, 4>{+1, +1, -1, +1};
-      cv.set_roots(smooth ? 2 : 4, roots_stuck, dirs.data());
+      std::array<int, 3> dirs = smooth ? std::array<int, 3>{-1, 0, 0} : std::array<int, 3>{+1, +1, -1};
+      cv.set_roots(smooth ? 1 : 3, roots_stuck, dirs.data());
       cv.set_stop_time(t_limit);
+      cv.set_max_step(max_step);
       const bool root = cv.advance(t_limit);
       r.cvode_steps += cv.steps();
       t = cv.t();
       theta = cv.y(0);
       const Vec2 p = smooth ? corner : m.path.at(s).p;
-      const int top = smooth ? 1 : 3;
-      if (!root || cv.root_found(top)) {
-        r.outcome = TrajectoryOutcome::centrifuging;
+      if (!root) {
+        r.outcome = not_released(in.speed_fraction);
         r.carry_time_s = t;
         return r;
       }
@@ -495,6 +515,7 @@ TrajectoryResult simulate_trajectory(const TrajectoryInput& in) {
     std::array<int, 4> dirs = {-1, m.direction > 0 ? -1 : +1, +1, -1};
     cv.set_roots(4, roots_sliding, dirs.data());
     cv.set_stop_time(t_limit);
+    cv.set_max_step(max_step);
     const bool root = cv.advance(t_limit);
     r.cvode_steps += cv.steps();
     t = cv.t();
@@ -502,7 +523,7 @@ TrajectoryResult simulate_trajectory(const TrajectoryInput& in) {
     s = cv.y(1);
     sdot = cv.y(2);
     if (!root) {
-      r.outcome = TrajectoryOutcome::centrifuging;
+      r.outcome = not_released(in.speed_fraction);
       r.carry_time_s = t;
       return r;
     }
@@ -543,17 +564,11 @@ TrajectoryResult simulate_trajectory(const TrajectoryInput& in) {
   r.release_speed_m_s = r.release_velocity_m_s.norm();
   r.release_angle_rad = std::atan2(r.release_position_m.y(), r.release_position_m.x());
   r.release_angle_from_vertical_rad = core::pi / 2 - r.release_angle_rad;
-  if (smooth && r.release_angle_rad > core::pi / 2 - 1e-6) {
-    // N = omega^2 rho - g sin(theta) only touched zero at the top (phi = 1): the ball stays on the shell.
-    r.outcome = TrajectoryOutcome::centrifuging;
-    set_release_nan(r);
-    return r;
-  }
   if (m.chord_normal.dot(r.release_position_m) > m.chord_offset - in.ball_radius_m) {
     r.outcome = TrajectoryOutcome::released_in_charge;
     return r;
   }
-  fly(m, sun.ctx, r);
+  fly(m, sun.ctx, max_step, r);
   return r;
 }
 

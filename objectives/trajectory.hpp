@@ -30,6 +30,15 @@
 /// - Lifter height h is measured radially from the shell; h = 0 means a smooth shell without lifters, where
 ///   the ball is held by shell friction without slip (Davis' assumption) and leaves when the shell's normal
 ///   force vanishes.
+/// - Phases. (1) Carried: the ball rests in the corner, turning with the mill. It starts to slide along the
+///   lifter (inward along the face, then over the tip edge) when, with the lifter pressed, the force along the
+///   lifter beats Coulomb friction mu N; while only the shell is pressed it stays (shell friction holds it
+///   without slip); it is let go from the corner when neither is pressed. (2) Sliding: one degree of freedom
+///   along the lifter's offset profile with gravity, centrifugal and Coriolis forces and kinetic friction; it
+///   may stop and stick again. Release is the root of the lifter's normal force N = 0 (CVODE root finding).
+///   (3) Flight: the exact parabola in the lab frame, integrated by CVODE with roots on the shell and the charge
+///   surface. `shell_departure_angle_rad` is where phase 1 ends, `release_angle_rad` where the ball leaves the
+///   lifter.
 /// - During flight the lifters are ignored (the ball may in reality hit the next lifter); the flight ends when
 ///   the ball touches the shell (centre on radius R - r) or the charge surface (centre at distance r above it).
 namespace liftopt::objectives {
@@ -70,7 +79,8 @@ enum class TrajectoryOutcome {
   strikes_bare_liner,  ///< flight ends on the shell outside the charge (above the toe): liner wear, no grinding
   released_in_charge,  ///< the ball leaves the lifter while still below the charge surface: no flight
   rolls_back,          ///< the ball rolls back over the top of the lifter before its normal force vanishes
-  centrifuging,        ///< carried over the top of the mill without release (phi >= 1 on a smooth shell)
+  centrifuging,        ///< a whole revolution without release at phi >= 1 (always so on a smooth shell)
+  carried_over,        ///< a whole revolution without release at phi < 1 (trapped by an undercut face or friction)
 };
 
 /// Short stable name of an outcome (`lands_on_charge`, ...), as printed in tables.

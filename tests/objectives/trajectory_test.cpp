@@ -261,6 +261,36 @@ TEST(Lifter, FastThrowOvershootsTheToe) {
   EXPECT_LT(fast.impact_angle_rad, charge.toe_angle_rad);
 }
 
+// The other outcomes each have a case: above critical speed a ball on a 30 mm lifter is pressed into the shell
+// all the way round (centrifuging); a frictionless ball on a 1 mm edge (effective face angle 67 deg) rolls back
+// over it low on the rising side (slipping); on a frictionless 45 deg face at 20 % of critical speed it leaves
+// the face at about -30 deg, still inside the charge (shoulder at 16 deg).
+TEST(Outcomes, EachHasACase) {
+  EXPECT_EQ(lo::simulate_trajectory(lifter(0.030, 0, 1.2, 0.3)).outcome, lo::TrajectoryOutcome::centrifuging);
+  const lo::TrajectoryResult back = lo::simulate_trajectory(lifter(0.001, 0, 0.5, 0.0));
+  EXPECT_EQ(back.outcome, lo::TrajectoryOutcome::rolls_back);
+  EXPECT_LT(back.shell_departure_angle_rad, 0.0);
+  EXPECT_TRUE(std::isnan(back.release_angle_rad));
+  const lo::TrajectoryResult buried = lo::simulate_trajectory(lifter(0.006, 45, 0.2, 0.0));
+  EXPECT_EQ(buried.outcome, lo::TrajectoryOutcome::released_in_charge);
+  EXPECT_LT(buried.release_angle_rad, charge.shoulder_angle_rad);
+  EXPECT_TRUE(std::isnan(buried.impact_angle_rad));
+}
+
+// The answers are limited by CVODE's tolerance, not by the step bound or the phase logic: a hundred times
+// tighter rtol/atol moves the release and impact angles of the lab-mill cases by < 1e-7 rad.
+TEST(Lifter, AnglesConvergeWithTheTolerance) {
+  for (double phi : {0.7, 0.9}) {
+    lo::TrajectoryInput in = lifter(0.006, 20, phi, 0.25);
+    const lo::TrajectoryResult a = lo::simulate_trajectory(in);
+    in.relative_tolerance = 1e-12;
+    in.absolute_tolerance = 1e-15;
+    const lo::TrajectoryResult b = lo::simulate_trajectory(in);
+    EXPECT_NEAR(a.release_angle_rad, b.release_angle_rad, 1e-7) << "phi " << phi;
+    EXPECT_NEAR(a.impact_angle_rad, b.impact_angle_rad, 1e-7) << "phi " << phi;
+  }
+}
+
 // A chord holding half the section with a level surface runs from 180 deg to 0 deg.
 TEST(ChargeSurface, FromFillHalfLevel) {
   const lo::ChargeSurface c = lo::ChargeSurface::from_fill(0.5, 0.0);
