@@ -344,6 +344,7 @@ void fly(Model& m, SUNContext ctx, double max_step, TrajectoryResult& r) {
     // A hop back onto the shell within 1 % of a revolution is no throw: the ball was let go where it is
     // weightless in the mill frame (phi = 1 at the top) and stays on the shell.
     r.outcome = not_released(in.speed_fraction);
+    set_release_nan(r);
     set_flight_nan(r);
     return;
   }
