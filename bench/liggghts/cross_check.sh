@@ -72,8 +72,8 @@ if [[ $with_liftopt -eq 1 ]]; then
   [[ -x "$LIFTOPT" ]] || die "liftopt binary '$LIFTOPT' not found (build it, or set LIFTOPT=)"
   echo "== liftopt evaluate $config ${sets[*]} (1 thread)"
   t0=$(now)
-  OMP_NUM_THREADS=1 "$LIFTOPT" evaluate "$config" "${sets[@]}" --quiet --json "$workdir/liftopt.json" \
-    > "$workdir/liftopt.txt" || { cat "$workdir/liftopt.txt" >&2; die "liftopt evaluate failed"; }
+  python3 "$py" exec "$workdir/liftopt" -- "$LIFTOPT" evaluate "$config" "${sets[@]}" --set run.threads=1 --quiet \
+    --json "$workdir/liftopt.json" || { cat "$workdir/liftopt.txt" >&2; die "liftopt evaluate failed"; }
   echo "   done in $(python3 -c "print(f'{$(now)-$t0:.1f}')") s"
   if [[ $dt_given -eq 0 ]]; then
     dt=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['timestep_s'])" "$workdir/liftopt.json")
@@ -91,20 +91,8 @@ fi
 echo "== LIGGGHTS case $case_name"
 python3 "$py" deck "$workdir" --config "$config" "${sets[@]}" --stl "$stl" --case "$case_name" "${fwd[@]}"
 # wall and CPU seconds of the LIGGGHTS process (CPU/wall < 1 means the machine was oversubscribed)
-python3 - "$workdir" "$LIGGGHTS" <<'PY' || { tail -20 "$workdir/screen.txt" >&2; die "LIGGGHTS failed (see $workdir/screen.txt)"; }
-import os, subprocess, sys, time
-wd, exe = sys.argv[1], sys.argv[2]
-env = dict(os.environ, OMP_NUM_THREADS="1")
-t0 = time.monotonic()
-with open(os.path.join(wd, "screen.txt"), "w") as out:
-    p = subprocess.Popen([exe, "-in", "in.mill", "-log", "log.liggghts", "-echo", "none", "-nocite"],
-                         cwd=wd, stdout=out, stderr=subprocess.STDOUT, env=env)
-    _, status, ru = os.wait4(p.pid, 0)
-wall = time.monotonic() - t0
-open(os.path.join(wd, "wall_seconds"), "w").write(f"{wall:.3f}\n")
-open(os.path.join(wd, "cpu_seconds"), "w").write(f"{ru.ru_utime + ru.ru_stime:.3f}\n")
-sys.exit(0 if os.waitstatus_to_exitcode(status) == 0 else 1)
-PY
+python3 "$py" exec --cwd "$workdir" "$workdir/liggghts" -- "$LIGGGHTS" -in in.mill -log log.liggghts -echo none \
+  -nocite || { tail -20 "$workdir/liggghts.txt" >&2; die "LIGGGHTS failed (see $workdir/liggghts.txt)"; }
 python3 "$py" analyse "$workdir"
 echo "   result: $workdir/result.json"
 

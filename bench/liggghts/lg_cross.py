@@ -18,7 +18,9 @@ import random
 import re
 import statistics
 import struct
+import subprocess
 import sys
+import time
 import tomllib
 
 G = 9.81
@@ -272,6 +274,11 @@ variable kesum equal c_ket+c_ker
 variable msum equal mass(all)
 variable st equal step
 variable tz equal {tz}
+# angular momentum of the charge about +z (orbital + spin, I = 2/5 m r^2): its change over the window closes
+# the torque balance T_walls = M g x_cm + dL/dt
+compute spin all property/atom omegaz radius
+variable lz atom mass*(x*vy-y*vx+0.4*c_spin[2]*c_spin[2]*c_spin[1])
+compute lzsum all reduce sum v_lz
 thermo_style    custom step atoms c_ket c_ker v_tz c_cm[1] cpu
 thermo          {nb}
 thermo_modify   lost error norm no
@@ -293,6 +300,7 @@ print "SETTLED step ${{st}} ke ${{kesum}} mass ${{msum}}"
 # every-step averages of the wall forces/torques, 10-step averages of KE and centre of mass, per block
 fix tq all ave/time 1 {nb} {nb} v_tz {torque_cols} file torque.dat
 fix kin all ave/time 10 {nb // 10} {nb} c_ket c_ker c_cm[1] c_cm[2] c_cm[3] file kinetic.dat
+fix amom all ave/time {nb} 1 {nb} c_lzsum file angmom.dat
 print "PHASE spinup steps {spin}"
 run {spin}
 print "PHASE measure steps {meas}"
@@ -503,6 +511,15 @@ def cmd_analyse(a):
         ke_rev.append(statistics.fmean(row[1] + row[2] for row in k_blk))
         xcm_rev.append(xcm)
         gtq_rev.append(M * G * xcm)
+    # torque balance of the charge about +z: dL/dt = T_walls - M g x_cm, with L sampled at block ends
+    dldt = None
+    am_path = os.path.join(wd, "angmom.dat")
+    if os.path.exists(am_path):
+        am = read_ave(am_path)
+        end = skip + nrev * bpr - 1
+        if len(am) > end:
+            l0 = am[skip - 1][1] if skip > 0 else 0.0  # at rest (settled) when the mill starts
+            dldt = (am[end][1] - l0) / (nrev * p["rev_steps"] * p["dt"])
     P, Pse = mean_stderr(power_rev)
     T, Tse = mean_stderr(torque_rev)
     K, Kse = mean_stderr(ke_rev)
@@ -510,18 +527,18 @@ def cmd_analyse(a):
     rot_steps = spin_run["steps"] + meas_run["steps"]
     rot_loop = spin_run["loop_s"] + meas_run["loop_s"]
     atoms = meas_run["atoms"]
-    def read_number(name):
-        try:
-            return float(open(os.path.join(wd, name)).read().strip())
-        except (OSError, ValueError):
-            return None
-    wall_s, cpu_s = read_number("wall_seconds"), read_number("cpu_seconds")
+    try:
+        times = json.load(open(os.path.join(wd, "liggghts.times.json")))
+        wall_s, cpu_s = times["wall_seconds"], times["cpu_seconds"]
+    except (OSError, ValueError, KeyError):
+        wall_s = cpu_s = None
     res = {
         "code": "LIGGGHTS 3.8.0", "case": p["case"], "particles": atoms, "timestep_s": p["dt"],
         "rayleigh_time_s": p["rayleigh_s"], "steps_rotating": rot_steps,
         "steps": sum(r["steps"] for r in runs if r["phase"] != "probe"), "revolutions_measured": nrev,
         "net_power_W": P, "net_power_stderr_W": Pse, "torque_Nm": T, "torque_stderr_Nm": Tse,
-        "gravity_torque_Nm": Tg, "gravity_torque_stderr_Nm": Tgse, "x_cm_m": statistics.fmean(xcm_rev),
+        "gravity_torque_Nm": Tg, "gravity_torque_stderr_Nm": Tgse, "angular_momentum_rate_Nm": dldt,
+        "balance_torque_Nm": Tg + dldt if dldt is not None else None, "x_cm_m": statistics.fmean(xcm_rev),
         "mass_kg": M, "kinetic_energy_J": K, "kinetic_energy_stderr_J": Kse,
         "particle_steps_per_second": atoms * meas_run["steps"] / meas_run["loop_s"],
         "particle_steps_per_second_rotating": atoms * rot_steps / rot_loop,
@@ -544,20 +561,22 @@ def cmd_analyse(a):
     print_row(res, header=a.header)
 
 
-HEADER = ("case", "balls", "dt_s", "steps", "P_W", "+-", "KE_J", "Mgx_cm_Nm", "T_wall_Nm", "dT%",
+HEADER = ("case", "balls", "dt_s", "steps", "P_W", "+-", "KE_J", "Mgx_cm_Nm", "T_wall_Nm", "dT%", "dT_L%",
           "p-steps/s", "p-st/cpu-s", "cpu/wall", "wall_s", "other%", "mesh%", "pair%")
 
 
 def print_row(r, header=True):
-    fmt = ("{:<12} {:>5} {:>9} {:>7} {:>8} {:>6} {:>8} {:>9} {:>9} {:>6} {:>10} {:>10} {:>8} {:>7} {:>7} {:>6} "
-           "{:>6}")
+    fmt = ("{:<12} {:>5} {:>9} {:>7} {:>8} {:>6} {:>8} {:>9} {:>9} {:>6} {:>6} {:>10} {:>10} {:>8} {:>7} {:>7} "
+           "{:>6} {:>6}")
     if header:
         print(fmt.format(*HEADER))
     sh = r.get("timing_share_percent_measure", {})
     dT = 100 * (r["torque_Nm"] - r["gravity_torque_Nm"]) / r["gravity_torque_Nm"] if r["gravity_torque_Nm"] else 0
+    bal = r.get("balance_torque_Nm")
+    dTL = f"{100 * (r['torque_Nm'] - bal) / bal:+.2f}" if bal else "-"
     print(fmt.format(r["case"], r["particles"], f"{r['timestep_s']:.3e}", r["steps"], f"{r['net_power_W']:.3f}",
                      f"{r['net_power_stderr_W']:.3f}", f"{r['kinetic_energy_J']:.4f}",
-                     f"{r['gravity_torque_Nm']:.4f}", f"{r['torque_Nm']:.4f}", f"{dT:+.2f}",
+                     f"{r['gravity_torque_Nm']:.4f}", f"{r['torque_Nm']:.4f}", f"{dT:+.2f}", dTL,
                      f"{r['particle_steps_per_second']:.3e}",
                      f"{r['particle_steps_per_cpu_second']:.3e}" if r.get("particle_steps_per_cpu_second") else "-",
                      f"{r['cpu_per_wall']:.2f}" if r.get("cpu_per_wall") else "-",
@@ -606,15 +625,26 @@ def cmd_compare(a):
             bad.append(name + " differs")
     sp = g(lo, "particle_steps_per_second") / g(lg, "particle_steps_per_second")
     print(f"speed ratio liftopt / LIGGGHTS (particle-steps per second, 1 core): {sp:.2f}x  (target >= 12x)")
-    cpw = lg.get("cpu_per_wall")
-    if cpw and cpw < 0.9:
-        print(f"  note: LIGGGHTS got only {cpw:.2f} CPU-s per wall-s (machine busy); per CPU-second LIGGGHTS did "
-              f"{g(lg, 'particle_steps_per_cpu_second'):.4g}, ratio {g(lo, 'particle_steps_per_second') / g(lg, 'particle_steps_per_cpu_second'):.2f}x")
+    # each process' CPU/wall ratio (from `lg_cross.py exec`): below ~0.9 the machine was busy during that run
+    lo_times = os.path.join(os.path.dirname(os.path.abspath(a.liftopt)), "liftopt.times.json")
+    cpw_lg = lg.get("cpu_per_wall")
+    cpw_lo = None
+    if os.path.exists(lo_times):
+        t = json.load(open(lo_times))
+        cpw_lo = t["cpu_seconds"] / t["wall_seconds"] if t["wall_seconds"] else None
+    if cpw_lg and cpw_lo:
+        print(f"  CPU-s per wall-s: liftopt {cpw_lo:.2f}, LIGGGHTS {cpw_lg:.2f}; per CPU-second the ratio is "
+              f"{sp * cpw_lg / cpw_lo:.2f}x" + ("  (machine busy: trust this one)" if min(cpw_lg, cpw_lo) < 0.9 else ""))
+    elif cpw_lg and cpw_lg < 0.9:
+        print(f"  note: LIGGGHTS got only {cpw_lg:.2f} CPU-s per wall-s (machine busy)")
     gt = g(lg, "gravity_torque_Nm")
     dg = rel(g(lg, "torque_Nm"), gt)
     print(f"LIGGGHTS torque vs M g x_cm: {g(lg, 'torque_Nm'):.4f} vs {gt:.4f} N m ({dg:+.2f} %, limit 2 %)")
     if not abs(dg) <= 2:
         bad.append("LIGGGHTS torque vs gravity torque")
+    if lg.get("balance_torque_Nm"):
+        print(f"  with the charge's dL/dt over the window ({g(lg, 'angular_momentum_rate_Nm'):+.4f} N m): "
+              f"{rel(g(lg, 'torque_Nm'), g(lg, 'balance_torque_Nm')):+.2f} %")
     if "gravity_torque_Nm" in lo:
         dl = rel(g(lo, "torque_Nm"), g(lo, "gravity_torque_Nm"))
         print(f"liftopt torque vs its M g x_cm: {g(lo, 'torque_Nm'):.4f} vs {g(lo, 'gravity_torque_Nm'):.4f} N m "
@@ -622,6 +652,19 @@ def cmd_compare(a):
     if bad:
         print("OUTSIDE LIMITS: " + ", ".join(bad))
     return 1 if bad else 0
+
+
+def cmd_exec(a):
+    """Run a command on one thread; write PREFIX.txt (its output) and PREFIX.times.json (wall and CPU seconds)."""
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    t0 = time.monotonic()
+    with open(a.prefix + ".txt", "w") as out:
+        proc = subprocess.Popen(a.command, cwd=a.cwd, stdout=out, stderr=subprocess.STDOUT, env=env)
+        _, status, ru = os.wait4(proc.pid, 0)
+    wall = time.monotonic() - t0
+    with open(a.prefix + ".times.json", "w") as f:
+        json.dump({"wall_seconds": wall, "cpu_seconds": ru.ru_utime + ru.ru_stime}, f)
+    return os.waitstatus_to_exitcode(status)
 
 
 def main():
@@ -657,7 +700,14 @@ def main():
     c.add_argument("liggghts")
     c.add_argument("liftopt")
     c.set_defaults(func=cmd_compare)
+    ex = sub.add_parser("exec", help="run a command, recording its wall and CPU seconds")
+    ex.add_argument("prefix")
+    ex.add_argument("--cwd", default=None)
+    ex.add_argument("command", nargs=argparse.REMAINDER)
+    ex.set_defaults(func=cmd_exec)
     a = ap.parse_args()
+    if a.cmd == "exec" and a.command[:1] == ["--"]:
+        a.command = a.command[1:]
     sys.exit(a.func(a) or 0)
 
 
