@@ -13,8 +13,6 @@ endif()
 option(LIFTOPT_WERROR "Treat compiler warnings as errors" OFF)
 include(CTest)
 
-# The executable lands at build/liftopt, as the README says.
-set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # Every dependency is a Debian package (see setup.sh); nothing is downloaded at build time.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -17,3 +17,5 @@ target_link_libraries(liftopt_app
 
 add_executable(liftopt main.cpp)
 target_link_libraries(liftopt PRIVATE liftopt_app CLI11::CLI11)
+# The executable lands at build/liftopt, as the README says.
+set_target_properties(liftopt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,16 +1,87 @@
+#include <cmath>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 
 #include "app/commands.hpp"
 #include "app/config.hpp"
+#include "app/output.hpp"
 #include "core/error.hpp"
+#include "core/units.hpp"
+#include "geometry/mesh.hpp"
+#include "geometry/properties.hpp"
+#include "geometry/validity.hpp"
 
 namespace liftopt::app {
 
 int run_geometry(const GeometryOptions& o) {
   const Config config = load_config(o.config, o.overrides);
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
-  std::cout << "liftopt geometry " << config.path << "\n";
+  const geometry::MillGeometry mill = config.mill_geometry();
+  geometry::ValidityLimits limits;
+  limits.max_ball_diameter_m = config.largest_ball_diameter_m();
+  limits.max_height_fraction = config.lifters.max_height_fraction_of_radius;
+  const geometry::Verdict verdict = geometry::check_validity(mill, limits);
+
+  std::ostringstream os;
+  os << "liftopt geometry " << config.path << "\n";
+  os << "  mill: inner diameter " << format_number(mill.diameter_m * 1e3) << " mm, length " << format_number(mill.length_m * 1e3)
+     << " mm, " << (mill.periodic_axial ? "periodic axial slice" : "closed by two lids") << "\n";
+  if (mill.lifters.count == 0) {
+    os << "  lifters: none (plain shell)\n";
+  } else {
+    os << "  lifters: " << mill.lifters.count << " x " << config.lifters.profile << ", "
+       << (mill.lifters.is_helical() ? "helical, pitch " + format_number(mill.lifters.helical_pitch_m) + " m" : "straight")
+       << ", first at " << format_number(core::rad_to_deg(mill.lifters.first_lifter_angle_rad)) << " deg\n";
+  }
+  const bool ok = verdict.valid();
+  os << "  verdict: " << (ok ? "valid" : "INVALID") << "\n";
+  for (const auto& f : verdict.findings)
+    os << "    " << (f.severity == geometry::Severity::error ? "error" : "warning") << " [" << f.rule << "] " << f.message << "\n";
+
+  if (ok) {
+    const geometry::MillProperties p = geometry::mill_properties(mill);
+    auto line = [&](const std::string& name, const std::string& value, const std::string& unit) {
+      os << "  " << std::left << std::setw(40) << name << std::setw(14) << value << unit << "\n";
+    };
+    if (mill.lifters.count > 0) {
+      line("lifter height", format_number(p.lifter_height_m * 1e3), "mm");
+      line("lifter base width", format_number(p.lifter_width_m * 1e3), "mm");
+      line("cross-section of one lifter (profile)", format_number(p.profile_area_m2 * 1e6), "mm2");
+      line("  of which above the shell", format_number(p.exposed_area_m2 * 1e6), "mm2");
+      line("lifter area ratio (seed 002)", format_number(100 * p.lifter_area_ratio), "% of the mill cross-section");
+      line("leading face angle (from radial)", format_number(core::rad_to_deg(p.leading_face_angle_rad)), "deg");
+      line("trailing face angle (from radial)", format_number(core::rad_to_deg(p.trailing_face_angle_rad)), "deg");
+      line("bare shell between lifters (arc)", format_number(p.gap_at_shell_m * 1e3), "mm");
+      line("  as a chord", format_number(p.gap_chord_at_shell_m * 1e3), "mm");
+      if (mill.lifters.density_kg_m3 > 0) {
+        line("mass of one lifter", format_number(p.mass_per_lifter_kg), "kg");
+        line("mass of all lifters", format_number(p.total_lifter_mass_kg), "kg");
+        line("lifter mass per metre of mill", format_number(p.mass_per_length_kg_m), "kg/m");
+      }
+    }
+    line("open cross-section", format_number(p.open_area_m2 * 1e6), "mm2");
+    line("open volume", format_number(p.open_volume_m3 * 1e3), "litre");
+  }
+  std::cout << os.str();
+  if (!ok) {
+    if (!o.stl_path.empty()) std::cerr << "liftopt: no STL written: the layout is invalid\n";
+    return 2;
+  }
+  if (!o.stl_path.empty()) {
+    geometry::MeshOptions mo;
+    mo.chord_tolerance_m = o.chord_tolerance_m;
+    const geometry::TriangleMesh mesh = geometry::mill_mesh(mill, mo);
+    const geometry::MeshCheck check = geometry::check_mesh(mesh);
+    if (!check.watertight())
+      throw core::RunError("the mill mesh is not watertight (" + std::to_string(check.boundary_edges) + " open, " +
+                           std::to_string(check.non_manifold_edges) + " non-manifold, " +
+                           std::to_string(check.misoriented_edges) + " misoriented edges); please report this layout");
+    geometry::write_stl(o.stl_path, mesh, o.stl_ascii);
+    std::cout << "  wrote " << o.stl_path << ": " << mesh.triangles.size() << " triangles, watertight, enclosing "
+              << format_number(geometry::enclosed_volume_m3(mesh) * 1e3) << " litre (chord tolerance "
+              << format_number(o.chord_tolerance_m * 1e3) << " mm)\n";
+  }
   return 0;
 }
 

@@ -72,11 +72,16 @@ class Reader {
     warnings.push_back(where(n, key) + ": warning: " + key + ": " + what);
   }
 
+  /// Unknown keys are errors: a typo can waste hours of DEM time. The message points at the key itself.
   void reject_unknown(const toml::table& t, const std::string& prefix, const std::vector<std::string>& known) {
     for (auto&& [k, v] : t) {
       const std::string key(k.str());
-      if (std::find(known.begin(), known.end(), key) == known.end())
-        problem(&v, prefix + key, "unknown key (known: " + join(known) + ")");
+      if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+      const std::string full = prefix + key, what = "unknown key (known: " + join(known) + ")";
+      if (override_origin_.count(full) || k.source().begin.line == 0) problem(&v, full, what);
+      else
+        problems.push_back(file_ + ":" + std::to_string(k.source().begin.line) + ":" +
+                           std::to_string(k.source().begin.column) + ": " + full + ": " + what);
     }
   }
 
