@@ -72,7 +72,7 @@ struct FT {
 struct PairState {
   double sx, sy, sz, ut;  // shear displacement of i relative to j; stored tangential elastic energy
   double diss, t_begin;   // dissipated over this contact's life; begin time (window clock)
-  float fmax, fn, ft;     // peak and latest normal force, latest tangential force
+  float fmax, fn, ft;     // peak and latest normal force, latest tangential force squared
   std::uint32_t touching;
 };
 
@@ -103,14 +103,14 @@ struct LawIn {
 struct LawOut {
   double fx, fy, fz;  // force on i
   double mx, my, mz;  // rolling torque on i
-  double fn_el, fn, ft;
+  double fn_el, fn, ft2;  // ft2 = |Ft|^2 (the root is taken only where a probe needs it)
   double d_nd, d_td, d_sf, d_rf;  // dissipated this step by mechanism
   double u_n;                     // normal elastic energy
 };
 
 // Seed 003 eqs 1-4 (Hertz-Mindlin) or the linear PFC law, tangential history with Coulomb cap, CDT rolling.
 template <bool Hertz, bool Roll>
-inline void contact_law(const PairConst& pc, const LawIn& in, double& sx, double& sy, double& sz, double& ut,
+[[gnu::always_inline]] inline void contact_law(const PairConst& pc, const LawIn& in, double& sx, double& sy, double& sz, double& ut,
                         double dt, LawOut& o) {
   double kn, kt, gn, gt;
   if constexpr (Hertz) {
@@ -177,7 +177,7 @@ inline void contact_law(const PairConst& pc, const LawIn& in, double& sx, double
   o.fx = o.fn * in.nx + ftx;
   o.fy = o.fn * in.ny + fty;
   o.fz = o.fn * in.nz + ftz;
-  o.ft = std::sqrt(slip ? cap * cap : ft2);
+  o.ft2 = slip ? cap * cap : ft2;
   o.mx = o.my = o.mz = 0;
   o.d_rf = 0;
   if constexpr (Roll) {
@@ -305,6 +305,7 @@ class Engine {
   std::vector<int> mat_, id_;
   std::vector<Vec3> pos0_;  // at the last rebuild
   std::vector<WallSlot> slots_;
+  std::vector<std::uint8_t> active_;  // wall slots in use per particle
   std::vector<std::vector<FT>> fbuf_;  // per thread
   std::vector<std::vector<int>> cbuf_;  // per thread contact counts
   std::vector<FT> fwall_;
@@ -389,6 +390,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   WallSlot free_slot{};
   free_slot.kind = slot_free;
   slots_.assign(static_cast<std::size_t>(n_) * wall_slots, free_slot);
+  active_.assign(n_, 0);
   r_min_ = std::numeric_limits<double>::infinity();
   r_max_ = 0;
   double mass_total = 0;
@@ -453,6 +455,12 @@ void Engine::rebuild() {
         fail("a particle left the mill past a lid (z = " + fmt_g(p.z) + " m, lids at 0 and " + fmt_g(mill_len_) + " m)",
              i, "reduce the time step or stiffen the lid material");
     }
+  }
+  if (n_ == 0) {
+    pstart_.assign(1, 0);
+    thread_begin_.assign(threads_ + 1, 0);
+    need_rebuild_ = false;
+    return;
   }
   if (periodic_)
     for (Pos& p : pos_) p.z -= period_len_ * std::floor((p.z - period_z0_) / period_len_);
@@ -538,6 +546,7 @@ void Engine::reorder() {
   permute(last_contact_t_);
   permute(mat_);
   permute(id_);
+  permute(active_);
   {
     std::vector<WallSlot> w(slots_.size());
     for (int s = 0; s < n_; ++s)
@@ -759,7 +768,7 @@ void Engine::pair_forces(int t, StepAcc& acc) {
       elastic += o.u_n + st.ut;
       st.diss += dsum;
       st.fn = static_cast<float>(o.fn);
-      st.ft = static_cast<float>(o.ft);
+      st.ft = static_cast<float>(o.ft2);
       st.fmax = std::max(st.fmax, st.fn);
     }
     F[i] = fi;
@@ -864,7 +873,7 @@ void Engine::wall_contact(int i, int kind, int index, double gap, double nx, dou
   }
   s.diss += o.d_nd + o.d_td + o.d_sf + o.d_rf;
   s.fn = static_cast<float>(o.fn);
-  s.ft = static_cast<float>(o.ft);
+  s.ft = static_cast<float>(o.ft2);
   s.fmax = std::max(s.fmax, s.fn);
   ++cwall_[i];
 }
@@ -874,10 +883,13 @@ void Engine::wall_forces(int i, StepAcc& acc) {
   FT f{0, 0, 0, 0, 0, 0};
   cwall_[i] = 0;
   WallSlot* sl = &slots_[static_cast<std::size_t>(i) * wall_slots];
-  bool any = false;
-  for (int k = 0; k < wall_slots; ++k) {
-    sl[k].seen = false;
-    any = any || sl[k].kind != slot_free;
+  const bool any = active_[i] != 0;
+  if (any)
+    for (int k = 0; k < wall_slots; ++k) sl[k].seen = false;
+  const bool query = wq_ && budget_[i] <= 0;
+  if (!any && !query && scene_.planes.empty()) {
+    fwall_[i] = f;
+    return;
   }
   const Pos p = pos_[i];
   const Vel v = vel_[i];
@@ -887,7 +899,7 @@ void Engine::wall_forces(int i, StepAcc& acc) {
     const double gap = (p.x - pl.point_m.x()) * nn.x() + (p.y - pl.point_m.y()) * nn.y() + (p.z - pl.point_m.z()) * nn.z();
     if (gap < p.r) wall_contact<Hertz, Roll>(i, slot_plane, k, gap, nn.x(), nn.y(), nn.z(), p, v, acc, f);
   }
-  if (wq_ && budget_[i] <= 0) {
+  if (query) {
     // mill frame = lab frame rotated by theta: p_mill = R(-theta) p
     double zm = p.z;
     if (periodic_) zm -= period_len_ * std::floor(zm / period_len_);
@@ -904,9 +916,16 @@ void Engine::wall_forces(int i, StepAcc& acc) {
     }
     budget_[i] = min_gap - p.r;
   }
-  if (any)
-    for (int k = 0; k < wall_slots; ++k)
-      if (sl[k].kind != slot_free && !sl[k].seen) end_wall_slot(i, sl[k], acc);
+  int active = 0;
+  for (int k = 0; k < wall_slots; ++k)
+    if (sl[k].kind != slot_free) {
+      if (!sl[k].seen) {
+        end_wall_slot(i, sl[k], acc);
+      } else {
+        ++active;
+      }
+    }
+  active_[i] = static_cast<std::uint8_t>(active);
   fwall_[i] = f;
 }
 
@@ -1066,9 +1085,9 @@ void Engine::offer_forces() {
     }
   };
   for (std::size_t k = 0; k < pst_.size(); ++k)
-    if (pst_[k].touching) offer(rec_.forces_ball_ball, std::abs(pst_[k].fn), pst_[k].ft);
+    if (pst_[k].touching) offer(rec_.forces_ball_ball, std::abs(pst_[k].fn), std::sqrt(pst_[k].ft));
   for (const WallSlot& s : slots_)
-    if (s.kind != slot_free) offer(rec_.forces_ball_wall, std::abs(s.fn), s.ft);
+    if (s.kind != slot_free) offer(rec_.forces_ball_wall, std::abs(s.fn), std::sqrt(s.ft));
 }
 
 void Engine::take_snapshot() {

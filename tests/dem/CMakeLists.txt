@@ -1,4 +1,7 @@
 # tests for the dem layer (see tests/CMakeLists.txt for liftopt_test)
 liftopt_test(dem_tests LIBS liftopt::dem SOURCES
   test_impact.cpp
+  test_energy.cpp
+  test_mill.cpp
+  test_run.cpp
 )

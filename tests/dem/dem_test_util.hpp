@@ -36,3 +36,31 @@ inline Settings rest_settings(double duration_s, double dt_s = 0, int batches = 
 }
 
 }  // namespace liftopt::dem::testing
+
+namespace liftopt::dem::testing {
+
+/// A small lab-like mill: D = 0.15 m, L = 0.05 m, `lifters` rectangular bars 5 x 10 mm, `balls` balls of 10 mm
+/// glass (E = 1e8 Pa, softened so the time step is large), Hertz-Mindlin, at fraction_critical of Nc.
+inline Scene small_mill(int balls, int lifters, double fraction_critical, double pitch_m = INFINITY) {
+  Scene s;
+  Material g = glass(0.5, 0.5);
+  g.rolling_friction = 0.01;
+  Material wall = g;
+  wall.name = "steel-ish";
+  wall.friction = 0.7;
+  s.materials = {g, wall};
+  s.contact = HertzMindlin{};
+  geometry::MillGeometry m;
+  m.diameter_m = 0.15;
+  m.length_m = 0.05;
+  m.lifters.count = lifters;
+  m.lifters.profile = geometry::Rectangular{0.005, 0.010};
+  m.lifters.helical_pitch_m = pitch_m;
+  s.mill = MillWalls{m, 1, 1, 1};
+  if (balls > 0) s.media = {{0.010, 0, balls, 0}};
+  const double nc_rpm = 42.3 / std::sqrt(0.15 - 0.010);
+  s.mill_speed_rad_s = fraction_critical * nc_rpm * 2 * M_PI / 60;
+  return s;
+}
+
+}  // namespace liftopt::dem::testing

@@ -1,0 +1,134 @@
+// Reproducibility, thread independence, and the errors a run that goes wrong must raise.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "core/error.hpp"
+#include "dem_test_util.hpp"
+
+namespace liftopt::dem {
+namespace {
+using testing::glass;
+
+Settings short_run(int threads) {
+  Settings st;
+  st.threads = threads;
+  st.spinup_revolutions = 0.05;
+  st.measured_revolutions = 0.1;
+  st.reorder_every_rebuilds = 3;  // exercise the reordering and the history transfer often
+  return st;
+}
+
+// Same scene, settings and seed on one thread: bit-identical results (nothing depends on addresses, clocks or
+// unordered containers). A different seed fills the mill differently.
+TEST(Run, SameSeedGivesIdenticalResultsOnOneThread) {
+  const Scene s = testing::small_mill(60, 4, 0.75);
+  const RunRecord a = simulate(s, short_run(1), 11), b = simulate(s, short_run(1), 11), c = simulate(s, short_run(1), 12);
+  ASSERT_EQ(a.final_particles.size(), b.final_particles.size());
+  for (std::size_t i = 0; i < a.final_particles.size(); ++i) {
+    EXPECT_EQ(a.final_particles[i].position_m, b.final_particles[i].position_m) << i;
+    EXPECT_EQ(a.final_particles[i].angular_velocity_rad_s, b.final_particles[i].angular_velocity_rad_s) << i;
+  }
+  EXPECT_EQ(a.net_power_W.mean, b.net_power_W.mean);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_NE(a.final_particles[0].position_m, c.final_particles[0].position_m);
+}
+
+// 1 vs 2 threads: the per-thread force buffers are summed in a fixed order, so the two runs differ only by the
+// association of floating-point sums. Over a short run (~500 steps after a settled start) the chaotic growth
+// of that round-off stays far below 1e-9 m; both use the same settled state, so only the force sums differ.
+TEST(Run, OneAndTwoThreadsAgreeToRoundOff) {
+  Scene s = testing::small_mill(120, 4, 0.75);
+  Settings settle;
+  settle.spinup_revolutions = 0;
+  settle.measured_revolutions = 0.001;
+  const RunRecord settled = simulate(s, settle, 4);
+  Scene t = s;
+  t.media.clear();
+  t.particles = settled.final_particles;
+  Settings st = short_run(1);
+  st.spinup_revolutions = 0;
+  st.measured_revolutions = 0.02;
+  const RunRecord one = simulate(t, st, 1);
+  st.threads = 2;
+  const RunRecord two = simulate(t, st, 1);
+  EXPECT_EQ(two.threads, 2);
+  ASSERT_EQ(one.steps, two.steps);
+  double max_dx = 0;
+  for (std::size_t i = 0; i < one.final_particles.size(); ++i)
+    max_dx = std::max(max_dx, (one.final_particles[i].position_m - two.final_particles[i].position_m).norm());
+  EXPECT_LT(max_dx, 1e-9);
+  EXPECT_NEAR(one.net_power_W.mean, two.net_power_W.mean, 1e-6 * std::abs(one.net_power_W.mean));
+}
+
+void expect_run_error(const Scene& s, const Settings& st, const std::string& cause) {
+  try {
+    simulate(s, st, 1);
+    ADD_FAILURE() << "expected a RunError about " << cause;
+  } catch (const core::RunError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(cause), std::string::npos) << m;
+    EXPECT_NE(m.find("step"), std::string::npos) << m;
+    EXPECT_NE(m.find("Likely fix"), std::string::npos) << m;
+  }
+}
+
+// Two spheres placed overlapping by half a radius: beyond overlap_limit_fraction = 0.25 at the first step.
+TEST(Run, ExcessiveOverlapIsARunError) {
+  Scene s;
+  s.materials = {glass()};
+  s.particles.push_back(Particle{0.01, 0, core::Vec3(0, 0, 0), core::Vec3::Zero(), core::Vec3::Zero()});
+  s.particles.push_back(Particle{0.01, 0, core::Vec3(0.015, 0, 0), core::Vec3::Zero(), core::Vec3::Zero()});
+  expect_run_error(s, testing::rest_settings(1e-3), "overlap");
+}
+
+// A velocity of 1e200 m/s is finite input, but its kinetic energy overflows to infinity: non-finite state.
+TEST(Run, NonFiniteStateIsARunError) {
+  Scene s;
+  s.materials = {glass()};
+  s.particles.push_back(Particle{0.01, 0, core::Vec3(0, 0, 0), core::Vec3(1e200, 0, 0), core::Vec3::Zero()});
+  expect_run_error(s, testing::rest_settings(1e-3, 1e-5), "non-finite");
+}
+
+// A ball shot outward at 1e4 m/s crosses the shell within one step of 1e-5 s (10 cm): it leaves the mill.
+// The overlap limit is raised so that the escape, not the overlap, is what is caught.
+TEST(Run, ParticleLeavingTheMillIsARunError) {
+  Scene s = testing::small_mill(0, 0, 0.0);
+  s.particles.push_back(Particle{0.005, 0, core::Vec3(0, -0.06, 0.025), core::Vec3(0, -1e4, 0), core::Vec3::Zero()});
+  Settings st = testing::rest_settings(1e-3, 1e-5);
+  st.overlap_limit_fraction = 0.99;
+  expect_run_error(s, st, "left the mill through the shell");
+  Scene lid = testing::small_mill(0, 0, 0.0);
+  lid.particles.push_back(Particle{0.005, 0, core::Vec3(0, -0.06, 0.025), core::Vec3(0, 0, 1e4), core::Vec3::Zero()});
+  expect_run_error(lid, st, "past a lid");
+}
+
+// Perfectly elastic balls (e = 1, no friction) never settle: the settling cap raises a clear error.
+TEST(Run, SettlingThatNeverEndsIsARunError) {
+  Scene s = testing::small_mill(30, 0, 0.5);
+  s.materials[0].restitution = 1.0;
+  s.materials[0].friction = 0;
+  s.materials[1].restitution = 1.0;
+  s.materials[1].friction = 0;
+  Settings st;
+  st.settle_max_s = 0.2;
+  expect_run_error(s, st, "did not settle");
+}
+
+// Invalid input is an InputError listing every problem, not a RunError.
+TEST(Run, InvalidSceneIsAnInputError) {
+  Scene s;
+  s.materials = {glass()};
+  s.materials[0].restitution = 0;
+  s.particles.push_back(Particle{-1, 3, core::Vec3::Zero(), core::Vec3::Zero(), core::Vec3::Zero()});
+  try {
+    simulate(s, testing::rest_settings(1e-3), 1);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const core::InputError& e) {
+    EXPECT_EQ(e.problems().size(), 3u) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace liftopt::dem
