@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <unordered_map>
 
 #include <Eigen/Geometry>
@@ -193,7 +194,8 @@ double enclosed_volume_m3(const TriangleMesh& mesh) {
 void write_stl(const std::string& path, const TriangleMesh& mesh, bool ascii, std::string_view solid_name) {
   namespace fs = std::filesystem;
   const fs::path target(path);
-  const fs::path tmp = target.string() + ".tmp-" + std::to_string(std::hash<std::string>{}(path) % 100000);
+  // A per-call random suffix: two writers of the same path never share a temporary file.
+  const fs::path tmp = target.string() + ".tmp-" + std::to_string(std::random_device{}() % 1000000000u);
   auto fail = [&](const std::string& what) {
     std::error_code ec;
     fs::remove(tmp, ec);

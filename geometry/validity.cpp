@@ -160,6 +160,16 @@ Verdict check_validity(const MillGeometry& mill, const ValidityLimits& lim) {
                   " m: wall distances may pick a local minimum (allowed: |pitch| > " +
                   num(2 * core::pi * std::sqrt(R * d_ball)) + " m)");
   }
+  if (L.is_helical() && mill.periodic_axial) {
+    // The DEM wraps z at L; the bars line up across that seam only if the slice holds whole turns.
+    const double turns = mill.length_m / L.helical_pitch_m;
+    if (std::abs(turns - std::round(turns)) > 1e-9)
+      warning("helical_periodic_mismatch",
+              "a periodic slice of length_m = " + num(mill.length_m) + " m holds " + num(turns) +
+                  " turns of helical_pitch_m = " + num(L.helical_pitch_m) +
+                  " m: the bars jump by " + num(360 * (turns - std::floor(turns))) +
+                  " deg where z wraps (allowed without warning: a whole number of turns)");
+  }
   if (L.count >= 2) {
     // Neighbours are the nearest pair: if they do not meet, no two lifters do.
     const auto local = polygon_points(o);

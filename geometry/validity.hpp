@@ -41,7 +41,8 @@ struct ValidityLimits {
 
 /// Every rule a mill geometry breaks. Rules (errors unless marked): `mill_dimension`, `limits_invalid`,
 /// `count_out_of_range`, `degenerate_dimension` (one per profile problem), `density_negative`,
-/// `first_angle_invalid`, `helical_pitch_invalid`, `helical_pitch_too_short` (warning), `lifter_too_tall`,
+/// `first_angle_invalid`, `helical_pitch_invalid`, `helical_pitch_too_short` (warning),
+/// `helical_periodic_mismatch` (warning), `lifter_too_tall`,
 /// `lifter_exposed_in_pieces`, `lifters_overlap` (exact CGAL polygon intersection),
 /// `ball_diameter_invalid`, `gap_smaller_than_ball` (warning), `ball_too_large` (warning).
 Verdict check_validity(const MillGeometry& mill, const ValidityLimits& limits = {});

@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <array>
-#include <cassert>
+#include <string>
 #include <cmath>
 #include <limits>
 
+#include "core/error.hpp"
 #include "core/units.hpp"
 #include "geometry/exposed.hpp"
 
@@ -34,6 +35,16 @@ inline double fast_atan2(double y, double x) {
 }
 constexpr double angle_margin = 1e-4;
 
+// floor/ceil without a libm call (the window bounds are far inside the long range).
+inline long floor_to_long(double x) {
+  const long i = static_cast<long>(x);
+  return i - (x < static_cast<double>(i));
+}
+inline long ceil_to_long(double x) {
+  const long i = static_cast<long>(x);
+  return i + (x > static_cast<double>(i));
+}
+
 }  // namespace
 
 struct WallQuery::Impl {
@@ -41,6 +52,7 @@ struct WallQuery::Impl {
   bool lids = true;
   int n = 0;
   double spacing = 0;  // 2 pi / n
+  double inv_spacing = 0;
   double phi0 = 0;
   bool helical = false;
   double k = 0;  // twist rate 2 pi / pitch, rad/m
@@ -85,7 +97,11 @@ double minimize_1d(Eval&& eval, double lo, double hi) {
       }
       sn = 0.5 * (a + b);
     }
-    if (std::abs(sn - s) < 1e-14 || b - a < 1e-14) return sn;
+    // Newton converges quadratically (|error| ~ C step^2 with C ~ f''' / f'' of order 1e2 per metre here): once a
+    // Newton step is below 1e-9 m the point it lands on is within ~1e-16 m of the minimum, and the distance,
+    // being stationary there, is exact to rounding. Bisection steps stop at 1e-14 m.
+    const bool newton = h > 0 && sn == s - g / h;
+    if (std::abs(sn - s) < (newton ? 1e-9 : 1e-14) || b - a < 1e-14) return sn;
     s = sn;
     eval(s, f, g, h);
   }
@@ -94,11 +110,25 @@ double minimize_1d(Eval&& eval, double lo, double hi) {
 
 // The query point seen in one lifter's local frame at axial offset s from its own slice (helical lifters: the
 // lifter section at z + s is rotated by k s). A = R - v = rho cos(alpha), B = u = rho sin(alpha).
+// cos and sin of a small angle by Taylor series (|x| <= 0.5: the first omitted terms are below 1e-17); the
+// slices a helical feature is searched over are at most one range apart, so k s is nearly always small.
+inline void small_sincos(double x, double& c, double& s) {
+  if (std::abs(x) > 0.5) {
+    c = std::cos(x);
+    s = std::sin(x);
+    return;
+  }
+  const double x2 = x * x;
+  s = x * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (-1.0 / 39916800 +
+      x2 * (1.0 / 6227020800 - x2 / 1307674368000.0)))))));
+  c = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 +
+      x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200 + x2 / 20922789888000.0)))))));
+}
+
 struct SlicePoint {
   double A0, B0, R, k;
   void at(double s, Vec2& q, Vec2& dq, Vec2& ddq, double& cks, double& sks) const {
-    cks = std::cos(k * s);
-    sks = std::sin(k * s);
+    small_sincos(k * s, cks, sks);
     const double As = A0 * cks + B0 * sks, Bs = B0 * cks - A0 * sks;
     q = Vec2(Bs, R - As);
     dq = -k * Vec2(As, Bs);
@@ -149,12 +179,12 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
     w.gap_m = gap;
     const double cc = c * cks - s * sks, sc = s * cks + c * sks;  // lifter angle at z + ss
     w.point_m = to_mill(m.R, cc, sc, f, p.z() + ss);
-    const Vec3 d = p - w.point_m;
-    const double dn = d.norm();
-    if (Helical && dn > 1e-13)
-      w.normal = (gap < 0 ? -1.0 : 1.0) * d / dn;
-    else
-      w.normal = dir_to_mill(cc, sc, n_local);  // straight: exact; helical on the surface: in-slice normal
+    w.normal = dir_to_mill(cc, sc, n_local);  // straight: exact; helical on the surface: in-slice normal
+    if constexpr (Helical) {
+      const Vec3 d = p - w.point_m;
+      const double dn = d.norm();
+      if (dn > 1e-13) w.normal = (gap < 0 ? -1.0 : 1.0) * d / dn;
+    }
     sink(w);
   };
 
@@ -344,23 +374,44 @@ void all_contacts(const WallQuery::Impl& m, const Vec3& p, double range, bool ev
   long jlo = 0, jhi = 0;
   if (!all) {
     // Any point within range of a lifter's features lies in its inflated box |u| <= u_abs_max + range,
-    // R - v >= denom > 0, so its angle from the lifter's centre line is at most beta.
-    const double beta = fast_atan2(m.u_abs_max + range, denom) + angle_margin + std::abs(m.k) * range;
+    // R - v >= denom > 0, so its angle from the lifter's centre line is at most atan(x) <= x for
+    // x = (u_abs_max + range) / denom (the bound saves an atan where x is small, as it is for real mills).
+    const double x = (m.u_abs_max + range) / denom;
+    const double beta = (x <= 0.5 ? x : fast_atan2(m.u_abs_max + range, denom)) + angle_margin +
+                        std::abs(m.k) * range;
     const double theta = fast_atan2(p.y(), p.x());
-    jlo = static_cast<long>(std::ceil((theta - beta - phase) / m.spacing));
-    jhi = static_cast<long>(std::floor((theta + beta - phase) / m.spacing));
+    jlo = ceil_to_long((theta - beta - phase) * m.inv_spacing);
+    jhi = floor_to_long((theta + beta - phase) * m.inv_spacing);
     all = beta >= core::pi || jhi - jlo + 1 >= m.n;
   }
   if (all) {
     for (int j = 0; j < m.n; ++j) visit(j);
     return;
   }
-  for (long j = jlo; j <= jhi; ++j) visit(static_cast<int>(((j % m.n) + m.n) % m.n));
+  long j = jlo % m.n;
+  if (j < 0) j += m.n;
+  for (long c = jlo; c <= jhi; ++c) {
+    visit(static_cast<int>(j));
+    if (++j == m.n) j = 0;
+  }
 }
 
 }  // namespace
 
 WallQuery::WallQuery(const MillGeometry& mill) : mill_(mill) {
+  std::vector<std::string> problems;
+  if (!(std::isfinite(mill.diameter_m) && mill.diameter_m > 0))
+    problems.push_back("wall query: diameter_m = " + std::to_string(mill.diameter_m) + " must be a finite length > 0");
+  if (!(std::isfinite(mill.length_m) && mill.length_m > 0))
+    problems.push_back("wall query: length_m = " + std::to_string(mill.length_m) + " must be a finite length > 0");
+  if (mill.lifters.count > 0) {
+    for (auto& p : profile_problems(mill.lifters.profile)) problems.push_back("wall query: lifters." + p);
+    if (std::isnan(mill.lifters.helical_pitch_m) || mill.lifters.helical_pitch_m == 0)
+      problems.push_back("wall query: lifters.helical_pitch_m must be nonzero (+inf = straight bars)");
+    if (!std::isfinite(mill.lifters.first_lifter_angle_rad))
+      problems.push_back("wall query: lifters.first_lifter_angle_rad must be finite");
+  }
+  if (!problems.empty()) throw core::InputError(problems);
   auto impl = std::make_shared<Impl>();
   Impl& m = *impl;
   m.R = mill.radius_m();
@@ -372,10 +423,12 @@ WallQuery::WallQuery(const MillGeometry& mill) : mill_(mill) {
   m.k = m.helical ? 2 * core::pi / mill.lifters.helical_pitch_m : 0;
   if (m.n > 0) {
     m.spacing = 2 * core::pi / m.n;
+    m.inv_spacing = 1 / m.spacing;
     m.outline = profile_outline(mill.lifters.profile);
     m.ex = exposed_boundary(m.outline, m.R);
-    assert(m.ex.pieces.size() <= static_cast<std::size_t>(max_pieces));
-    if (m.ex.pieces.size() > static_cast<std::size_t>(max_pieces)) m.ex.pieces.resize(max_pieces);
+    if (m.ex.pieces.size() > static_cast<std::size_t>(max_pieces))
+      throw core::InputError("wall query: the lifter section has " + std::to_string(m.ex.pieces.size()) +
+                             " exposed faces (allowed: at most " + std::to_string(max_pieces) + ")");
     m.u_abs_max = std::max(std::abs(m.ex.u_min), std::abs(m.ex.u_max));
     for (const ExposedVertex& v : m.ex.vertices) {
       int in = 0, out = 0;

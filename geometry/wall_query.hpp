@@ -33,18 +33,31 @@ struct WallContacts {
 };
 
 /// Distance queries against the walls of one mill (shell, lifters straight or helical, lids), in the mill's
-/// rotating frame. Built once per design; each query is O(1) in the lifter count (only the two lifters that
-/// bracket the point's angle are examined) and allocates nothing.
+/// rotating frame. Built once per design; queries are const, thread-safe, allocate nothing and cost O(1) in the
+/// lifter count: only lifters whose angular window (the lifter's extent widened by the range, and by the twist
+/// over one range for helical bars) contains the point are examined, usually one or two; the window is
+/// conservative, so no lifter within range is ever missed, however wide the lifters or small the radius.
 ///
 /// Features are reported Voronoi-style so a sphere gets one contact per touched face: the interior of a face
-/// (segment or arc) when the foot of the perpendicular falls inside it, or a convex edge/vertex otherwise.
+/// (segment or arc) when the foot of the perpendicular falls inside it, or a convex corner otherwise.
 /// Re-entrant corners (a lifter face meeting the shell, a concave step of a ladder) therefore give one contact
-/// on each side, and convex edges give exactly one.
+/// on each side, and convex corners give exactly one. Helical bars are exact: each swept feature's distance is
+/// min over z' of [in-slice distance^2 + (z - z')^2] (z' clamped to the lids), found by safeguarded Newton; its
+/// Voronoi test is made in the slice z' of that minimum.
+///
+/// Conventions: the shell contact (gap R - rho) is reported wherever the point is, also beside or under a
+/// lifter (a ball centre cannot be under one); a point inside a lifter's section gets that lifter's single
+/// nearest exposed feature with a negative gap (only the part above the shell counts, so a point in the buried
+/// sliver at the base may get none); when more than max_wall_contacts features are in range the nearest ones
+/// are kept.
 class WallQuery {
  public:
+  /// Precompute the tables. Throws core::InputError for a geometry it cannot represent (non-positive diameter or
+  /// length, a profile with problems, a zero or NaN pitch); the full rule check is check_validity().
   explicit WallQuery(const MillGeometry& mill);
 
-  /// Every wall feature whose surface lies within range_m of p (gap_m < range_m), mill frame.
+  /// Every wall feature whose surface lies within range_m of p (gap_m < range_m), mill frame; out is
+  /// overwritten (out.count = 0 first).
   void query(const core::Vec3& p_m, double range_m, WallContacts& out) const;
 
   /// The nearest wall feature to p (smallest gap_m), whatever its distance.

@@ -102,6 +102,19 @@ TEST(Validity, HelicalPitchTooShortIsAWarning) {
   EXPECT_TRUE(v.valid());
 }
 
+// A 25.5 mm periodic slice of a 2 m pitch holds 0.01275 turns: the bars jump by 4.59 deg at the seam.
+TEST(Validity, HelicalPeriodicMismatchIsAWarning) {
+  MillGeometry m = good_mill();
+  m.periodic_axial = true;
+  m.length_m = 0.0255;
+  m.lifters.helical_pitch_m = 2.0;
+  const Finding f = find(check_validity(m), "helical_periodic_mismatch");
+  EXPECT_EQ(f.severity, Severity::warning);
+  EXPECT_TRUE(contains(f.message, "4.59 deg"));
+  m.lifters.helical_pitch_m = 0.0255 / 2;  // two whole turns
+  EXPECT_FALSE(check_validity(m).has("helical_periodic_mismatch"));
+}
+
 // 0.25 of R = 0.125 m allows 31.25 mm; 40 mm is too tall.
 TEST(Validity, LifterTooTall) {
   MillGeometry m = good_mill();

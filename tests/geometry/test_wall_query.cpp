@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/error.hpp"
 #include "core/units.hpp"
 #include "geometry/exposed.hpp"
 #include "geometry/wall_query.hpp"
@@ -48,7 +49,8 @@ Vec3 at_local(const MillGeometry& m, int j, const Vec2& q, double z) {
 
 // Compares the nearest reported gap with the brute force over all lifters (and all z' for helical bars) at
 // random open-mill points within range of a wall. The library's answer is exact (closed form, or Newton to
-// 1e-14 m); the reference's golden-section refinement is good to ~1e-12 m, hence the 1e-9 m tolerance. Points
+// 1e-14 m); the reference refines z' by golden section, and at a minimum the distance error is quadratic in
+// that, so both agree to rounding; 1e-12 m leaves room for the reference's coarse scan. Points
 // are drawn in the outer ring where lifters are, plus a band near a lid.
 void compare_with_brute_force(const MillGeometry& m, int points, unsigned seed) {
   const WallQuery q(m);
@@ -64,11 +66,11 @@ void compare_with_brute_force(const MillGeometry& m, int points, unsigned seed) 
     WallContacts out;
     q.query(p, range, out);
     const WallContact near = q.nearest(p);
-    EXPECT_NEAR(near.gap_m, ref, 1e-9) << "nearest at " << p.transpose();
+    EXPECT_NEAR(near.gap_m, ref, 1e-12) << "nearest at " << p.transpose();
     if (ref < range) {
       ++tested;
       ASSERT_GT(out.count, 0) << p.transpose();
-      EXPECT_NEAR(min_gap(out), ref, 1e-9) << p.transpose();
+      EXPECT_NEAR(min_gap(out), ref, 1e-12) << p.transpose();
     }
     for (const auto& w : out) {
       EXPECT_LT(w.gap_m, range);
@@ -274,6 +276,22 @@ TEST(WallQuery, HelicalFollowsTheTwist) {
   // face's curvature changes that by O(d k^2 R) ~ 1 %, hence the 2 % tolerance.
   const double k = 2 * core::pi / 0.5, sl = k * (R - 0.006);
   EXPECT_NEAR(w0.gap_m, 0.003 / std::sqrt(1 + sl * sl), 0.02 * 0.003 / std::sqrt(1 + sl * sl));
+}
+
+TEST(WallQuery, ConstructorRejectsWhatItCannotRepresent) {
+  MillGeometry m = mill_with(Rectangular{-0.01, 0.01}, 4);
+  try {
+    const WallQuery q(m);
+    FAIL() << "expected InputError";
+  } catch (const core::InputError& e) {
+    ASSERT_EQ(e.problems().size(), 1u);
+    EXPECT_NE(e.problems()[0].find("rectangular.height_m = -0.01"), std::string::npos);
+  }
+  m = mill_with(Rectangular{0.01, 0.01}, 4, 0.0);
+  EXPECT_THROW(WallQuery{m}, core::InputError);
+  m = mill_with(Rectangular{0.01, 0.01}, 4);
+  m.diameter_m = 0;
+  EXPECT_THROW(WallQuery{m}, core::InputError);
 }
 
 TEST(WallQuery, QueryNeverOverflowsAndCopiesShareTables) {
