@@ -172,10 +172,11 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
   const SlicePoint sp{A, B, m.R, m.k};
 
   // Emits a contact whose closest point is local foot f in the slice at offset ss (rotation cks, sks).
-  auto emit = [&](double gap, const Vec2& f, const Vec2& n_local, double ss, double cks, double sks) {
+  auto emit = [&](int feature, double gap, const Vec2& f, const Vec2& n_local, double ss, double cks, double sks) {
     WallContact w;
     w.kind = WallKind::lifter;
     w.index = index;
+    w.feature = feature;
     w.gap_m = gap;
     const double cc = c * cks - s * sks, sc = s * cks + c * sks;  // lifter angle at z + ss
     w.point_m = to_mill(m.R, cc, sc, f, p.z() + ss);
@@ -191,6 +192,7 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
   double best_gap = inf;  // inside the solid: only the nearest exposed feature is reported
   Vec2 best_f, best_n;
   double best_s = 0, best_c = 1, best_sn = 0;
+  int best_feature = 0;
   std::array<unsigned char, max_pieces> flags;
   const int np = static_cast<int>(m.ex.pieces.size());
 
@@ -271,9 +273,9 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
     if (!in) continue;
     const double gap = Helical ? std::copysign(std::sqrt(D * D + ss * ss), D) : D;
     if (!inside) {
-      if (D >= 0 && gap < range) emit(gap, foot, n_local, ss, cks, sks);
+      if (D >= 0 && gap < range) emit(i, gap, foot, n_local, ss, cks, sks);
     } else if (D <= 0 && -gap < best_gap) {
-      best_gap = -gap, best_f = foot, best_n = n_local, best_s = ss, best_c = cks, best_sn = sks;
+      best_gap = -gap, best_f = foot, best_n = n_local, best_s = ss, best_c = cks, best_sn = sks, best_feature = i;
     }
   }
 
@@ -309,13 +311,13 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
     // On the corner itself the normal bisects the two faces' outward normals.
     const Vec2 bis = Vec2(vx.t_in.y() + vx.t_out.y(), -vx.t_in.x() - vx.t_out.x()).normalized();
     if (!inside) {
-      if (dist < range) emit(dist, vx.p, dl > 0 ? Vec2(d / dl) : bis, ss, cks, sks);
+      if (dist < range) emit(np + i, dist, vx.p, dl > 0 ? Vec2(d / dl) : bis, ss, cks, sks);
     } else if (dist < best_gap) {
       best_gap = dist, best_f = vx.p, best_n = dl > 0 ? Vec2(-d / dl) : bis, best_s = ss, best_c = cks,
-      best_sn = sks;
+      best_sn = sks, best_feature = np + i;
     }
   }
-  if (inside && best_gap < inf) emit(-best_gap, best_f, best_n, best_s, best_c, best_sn);
+  if (inside && best_gap < inf) emit(best_feature, -best_gap, best_f, best_n, best_s, best_c, best_sn);
 }
 
 template <class Sink>

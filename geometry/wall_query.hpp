@@ -16,6 +16,9 @@ enum class WallKind : std::uint8_t { shell, lifter, lid };
 struct WallContact {
   WallKind kind = WallKind::shell;
   int index = 0;          ///< lifter number for lifters; 0 (z = 0) or 1 (z = L) for lids; 0 for the shell
+  /// Which face (0 .. faces-1) or corner (faces + k) of the lifter, stable for a given design, so two contacts
+  /// of one ball with one lifter (a ladder's inner corner) can keep separate tangential histories; 0 otherwise.
+  int feature = 0;
   double gap_m = 0;       ///< signed distance from the point to the surface: > 0 in the open mill, < 0 inside
   core::Vec3 normal;      ///< unit normal of the surface at point_m, pointing into the open mill (towards the query point)
   core::Vec3 point_m;     ///< closest point on the surface

@@ -180,6 +180,7 @@ TEST(WallQuery, ConcaveCornerGivesTwoContacts) {
   ASSERT_EQ(out.count, 2);
   EXPECT_NEAR(out.items[0].gap_m, 0.002, 1e-15);
   EXPECT_NEAR(out.items[1].gap_m, 0.002, 1e-15);
+  EXPECT_NE(out.items[0].feature, out.items[1].feature);  // same lifter, two faces
 }
 
 // Near a convex corner (the top leading corner of a rectangle) a point off both faces' ends gets exactly one
