@@ -1,11 +1,12 @@
 // Optimizer figures. Default: Google Benchmark of choosing the next batch with 200 points in the archive.
-// `bench_optimizer --table [--seeds N] [--budget B] [--problems zdt1,zdt2] [--noise F]`: the ZDT/DTLZ table
+// `bench_optimizer --table [--seeds N] [--first-seed S] [--budget B] [--problems zdt1,zdt2] [--noise F] [--parego]`: the ZDT/DTLZ table
 // (median HV / HV_true over seeds), which takes minutes and so is not a test.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <random>
 #include <sstream>
 #include <string>
@@ -58,6 +59,7 @@ BENCHMARK(propose)->Args({2, 1})->Args({2, 4})->Args({3, 1})->Args({3, 4})->Unit
 int table(int argc, char** argv) {
   int seeds = 10, budget = 100;
   double noise = 0;
+  bool parego = false;
   std::string problems = "zdt1,zdt2,zdt3,dtlz2";
   std::uint64_t first_seed = 1;
   for (int i = 1; i < argc; ++i) {
@@ -68,33 +70,37 @@ int table(int argc, char** argv) {
     if (a == "--budget") budget = std::stoi(next());
     if (a == "--noise") noise = std::stod(next());
     if (a == "--problems") problems = next();
+    if (a == "--parego") parego = true;
   }
   std::stringstream ss(problems);
   std::string name;
-  std::printf("problem noise budget seeds median_ratio min_ratio max_ratio median_wall_s\n");
+  std::printf("problem acquisition noise budget seeds median_ratio min_ratio max_ratio median_wall_s median_cpu_s\n");
   while (std::getline(ss, name, ',')) {
-    std::vector<double> ratio, wall;
+    std::vector<double> ratio, wall, cpu;
     for (int s = 0; s < seeds; ++s) {
       opt::TestRunOptions o;
       o.problem = name;
       o.budget = budget;
       o.seed = first_seed + static_cast<std::uint64_t>(s);
       o.noise_fraction = noise;
+      if (parego) o.search.acquisition.kind = opt::AcquisitionOptions::Kind::parego;
+      const std::clock_t c0 = std::clock();
       const auto r = opt::run_test_problem(o);
+      cpu.push_back(double(std::clock() - c0) / CLOCKS_PER_SEC);
       ratio.push_back(r.hypervolume_ratio);
       wall.push_back(r.wall_seconds);
-      std::fprintf(stderr, "%s seed %llu: HV %.5f ratio %.4f evals %d wall %.1f s\n", name.c_str(),
+      std::fprintf(stderr, "%s seed %llu: HV %.5f ratio %.4f evals %d wall %.1f s cpu %.1f s\n", name.c_str(),
                    static_cast<unsigned long long>(o.seed), r.hypervolume, r.hypervolume_ratio, r.evaluations,
-                   r.wall_seconds);
+                   r.wall_seconds, cpu.back());
     }
     auto median = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());
       const auto n = v.size();
       return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
     };
-    std::printf("%s %.3f %d %d %.4f %.4f %.4f %.1f\n", name.c_str(), noise, budget, seeds, median(ratio),
-                *std::min_element(ratio.begin(), ratio.end()), *std::max_element(ratio.begin(), ratio.end()),
-                median(wall));
+    std::printf("%s %s %.3f %d %d %.4f %.4f %.4f %.1f %.1f\n", name.c_str(), parego ? "parego" : "auto", noise,
+                budget, seeds, median(ratio), *std::min_element(ratio.begin(), ratio.end()),
+                *std::max_element(ratio.begin(), ratio.end()), median(wall), median(cpu));
     std::fflush(stdout);
   }
   return 0;

@@ -321,7 +321,9 @@ std::vector<Design> propose_batch(const SearchSpec& spec, const std::vector<Eval
     std::vector<Design> bases;
     for (auto i : pareto_front(values)) bases.push_back(designs[i]);
     std::optional<Design> chosen;
-    if (m <= 3) {
+    const bool use_ehvi = options.acquisition.kind == AcquisitionOptions::Kind::ehvi ||
+                          (options.acquisition.kind == AcquisitionOptions::Kind::automatic && m >= 2 && m <= 3);
+    if (use_ehvi) {
       const BoxDecomposition boxes = non_dominated_boxes(values, ref);
       const Acquisition acq = make_ehvi(models, boxes);
       chosen = maximise(spec, acq, bases, seen, options.acquisition, state.rng);

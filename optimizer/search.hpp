@@ -28,6 +28,8 @@ struct SearchSpec {
 /// How the acquisition is maximised: a candidate pool (random designs + perturbations of the incumbent front),
 /// then BOBYQA polish of the continuous variables of the best few.
 struct AcquisitionOptions {
+  /// automatic: exact EHVI for 2-3 objectives, ParEGO for 1 or 4+; or force one of them.
+  enum class Kind { automatic, ehvi, parego } kind = Kind::automatic;
   int random_candidates = 1000;
   int perturbed_candidates = 400;
   int polish_starts = 4;
