@@ -217,6 +217,8 @@ def deck_text(c, types, parts):
     nb = c["block_steps"]
     spin = c["spinup_revs"] * c["rev_steps"]
     meas = c["measure_revs"] * c["rev_steps"]
+    chunk = c["rev_steps"] // 4
+    chunks = 4 * c["measure_revs"]
     settle_chunks = max(1, math.ceil(c["settle_max"] / (nb * c["dt"])))
     min_chunks = max(1, math.ceil(c["settle_min"] / (nb * c["dt"])))
     n = len(types)
@@ -303,8 +305,18 @@ fix kin all ave/time 10 {nb // 10} {nb} c_ket c_ker c_cm[1] c_cm[2] c_cm[3] file
 fix amom all ave/time {nb} 1 {nb} c_lzsum file angmom.dat
 print "PHASE spinup steps {spin}"
 run {spin}
+# measured revolutions in {chunks} runs of 1/4 revolution: the same trajectory, and the fastest chunk estimates
+# the speed on a quiet machine when other jobs share the cores
 print "PHASE measure steps {meas}"
-run {meas}
+shell ./cpumark.sh measure_start
+run {chunk}
+variable j loop {chunks - 1}
+label measure
+print "PHASE measure"
+run {chunk} pre no
+next j
+jump SELF measure
+shell ./cpumark.sh measure_end
 print "DONE"
 
 # overhead probe: the same run without the mesh walls (balls fall freely for one block); its "Other" time per
@@ -383,6 +395,18 @@ def split_stl(c, tris):
     return parts, clearance
 
 
+CPUMARK = r"""#!/bin/sh
+# cpumark.sh LABEL: append "LABEL utime stime clock_ticks_per_s" of the ancestor liggghts process
+p=$PPID
+while [ "$p" -gt 1 ]; do
+  [ "$(cat /proc/$p/comm)" = liggghts ] && break
+  p=$(cut -d' ' -f4 /proc/$p/stat)
+done
+[ "$p" -gt 1 ] && echo "$1 $(cut -d' ' -f14,15 /proc/$p/stat) $(getconf CLK_TCK)" >> cpu_marks.txt
+exit 0
+"""
+
+
 def cmd_deck(a):
     c = load_case(a)
     wd = os.path.abspath(a.workdir)
@@ -405,6 +429,12 @@ def cmd_deck(a):
     write_data(c, os.path.join(wd, "data.fill"), placed, len(types))
     with open(os.path.join(wd, "in.mill"), "w") as f:
         f.write(deck_text(c, types, parts))
+    # CPU seconds of the LIGGGHTS process at the marks (utime + stime from /proc, clock ticks), so that the
+    # speed can also be given per CPU-second of the measured phase when other jobs share the cores
+    mark = os.path.join(wd, "cpumark.sh")
+    with open(mark, "w") as f:
+        f.write(CPUMARK)
+    os.chmod(mark, 0o755)
     try:
         c["load_average"] = os.getloadavg()[0]
     except OSError:
@@ -473,7 +503,19 @@ def cmd_analyse(a):
     tq = read_ave(os.path.join(wd, "torque.dat"))
     kin = read_ave(os.path.join(wd, "kinetic.dat"))
     runs = parse_log(os.path.join(wd, "log.liggghts"))
-    by_phase = {r["phase"]: r for r in runs}
+    by_phase = {}
+    for r in runs:  # a phase of several runs (the measured chunks) adds up
+        agg = by_phase.setdefault(r["phase"], {"steps": 0, "loop_s": 0.0, "seconds": {}, "best": 0.0,
+                                               "atoms": r["atoms"], "runs": 0})
+        agg["steps"] += r["steps"]
+        agg["loop_s"] += r["loop_s"]
+        agg["runs"] += 1
+        if r["loop_s"] > 0:
+            agg["best"] = max(agg["best"], r["atoms"] * r["steps"] / r["loop_s"])
+        for k, v in r["seconds"].items():
+            agg["seconds"][k] = agg["seconds"].get(k, 0.0) + v
+    for agg in by_phase.values():
+        agg["share"] = {k: 100 * v / agg["loop_s"] for k, v in agg["seconds"].items()} if agg["loop_s"] else {}
     if "measure" not in by_phase:
         sys.exit("analyse: the LIGGGHTS log has no finished measurement run")
     meas_run = by_phase["measure"]
@@ -527,6 +569,15 @@ def cmd_analyse(a):
     rot_steps = spin_run["steps"] + meas_run["steps"]
     rot_loop = spin_run["loop_s"] + meas_run["loop_s"]
     atoms = meas_run["atoms"]
+    meas_cpu = None
+    try:
+        marks = {}
+        for line in open(os.path.join(wd, "cpu_marks.txt")):
+            label, ut, st, tck = line.split()
+            marks[label] = (int(ut) + int(st)) / int(tck)
+        meas_cpu = marks["measure_end"] - marks["measure_start"]
+    except (OSError, ValueError, KeyError):
+        pass
     try:
         times = json.load(open(os.path.join(wd, "liggghts.times.json")))
         wall_s, cpu_s = times["wall_seconds"], times["cpu_seconds"]
@@ -541,12 +592,16 @@ def cmd_analyse(a):
         "balance_torque_Nm": Tg + dldt if dldt is not None else None, "x_cm_m": statistics.fmean(xcm_rev),
         "mass_kg": M, "kinetic_energy_J": K, "kinetic_energy_stderr_J": Kse,
         "particle_steps_per_second": atoms * meas_run["steps"] / meas_run["loop_s"],
+        "particle_steps_per_second_best_chunk": meas_run["best"], "measure_chunks": meas_run["runs"],
         "particle_steps_per_second_rotating": atoms * rot_steps / rot_loop,
         "loop_seconds_rotating": rot_loop, "wall_seconds": wall_s, "cpu_seconds": cpu_s,
         "cpu_per_wall": cpu_s / wall_s if cpu_s and wall_s else None,
-        # under contention the loop (wall) time overstates the cost; scale it by the process' CPU/wall ratio
-        "particle_steps_per_cpu_second": (atoms * meas_run["steps"] / (meas_run["loop_s"] * cpu_s / wall_s)
+        # under contention the loop (wall) time overstates the cost: per CPU-second of the measured phase
+        # (from the /proc marks around it), else scaled by the whole process' CPU/wall ratio
+        "particle_steps_per_cpu_second": (atoms * meas_run["steps"] / meas_cpu if meas_cpu else
+                                          atoms * meas_run["steps"] / (meas_run["loop_s"] * cpu_s / wall_s)
                                           if cpu_s and wall_s else None),
+        "measure_cpu_seconds": meas_cpu,
         "timing_share_percent_measure": meas_run["share"], "mesh_wall_share_percent": wall_share,
         "settle_steps": sum(r["steps"] for r in settle_runs),
         "settle_particle_steps_per_second": (atoms * sum(r["steps"] for r in settle_runs)
@@ -562,12 +617,12 @@ def cmd_analyse(a):
 
 
 HEADER = ("case", "balls", "dt_s", "steps", "P_W", "+-", "KE_J", "Mgx_cm_Nm", "T_wall_Nm", "dT%", "dT_L%",
-          "p-steps/s", "p-st/cpu-s", "cpu/wall", "wall_s", "other%", "mesh%", "pair%")
+          "p-steps/s", "p-st/cpu-s", "best-1/4rev", "cpu/wall", "wall_s", "other%", "mesh%", "pair%")
 
 
 def print_row(r, header=True):
-    fmt = ("{:<12} {:>5} {:>9} {:>7} {:>8} {:>6} {:>8} {:>9} {:>9} {:>6} {:>6} {:>10} {:>10} {:>8} {:>7} {:>7} "
-           "{:>6} {:>6}")
+    fmt = ("{:<12} {:>5} {:>9} {:>7} {:>8} {:>6} {:>8} {:>9} {:>9} {:>6} {:>6} {:>10} {:>10} {:>11} {:>8} {:>7} "
+           "{:>7} {:>6} {:>6}")
     if header:
         print(fmt.format(*HEADER))
     sh = r.get("timing_share_percent_measure", {})
@@ -579,6 +634,8 @@ def print_row(r, header=True):
                      f"{r['gravity_torque_Nm']:.4f}", f"{r['torque_Nm']:.4f}", f"{dT:+.2f}", dTL,
                      f"{r['particle_steps_per_second']:.3e}",
                      f"{r['particle_steps_per_cpu_second']:.3e}" if r.get("particle_steps_per_cpu_second") else "-",
+                     f"{r['particle_steps_per_second_best_chunk']:.3e}"
+                     if r.get("particle_steps_per_second_best_chunk") else "-",
                      f"{r['cpu_per_wall']:.2f}" if r.get("cpu_per_wall") else "-",
                      f"{r['wall_seconds']:.0f}" if r.get("wall_seconds") else "-",
                      f"{sh.get('Other', float('nan')):.1f}",
@@ -633,9 +690,16 @@ def cmd_compare(a):
         t = json.load(open(lo_times))
         cpw_lo = t["cpu_seconds"] / t["wall_seconds"] if t["wall_seconds"] else None
     if cpw_lg and cpw_lo:
-        print(f"  CPU-s per wall-s: liftopt {cpw_lo:.2f}, LIGGGHTS {cpw_lg:.2f}; per CPU-second the ratio is "
-              f"{sp * cpw_lg / cpw_lo:.2f}x" + ("  (machine busy: trust this one)" if min(cpw_lg, cpw_lo) < 0.9 else ""))
-    elif cpw_lg and cpw_lg < 0.9:
+        lg_cpu_rate = g(lg, "particle_steps_per_cpu_second")
+        lo_cpu_rate = g(lo, "particle_steps_per_second") / cpw_lo
+        print(f"  CPU-s per wall-s: liftopt {cpw_lo:.2f} (whole process), LIGGGHTS {cpw_lg:.2f}; per CPU-second "
+              f"liftopt ~{lo_cpu_rate:.4g}, LIGGGHTS {lg_cpu_rate:.4g} (measured phase): ratio "
+              f"{lo_cpu_rate / lg_cpu_rate:.2f}x" + ("  (machine busy: trust this one)" if min(cpw_lg, cpw_lo) < 0.9
+                                                    else ""))
+    if g(lg, "particle_steps_per_second_best_chunk") > 0:
+        print(f"  against LIGGGHTS' fastest 1/4 revolution ({g(lg, 'particle_steps_per_second_best_chunk'):.4g} "
+              f"particle-steps/s): {g(lo, 'particle_steps_per_second') / g(lg, 'particle_steps_per_second_best_chunk'):.2f}x")
+    if not cpw_lo and cpw_lg and cpw_lg < 0.9:
         print(f"  note: LIGGGHTS got only {cpw_lg:.2f} CPU-s per wall-s (machine busy)")
     gt = g(lg, "gravity_torque_Nm")
     dg = rel(g(lg, "torque_Nm"), gt)
