@@ -9,3 +9,4 @@ add_library(liftopt_geometry
 )
 add_library(liftopt::geometry ALIAS liftopt_geometry)
 target_link_libraries(liftopt_geometry PUBLIC liftopt::core PRIVATE CGAL::CGAL)
+target_compile_options(liftopt_geometry PRIVATE -fno-math-errno)  # lets sqrt inline; nothing here reads errno

@@ -182,9 +182,10 @@ ExposedBoundary exposed_boundary(const Outline& outline, double R) {
 bool outline_contains(const Outline& outline, const Vec2& q) {
   bool inside = false;
   const std::size_t n = outline.edges.size();
+  // Hot in the wall query: walk edges as (i, i + 1) without an integer modulo per edge.
   for (std::size_t i = 0; i < n; ++i) {
     const Vec2& a = outline.edges[i].start;
-    const Vec2& b = outline.edges[(i + 1) % n].start;
+    const Vec2& b = outline.edges[i + 1 < n ? i + 1 : 0].start;
     if (!outline.edges[i].arc_center) {
       if ((a.y() > q.y()) != (b.y() > q.y())) {
         const double x = a.x() + (q.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());

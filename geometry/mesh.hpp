@@ -41,6 +41,7 @@ struct MeshCheck {
   int misoriented_edges = 0;   ///< used twice in the same direction
   bool watertight() const { return boundary_edges == 0 && non_manifold_edges == 0 && misoriented_edges == 0; }
 };
+/// Count boundary, non-manifold and misoriented edges of a mesh.
 MeshCheck check_mesh(const TriangleMesh& mesh);
 
 /// Signed volume enclosed by a closed mesh (divergence theorem), m^3; positive for mill_mesh's orientation.

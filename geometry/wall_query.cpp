@@ -322,6 +322,7 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
 
 template <class Sink>
 void all_contacts(const WallQuery::Impl& m, const Vec3& p, double range, bool every_lifter, Sink&& sink) {
+  if (!std::isfinite(p.x() + p.y() + p.z())) return;  // a NaN ball is the DEM's to report, not a wall contact
   const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
   {
     WallContact w;

@@ -254,6 +254,9 @@ TEST(WallQuery, ShellAndLids) {
   const WallQuery qp(m);
   qp.query({0.0, 0.0, 0.001}, 0.01, out);
   EXPECT_EQ(out.count, 0);
+  // A NaN point has no contacts (the DEM reports the NaN itself).
+  q.query({std::nan(""), 0.0, 0.05}, 0.01, out);
+  EXPECT_EQ(out.count, 0);
   // Outside the shell the gap is negative.
   EXPECT_NEAR(q.nearest({0.0, 0.13, 0.05}).gap_m, -0.005, 1e-15);
 }
