@@ -102,7 +102,9 @@ Archive::Archive(const std::string& path, const std::string& definition, bool re
   }
   sqlite3_busy_timeout(impl_->db, 10000);
   impl_->exec("PRAGMA journal_mode=WAL");
-  impl_->exec("PRAGMA synchronous=NORMAL");  // WAL + NORMAL: a committed row survives a killed process
+  // FULL: each finished evaluation is on disk when append() returns (NORMAL would only survive a killed process,
+  // not a power cut); one fsync per evaluation is nothing next to a DEM run.
+  impl_->exec("PRAGMA synchronous=FULL");
   impl_->exec("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)");
   impl_->exec(
       "CREATE TABLE IF NOT EXISTS evaluations ("

@@ -77,7 +77,9 @@ class DesignSpace {
   /// Checks names, bounds and conditions; throws core::InputError listing every problem.
   explicit DesignSpace(std::vector<Variable> variables, Constraint constraint = {});
 
+  /// The variables, in order.
   const std::vector<Variable>& variables() const { return variables_; }
+  /// Number of variables (the length of Design::values).
   std::size_t size() const { return variables_.size(); }
   /// Index of the variable called `name`; throws core::InputError naming the known variables.
   std::size_t index(const std::string& name) const;

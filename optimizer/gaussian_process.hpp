@@ -66,8 +66,11 @@ class GaussianProcess {
   void predict_gradient(const Eigen::VectorXd& x, GpPrediction& p, Eigen::VectorXd& d_mean,
                         Eigen::VectorXd& d_variance) const;
 
+  /// The hyperparameters in use.
   const GpHyperparameters& hyperparameters() const { return h_; }
+  /// Number of observations (fantasies included).
   int size() const { return static_cast<int>(y_.size()); }
+  /// Input dimension.
   int dimension() const { return static_cast<int>(x_.rows()); }
   /// Jitter added to the diagonal in the last successful factorisation (standardised units).
   double jitter() const { return jitter_; }

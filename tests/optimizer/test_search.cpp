@@ -146,8 +146,9 @@ TEST(Search, KilledSearchResumesWithoutLosingOrRepeatingEvaluations) {
   ASSERT_NE(started, MAP_FAILED);
   new (started) std::atomic<int>(0);
   const opt::Evaluator slow = [started](const opt::Design& d, std::uint64_t) {
-    started->fetch_add(1);
-    std::this_thread::sleep_for(std::chrono::milliseconds(15));
+    // from the 14th evaluation on the child is slow, so a busy machine cannot let it finish before the kill
+    const int i = started->fetch_add(1) + 1;
+    std::this_thread::sleep_for(std::chrono::milliseconds(i >= 14 ? 2000 : 15));
     return simple(d);
   };
   const pid_t child = fork();
