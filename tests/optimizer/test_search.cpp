@@ -308,3 +308,24 @@ TEST(Search, FourObjectivesUseParegoAndTheArchiveReadsBack) {
   EXPECT_EQ(c.evaluations.back().version, LIFTOPT_VERSION);
   EXPECT_THROW(opt::read_archive(temp_path("absent.sqlite")), liftopt::core::InputError);
 }
+
+TEST(Search, SmallDiscreteSpaceIsExhaustedNotRepeated) {
+  // 3 counts x 2 profiles = 6 designs; a budget of 10 must stop at 6 distinct evaluations and say so.
+  const opt::SearchSpec spec{opt::DesignSpace({{"n", opt::Integer{1, 3}, {}},
+                                               {"p", opt::Categorical{{"bar", "wedge"}}, {}}}),
+                             {"f1", "f2"}};
+  int calls = 0;
+  const opt::Evaluator ev = [&](const opt::Design& d, std::uint64_t) {
+    ++calls;
+    return opt::Evaluation{{d.values[0] + d.values[1], 4 - d.values[0]}, {0, 0}, ""};
+  };
+  auto o = quick(10);
+  o.initial_designs = 3;
+  o.reference_point = {6, 4};
+  o.executor = opt::ExecutorKind::threads;
+  const auto r = opt::run_search(spec, ev, o);
+  EXPECT_EQ(calls, 6);
+  EXPECT_EQ(r.ok, 6);
+  EXPECT_TRUE(r.exhausted);
+  EXPECT_EQ(keys(r.evaluations).size(), 6u);
+}
