@@ -9,6 +9,7 @@ add_library(liftopt_app STATIC
   evaluation.cpp
   cmd_evaluate.cpp
   cmd_sweep.cpp
+  cmd_trajectory.cpp
   cmd_geometry.cpp
 )
 target_link_libraries(liftopt_app

@@ -46,3 +46,19 @@ struct SweepOptions {
 int run_sweep(const SweepOptions& o);
 
 }  // namespace liftopt::app
+
+namespace liftopt::app {
+
+struct TrajectoryOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::vector<double> face_angles_deg;  ///< empty: the config lifter's leading face angle
+  std::vector<double> speeds;           ///< fractions of critical; empty: the config's speed
+  double ball_diameter_m = 0;           ///< 0: the largest ball of the config
+  double friction = -1;                 ///< < 0: the smaller of the ball's and the lifter's friction
+  double charge_incline_deg = 35;       ///< dynamic angle of repose of the charge surface
+  std::string csv_path;
+};
+int run_trajectory(const TrajectoryOptions& o);
+
+}  // namespace liftopt::app

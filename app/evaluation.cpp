@@ -8,7 +8,9 @@
 
 #include "app/output.hpp"
 #include "core/units.hpp"
+#include "core/error.hpp"
 #include "dem/simulate.hpp"
+#include "geometry/validity.hpp"
 
 namespace liftopt::app {
 namespace {
@@ -39,7 +41,19 @@ std::string describe_mill(const Config& c, int particles) {
 
 }  // namespace
 
+std::vector<std::string> layout_problems(const Config& config) {
+  geometry::ValidityLimits limits;
+  limits.max_ball_diameter_m = config.largest_ball_diameter_m();
+  limits.max_height_fraction = config.lifters.max_height_fraction_of_radius;
+  std::vector<std::string> problems;
+  for (const auto& f : geometry::check_validity(config.mill_geometry(), limits).findings)
+    if (f.severity == geometry::Severity::error) problems.push_back(config.path + ": invalid layout [" + f.rule + "]: " + f.message);
+  return problems;
+}
+
 Evaluation evaluate_config(const Config& config, bool show_progress) {
+  // An invalid layout is never simulated.
+  if (auto problems = layout_problems(config); !problems.empty()) throw core::InputError(problems);
   Evaluation e;
   e.mill_case = build_mill_case(config);
   dem::Progress progress;
@@ -148,8 +162,8 @@ std::string evaluation_report(const Config& c, const Evaluation& e) {
   row("impact energy rate", o.impact_energy_rate_W, "W");
   row("cataracting fraction", o.cataracting_fraction, "of mass");
   row("turning with the shell", o.rigid_fraction, "of mass");
-  row("shoulder angle", o.shoulder_angle_deg, "deg from bottom");
-  row("toe angle", o.toe_angle_deg, "deg from bottom");
+  row("shoulder angle", o.shoulder_angle_deg, "deg ccw from 3 o'clock");
+  row("toe angle", o.toe_angle_deg, "deg ccw from 3 o'clock");
   if (c.lifters.count > 0) row("relative lifting height", o.relative_lifting_height, "x lifter height");
   row("dissipation rate", r.dissipation_W, "W");
   os << "  " << std::left << std::setw(34) << "contacts begun" << format_number(o.contacts_per_s, 4) << " per s\n";

@@ -16,7 +16,10 @@ struct Evaluation {
   objectives::MillObjectives objectives;
 };
 
-/// Runs the DEM for a config and computes its objectives. `show_progress` draws a progress line on stderr.
+/// Every error of the config's lifter layout (geometry validity rules), as messages naming the rule.
+std::vector<std::string> layout_problems(const Config& config);
+
+/// Runs the DEM for a config (after checking its layout; an invalid one throws core::InputError) and computes its objectives. `show_progress` draws a progress line on stderr.
 Evaluation evaluate_config(const Config& config, bool show_progress);
 
 /// The evaluation under fixed keys (README: "JSON output"), e.g. net_power_W, net_power_stderr_W, ...

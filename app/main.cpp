@@ -54,6 +54,17 @@ int main(int argc, char** argv) {
   sweep->add_option("--csv", sw.csv_path, "CSV of every design (default sweep.csv; empty = none)");
   sweep->add_option("--json", sw.json_path, "JSON of every design's full evaluation");
 
+  app::TrajectoryOptions tr;
+  CLI::App* trajectory = app.add_subcommand("trajectory", "single-ball release and impact model (SUNDIALS CVODE) over face angles and speeds");
+  trajectory->add_option("config", tr.config, "mill configuration (TOML)")->required();
+  add_set_option(trajectory, tr.overrides);
+  trajectory->add_option("--face-angle", tr.face_angles_deg, "leading face angles from radial [deg], e.g. 10,20,30")->delimiter(',');
+  trajectory->add_option("--speed", tr.speeds, "mill speeds as fractions of critical, e.g. 0.7,0.8,0.9")->delimiter(',');
+  trajectory->add_option("--ball", tr.ball_diameter_m, "ball diameter [m] (default: the largest of the config)")->check(CLI::PositiveNumber);
+  trajectory->add_option("--friction", tr.friction, "ball-lifter friction (default: the smaller of the two materials')")->check(CLI::NonNegativeNumber);
+  trajectory->add_option("--charge-incline", tr.charge_incline_deg, "incline of the charge surface [deg]")->check(CLI::Range(0.0, 80.0));
+  trajectory->add_option("--csv", tr.csv_path, "write the table as CSV");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -71,6 +82,7 @@ int main(int argc, char** argv) {
     if (*geometry) return app::run_geometry(geo);
     if (*evaluate) return app::run_evaluate(ev);
     if (*sweep) return app::run_sweep(sw);
+    if (*trajectory) return app::run_trajectory(tr);
   } catch (const core::InputError& e) {
     for (const auto& p : e.problems()) std::cerr << "liftopt: error: " << p << '\n';
     return exit_input_error;

@@ -70,9 +70,11 @@ double percentile(std::vector<double> v, double p) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-/// Position angle from the bottom of the mill, positive in the turning direction (core/frame.hpp: the mill
-/// turns counter-clockwise seen from +z, so the bottom moves towards +x): bottom 0, 3 o'clock +90 deg, top 180.
-double position_angle_deg(double x, double y) { return core::rad_to_deg(std::atan2(x, -y)); }
+/// Position angle of a point (core/frame.hpp): counter-clockwise (the turning direction) from the 3 o'clock
+/// position +x, in (-180, 180] deg, so the carried charge (toe ~ -140, bottom -90, shoulder ~ +40) is one
+/// unbroken range. Reported angles are wrapped to [0, 360), the convention of the trajectory model too.
+double position_angle_deg(double x, double y) { return core::rad_to_deg(std::atan2(y, x)); }
+double wrap_360(double deg) { return deg < 0 ? deg + 360 : deg; }
 
 ForceStats force_stats(const dem::ForceSamples& f) {
   ForceStats s;
@@ -177,6 +179,7 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
     charge_angles.push_back(a);
   }
   o.charge_angle_deg = charge_angle.estimate();
+  o.charge_angle_deg.mean = wrap_360(o.charge_angle_deg.mean);
 
   // Snapshot analyses: free flight, rigid rotation with the shell, shoulder and toe, lift height.
   InstantAverager airborne(B.count), rigid(B.count), rigid_upper(B.count), shoulder(B.count), toe(B.count),
@@ -254,7 +257,9 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
   o.cataracting_fraction = airborne.estimate();
   o.rigid_fraction = rigid.estimate();
   o.shoulder_angle_deg = shoulder.estimate();
+  o.shoulder_angle_deg.mean = wrap_360(o.shoulder_angle_deg.mean);
   o.toe_angle_deg = toe.estimate();
+  o.toe_angle_deg.mean = wrap_360(o.toe_angle_deg.mean);
   o.relative_lifting_height = lift.estimate();
 
   // Regime from the measured charge (not from the speed alone).
@@ -263,7 +268,8 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
     const double rig_up = rigid_upper.estimate().mean;
     double angle_sd = 0;
     if (charge_angles.size() > 1) {
-      const double mean = o.charge_angle_deg.mean;
+      double mean = 0;  // of the unwrapped angles, in (-180, 180]
+      for (double a : charge_angles) mean += a / charge_angles.size();
       for (double a : charge_angles) angle_sd += (a - mean) * (a - mean);
       angle_sd = std::sqrt(angle_sd / (charge_angles.size() - 1));
     }
@@ -273,7 +279,7 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
         << o.charge_angle_deg.mean << " deg (sd " << angle_sd << ")";
     if (std::isfinite(rig) && (rig_up >= 0.2 || rig >= 0.8)) o.regime = Regime::centrifuging;
     else if (std::isfinite(air) && air >= settings.cataracting_threshold) o.regime = Regime::cataracting;
-    else if (std::abs(o.charge_angle_deg.mean) < 5) o.regime = Regime::slipping;
+    else if (std::abs(o.charge_angle_deg.mean - 270) < 5) o.regime = Regime::slipping;  // not lifted off the bottom
     else if (angle_sd > 3 && air < 0.002) o.regime = Regime::slumping;
     else if (air >= 0.002) o.regime = Regime::cascading;
     else o.regime = Regime::rolling;

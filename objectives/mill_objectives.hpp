@@ -58,8 +58,10 @@ struct MillObjectives {
   Estimate impact_energy_rate_W;          ///< dissipation of collisions above the threshold, per second
   Estimate cataracting_fraction;          ///< time-mean mass fraction in free flight
   Estimate rigid_fraction;                ///< time-mean mass fraction turning with the shell
-  Estimate shoulder_angle_deg, toe_angle_deg;  ///< from the bottom of the mill, positive in the turning direction
-  Estimate charge_angle_deg;              ///< angle of the charge's centre of mass, same convention
+  /// Angles of the carried charge's ends, counter-clockwise (the turning direction) from the 3 o'clock position,
+  /// in [0, 360) deg: the bottom is 270, a shoulder above horizontal is 0-90, the toe typically 200-250.
+  Estimate shoulder_angle_deg, toe_angle_deg;
+  Estimate charge_angle_deg;              ///< angle of the charge's centre of mass, same convention (270 = at rest)
   Estimate relative_lifting_height;       ///< seed 001 Fig. 11: lift of the media / lifter height (NaN without lifters)
   Regime regime = Regime::rolling;
   std::string regime_reason;              ///< the measured figures that decided it

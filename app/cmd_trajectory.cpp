@@ -1,0 +1,83 @@
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "app/commands.hpp"
+#include "app/config.hpp"
+#include "app/mill_case.hpp"
+#include "app/output.hpp"
+#include "core/error.hpp"
+#include "core/units.hpp"
+#include "geometry/properties.hpp"
+#include "objectives/trajectory.hpp"
+
+namespace liftopt::app {
+
+int run_trajectory(const TrajectoryOptions& o) {
+  const Config c = load_config(o.config, o.overrides);
+  for (const auto& w : c.warnings) std::cerr << "liftopt: " << w << '\n';
+  const geometry::MillGeometry mill = c.mill_geometry();
+  const double R = mill.radius_m();
+  const double d = o.ball_diameter_m > 0 ? o.ball_diameter_m : c.largest_ball_diameter_m();
+  const MediaConfig* ball = &c.media.front();
+  for (const auto& m : c.media)
+    if (std::abs(m.diameter_m - d) < std::abs(ball->diameter_m - d)) ball = &m;
+  double friction = o.friction;
+  if (friction < 0) {
+    friction = c.materials.at(ball->material).friction;
+    const std::string& face = c.lifters.count > 0 ? c.lifters.material : c.mill.shell_material;
+    friction = std::min(friction, c.materials.at(face).friction);
+  }
+  const double h = c.lifters.count > 0 ? geometry::profile_height_m(c.lifters.shape) : 0.0;
+  std::vector<double> angles_deg = o.face_angles_deg;
+  if (angles_deg.empty())
+    angles_deg = {c.lifters.count > 0 ? core::rad_to_deg(geometry::mill_properties(mill).leading_face_angle_rad) : 0.0};
+  std::vector<double> speeds = o.speeds.empty() ? std::vector<double>{c.mill.speed_fraction_critical} : o.speeds;
+  // Bulk fill of the charge (solid ball volume / mill volume, over the bed's packing 1 - porosity).
+  double solid = 0;
+  for (const auto& m : c.media)
+    if (m.count) solid += *m.count * core::pi / 6 * std::pow(m.diameter_m, 3);
+  double fill = solid / (core::pi * R * R * c.mill.length_m) / (1 - bed_porosity);
+  for (const auto& m : c.media)
+    if (m.fill_fraction) fill += *m.fill_fraction;
+  const auto charge = objectives::ChargeSurface::from_fill(std::min(fill, 0.6), core::deg_to_rad(o.charge_incline_deg));
+
+  std::vector<double> angles_rad;
+  for (double a : angles_deg) angles_rad.push_back(core::deg_to_rad(a));
+  const auto rows = objectives::trajectory_table(R, d / 2, h, angles_rad, speeds, friction, charge);
+
+  std::ostringstream os;
+  os << "liftopt trajectory " << c.path << "\n  one ball of " << format_number(d * 1e3) << " mm on a "
+     << (h > 0 ? format_number(h * 1e3) + " mm lifter" : std::string("smooth shell")) << " in a " << format_number(2 * R * 1e3)
+     << " mm mill, friction " << format_number(friction, 3) << "; charge surface from " << format_number(100 * fill, 3)
+     << " % bulk fill inclined " << format_number(o.charge_incline_deg, 3) << " deg (toe "
+     << format_number(core::rad_to_deg(charge.toe_angle_rad), 4) << " deg)\n"
+     << "  angles: counter-clockwise (the turning direction) from the 3 o'clock position, deg; the bottom is 270\n\n";
+  os << std::left << std::setw(12) << "  face deg" << std::setw(10) << "speed" << std::setw(12) << "release" << std::setw(14)
+     << "from vertical" << std::setw(12) << "flight s" << std::setw(11) << "impact" << std::setw(14) << "v impact m/s"
+     << "outcome\n";
+  std::ostringstream csv;
+  csv << "face_angle_deg,speed_fraction_critical,release_angle_deg,release_from_vertical_deg,flight_time_s,impact_angle_deg,"
+         "impact_speed_m_s,outcome\n";
+  for (const auto& r : rows) {
+    const auto& t = r.result;
+    auto deg = [](double rad) { return std::isfinite(rad) ? core::rad_to_deg(rad) : rad; };
+    double impact = deg(t.impact_angle_rad);
+    if (std::isfinite(impact) && impact < 0) impact += 360;
+    os << "  " << std::left << std::setw(10) << format_number(deg(r.face_angle_rad), 3) << std::setw(10)
+       << format_number(r.speed_fraction, 3) << std::setw(12) << format_number(deg(t.release_angle_rad), 4) << std::setw(14)
+       << format_number(deg(t.release_angle_from_vertical_rad), 4) << std::setw(12) << format_number(t.flight_time_s, 3)
+       << std::setw(11) << format_number(impact, 4) << std::setw(14) << format_number(t.impact_speed_m_s, 3)
+       << objectives::outcome_name(t.outcome) << "\n";
+    csv << deg(r.face_angle_rad) << ',' << r.speed_fraction << ',' << deg(t.release_angle_rad) << ','
+        << deg(t.release_angle_from_vertical_rad) << ',' << t.flight_time_s << ',' << impact << ',' << t.impact_speed_m_s << ','
+        << objectives::outcome_name(t.outcome) << '\n';
+  }
+  std::cout << os.str();
+  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, csv.str());
+  return 0;
+}
+
+}  // namespace liftopt::app
