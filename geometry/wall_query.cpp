@@ -110,19 +110,26 @@ double minimize_1d(Eval&& eval, double lo, double hi) {
 
 // The query point seen in one lifter's local frame at axial offset s from its own slice (helical lifters: the
 // lifter section at z + s is rotated by k s). A = R - v = rho cos(alpha), B = u = rho sin(alpha).
-// cos and sin of a small angle by Taylor series (|x| <= 0.5: the first omitted terms are below 1e-17); the
-// slices a helical feature is searched over are at most one range apart, so k s is nearly always small.
+// cos and sin of a small angle by Taylor series: the slices a helical feature is searched over are at most one
+// range apart, so k s is nearly always small. Below 0.25 rad the first omitted terms (x^13 / 13!, x^14 / 14!) are
+// under 3e-18; up to 0.5 rad two more terms keep them under 1e-17.
 inline void small_sincos(double x, double& c, double& s) {
-  if (std::abs(x) > 0.5) {
+  const double ax = std::abs(x), x2 = x * x;
+  if (ax == 0) {
+    c = 1, s = 0;
+  } else if (ax < 0.25) {
+    s = x * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 - x2 / 39916800.0)))));
+    c = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 +
+        x2 / 479001600.0)))));
+  } else if (ax <= 0.5) {
+    s = x * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (-1.0 / 39916800 +
+        x2 * (1.0 / 6227020800 - x2 / 1307674368000.0)))))));
+    c = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 +
+        x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200 + x2 / 20922789888000.0)))))));
+  } else {
     c = std::cos(x);
     s = std::sin(x);
-    return;
   }
-  const double x2 = x * x;
-  s = x * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (-1.0 / 39916800 +
-      x2 * (1.0 / 6227020800 - x2 / 1307674368000.0)))))));
-  c = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 +
-      x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200 + x2 / 20922789888000.0)))))));
 }
 
 struct SlicePoint {
