@@ -282,6 +282,41 @@ TEST(WallQuery, HelicalFollowsTheTwist) {
   EXPECT_NEAR(w0.gap_m, 0.003 / std::sqrt(1 + sl * sl), 0.02 * 0.003 / std::sqrt(1 + sl * sl));
 }
 
+// The Voronoi rules hold for helical bars too: beyond the top leading corner one contact (the swept corner),
+// in the re-entrant corner at the shell two (face and shell), and inside the bar one negative gap.
+TEST(WallQuery, HelicalCornersAndInside) {
+  const MillGeometry m = mill_with(Rectangular{0.012, 0.01}, 12, 0.8);
+  const MillGeometry straight = mill_with(Rectangular{0.012, 0.01}, 12);
+  const WallQuery q(m);
+  auto twisted = [&](const Vec2& local, double z) {
+    const Vec3 b = at_local(straight, 2, local, 0);
+    const double a = 2 * core::pi * z / 0.8;
+    return Vec3(std::cos(a) * b.x() - std::sin(a) * b.y(), std::sin(a) * b.x() + std::cos(a) * b.y(), z);
+  };
+  auto lifter_contacts = [](const WallContacts& out) {
+    int n = 0;
+    for (const auto& w : out) n += w.kind == WallKind::lifter;
+    return n;
+  };
+  WallContacts out;
+  q.query(twisted({0.008, 0.016}, 0.05), 0.006, out);
+  EXPECT_EQ(lifter_contacts(out), 1);
+  EXPECT_EQ(out.count, 1);
+  EXPECT_EQ(out.items[0].feature, 3 + 0);  // three exposed faces, then the corners; (5, 12) mm is the first
+  q.query(twisted({0.008, 0.004}, 0.05), 0.005, out);
+  EXPECT_EQ(lifter_contacts(out), 1);
+  EXPECT_EQ(out.count, 2);
+  q.query(twisted({0.0, 0.011}, 0.05), 0.005, out);
+  ASSERT_EQ(lifter_contacts(out), 1);
+  for (const auto& w : out)
+    if (w.kind == WallKind::lifter) {
+      // 1 mm below the top face in the slice. The twist slides the (flat, nearly tangential) top face along
+      // itself, so the 3D depth equals the in-slice depth up to the chord's tilt, ~(u / R)^2 ~ 1e-9 here.
+      EXPECT_NEAR(w.gap_m, -0.001, 1e-8);
+      EXPECT_EQ(w.index, 2);
+    }
+}
+
 TEST(WallQuery, ConstructorRejectsWhatItCannotRepresent) {
   MillGeometry m = mill_with(Rectangular{-0.01, 0.01}, 4);
   try {
