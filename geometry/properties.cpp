@@ -64,6 +64,7 @@ MillProperties mill_properties(const MillGeometry& mill) {
   r.leading_face_angle_rad = fa.leading;
   r.trailing_face_angle_rad = fa.trailing;
   const ExposedBoundary ex = exposed_boundary(o, R);
+  for (const ExposedPiece& pc : ex.pieces) r.exposed_perimeter_m += pc.is_arc ? pc.radius * (pc.a1 - pc.a0) : pc.t1 - pc.t0;
   if (!ex.pieces.empty()) {
     // The chain starts where the leading face enters the shell (u > 0) and ends where the trailing side leaves it.
     const core::Vec2 a = ex.pieces.front().start, b = ex.pieces.back().end;

@@ -10,6 +10,7 @@ struct MillProperties {
   double profile_area_m2 = 0;       ///< whole cross-section of one lifter, including the sliver buried in the shell
   double exposed_area_m2 = 0;       ///< one lifter's cross-section inside the shell circle (exact)
   double lifter_area_ratio = 0;     ///< all lifters' exposed area / (pi R^2) (seed 002's lifter area ratio)
+  double exposed_perimeter_m = 0;   ///< length of one lifter's section boundary above the shell (its wetted faces)
   double open_area_m2 = 0;          ///< pi R^2 minus all lifters' exposed area: the cross-section a ball can use
   double open_volume_m3 = 0;        ///< open_area_m2 * length (exact for helical bars too, see mass_per_lifter_kg)
   /// density * exposed area * length. A helical bar's every z-slice is the same section rotated, so by

@@ -158,6 +158,8 @@ TEST(Properties, AreaRatioAndMassByHand) {
   EXPECT_NEAR(p.mass_per_length_kg_m, 12 * 7800 * A, 1e-11);
   EXPECT_NEAR(p.open_volume_m3, (core::pi * R * R - 12 * A) * 0.1, 1e-15);
   EXPECT_DOUBLE_EQ(p.leading_face_angle_rad, 0);
+  // Exposed faces: the top (w) and the two sides from where they leave the shell, v = R - sqrt(R^2 - a^2), to h.
+  EXPECT_NEAR(p.exposed_perimeter_m, 0.004 + 2 * (0.012 - (R - std::sqrt(R * R - a * a))), 1e-15);
   // The faces u = +-a meet the shell at angle asin(a / R) from the centre line.
   EXPECT_NEAR(p.footprint_angle_rad, 2 * std::asin(a / R), 1e-14);
   EXPECT_NEAR(p.gap_at_shell_m, R * (2 * core::pi / 12 - 2 * std::asin(a / R)), 1e-14);
