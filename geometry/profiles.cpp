@@ -40,12 +40,18 @@ Outline polygon(std::initializer_list<core::Vec2> pts) {
   return o;
 }
 
+// Height and base width, the two lengths every polygonal profile has.
+std::vector<std::string> height_width_problems(std::string_view profile, double height_m, double width_m) {
+  std::vector<std::string> p;
+  require_positive(p, profile, "height_m", height_m);
+  require_positive(p, profile, "width_m", width_m);
+  return p;
+}
+
 }  // namespace
 
 std::vector<std::string> Rectangular::problems() const {
-  std::vector<std::string> p;
-  require_positive(p, name, "height_m", height_m);
-  require_positive(p, name, "width_m", width_m);
+  std::vector<std::string> p = height_width_problems(name, height_m, width_m);
   return p;
 }
 
@@ -55,9 +61,7 @@ Outline Rectangular::outline() const {
 }
 
 std::vector<std::string> Trapezoidal::problems() const {
-  std::vector<std::string> p;
-  require_positive(p, name, "height_m", height_m);
-  require_positive(p, name, "width_m", width_m);
+  std::vector<std::string> p = height_width_problems(name, height_m, width_m);
   if (!(std::isfinite(top_width_m) && top_width_m >= 0 && top_width_m <= width_m))
     p.push_back(std::string(name) + ".top_width_m = " + fmt_value(top_width_m) +
                 " is out of range (allowed: 0 <= top_width_m <= width_m = " + fmt_value(width_m) + ")");
@@ -70,9 +74,7 @@ Outline Trapezoidal::outline() const {
 }
 
 std::vector<std::string> Triangular::problems() const {
-  std::vector<std::string> p;
-  require_positive(p, name, "height_m", height_m);
-  require_positive(p, name, "width_m", width_m);
+  std::vector<std::string> p = height_width_problems(name, height_m, width_m);
   return p;
 }
 
@@ -82,9 +84,7 @@ Outline Triangular::outline() const {
 }
 
 std::vector<std::string> Ladder::problems() const {
-  std::vector<std::string> p;
-  require_positive(p, name, "height_m", height_m);
-  require_positive(p, name, "width_m", width_m);
+  std::vector<std::string> p = height_width_problems(name, height_m, width_m);
   // More than 100 steps is a saw blade, not a liner; it would also make every wall query slow.
   if (step_count < 1 || step_count > 100)
     p.push_back(std::string(name) + ".step_count = " + std::to_string(step_count) +
