@@ -59,6 +59,7 @@ struct WallQuery::Impl {
   Outline outline;
   ExposedBoundary ex;
   double u_abs_max = 0;
+  double box_u_min = 0, box_u_max = 0, box_v_min = 0, box_v_max = 0;  // bounding box of the whole outline
   std::vector<int> vertex_in_piece, vertex_out_piece;  // adjacent exposed pieces of each exposed vertex
   std::vector<double> cos_j, sin_j;  // straight: angle phi0 + j spacing; helical: j spacing (phase added per query)
 };
@@ -170,7 +171,10 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
   if (q0.x() < m.ex.u_min - infl || q0.x() > m.ex.u_max + infl || q0.y() > m.ex.v_max + infl ||
       q0.y() < m.ex.v_min - infl)
     return;
-  const bool inside = outline_contains(m.outline, q0);
+  // Most points near a lifter are beside or above it: the section's bounding box settles those without the
+  // crossing test.
+  const bool inside = q0.x() >= m.box_u_min && q0.x() <= m.box_u_max && q0.y() >= m.box_v_min &&
+                      q0.y() <= m.box_v_max && outline_contains(m.outline, q0);
   double lo = -inf, hi = inf;
   if constexpr (Helical) {
     if (m.lids) lo = -p.z(), hi = m.L - p.z();
@@ -328,9 +332,21 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
 }
 
 template <class Sink>
+void shell_and_lids(const WallQuery::Impl& m, const Vec3& p, double rho, double range, Sink&& sink);
+template <class Sink>
+void lifter_contacts_all(const WallQuery::Impl& m, const Vec3& p, double rho, double range, bool every_lifter,
+                         Sink&& sink);
+
+template <class Sink>
 void all_contacts(const WallQuery::Impl& m, const Vec3& p, double range, bool every_lifter, Sink&& sink) {
   if (!std::isfinite(p.x() + p.y() + p.z())) return;  // a NaN ball is the DEM's to report, not a wall contact
   const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
+  shell_and_lids(m, p, rho, range, sink);
+  lifter_contacts_all(m, p, rho, range, every_lifter, sink);
+}
+
+template <class Sink>
+void shell_and_lids(const WallQuery::Impl& m, const Vec3& p, double rho, double range, Sink&& sink) {
   {
     WallContact w;
     w.kind = WallKind::shell;
@@ -364,6 +380,11 @@ void all_contacts(const WallQuery::Impl& m, const Vec3& p, double range, bool ev
       sink(w);
     }
   }
+}
+
+template <class Sink>
+void lifter_contacts_all(const WallQuery::Impl& m, const Vec3& p, double rho, double range, bool every_lifter,
+                         Sink&& sink) {
   if (m.n == 0 || m.ex.pieces.empty()) return;
   // v = R - rho cos(alpha) >= R - rho in every slice, and no feature lies above v_max.
   if (rho < m.R - m.ex.v_max - range) return;
@@ -440,6 +461,17 @@ WallQuery::WallQuery(const MillGeometry& mill) : mill_(mill) {
       throw core::InputError("wall query: the lifter section has " + std::to_string(m.ex.pieces.size()) +
                              " exposed faces (allowed: at most " + std::to_string(max_pieces) + ")");
     m.u_abs_max = std::max(std::abs(m.ex.u_min), std::abs(m.ex.u_max));
+    // Whole-section box: the vertices, widened by each arc's radius about its centre (conservative).
+    m.box_u_min = m.box_v_min = inf;
+    m.box_u_max = m.box_v_max = -inf;
+    for (const OutlineEdge& e : m.outline.edges) {
+      const double r = e.arc_center ? (e.start - *e.arc_center).norm() : 0;
+      const Vec2 c = e.arc_center ? *e.arc_center : e.start;
+      m.box_u_min = std::min({m.box_u_min, e.start.x(), c.x() - r});
+      m.box_u_max = std::max({m.box_u_max, e.start.x(), c.x() + r});
+      m.box_v_min = std::min({m.box_v_min, e.start.y(), c.y() - r});
+      m.box_v_max = std::max({m.box_v_max, e.start.y(), c.y() + r});
+    }
     for (const ExposedVertex& v : m.ex.vertices) {
       int in = 0, out = 0;
       double din = inf, dout = inf;
@@ -462,7 +494,43 @@ WallQuery::WallQuery(const MillGeometry& mill) : mill_(mill) {
 
 void WallQuery::query(const Vec3& p, double range_m, WallContacts& out) const {
   out.count = 0;
-  all_contacts(*impl_, p, range_m, false, [&](const WallContact& w) {
+  const Impl& m = *impl_;
+  if (!std::isfinite(p.x() + p.y() + p.z())) return;  // a NaN ball is the DEM's to report, not a wall contact
+  // Shell and lids without branches (random points would mispredict them): each is written to the next slot
+  // and kept by advancing the count only when it is in range.
+  const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
+  {
+    WallContact& w = out.items[0];
+    const double inv = rho > 0 ? 1 / rho : 0;
+    // On the axis every direction is as near; pick +x so the normal stays a unit vector.
+    const double ex = rho > 0 ? p.x() * inv : 1, ey = p.y() * inv;
+    w.kind = WallKind::shell;
+    w.index = 0;
+    w.feature = 0;
+    w.gap_m = m.R - rho;
+    w.normal = Vec3(-ex, -ey, 0);
+    w.point_m = Vec3(m.R * ex, m.R * ey, p.z());
+    out.count = w.gap_m < range_m;
+  }
+  if (m.lids) {
+    WallContact& a = out.items[out.count];
+    a.kind = WallKind::lid;
+    a.index = 0;
+    a.feature = 0;
+    a.gap_m = p.z();
+    a.normal = Vec3(0, 0, 1);
+    a.point_m = Vec3(p.x(), p.y(), 0);
+    out.count += a.gap_m < range_m;
+    WallContact& b = out.items[out.count];
+    b.kind = WallKind::lid;
+    b.index = 1;
+    b.feature = 0;
+    b.gap_m = m.L - p.z();
+    b.normal = Vec3(0, 0, -1);
+    b.point_m = Vec3(p.x(), p.y(), m.L);
+    out.count += b.gap_m < range_m;
+  }
+  lifter_contacts_all(m, p, rho, range_m, false, [&](const WallContact& w) {
     if (out.count < max_wall_contacts) {
       out.items[out.count++] = w;
       return;
