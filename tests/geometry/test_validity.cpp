@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/units.hpp"
+#include "geometry/properties.hpp"
 #include "geometry/validity.hpp"
 
 namespace {
@@ -149,6 +150,16 @@ TEST(Validity, LiftersOverlap) {
   EXPECT_TRUE(contains(f.message, "24 rectangular lifters of width 0.04 m"));
   m.lifters.count = 12;
   EXPECT_FALSE(check_validity(m).has("lifters_overlap"));
+  // 24 triangles 34 mm wide: their bases, on tangent lines, cross under the shell (neighbouring tangents meet
+  // 16.5 mm from each centre line), but the faces leave the shell 0.13 rad apart, inside the 0.2618 rad spacing:
+  // the bars stand 0.4 mm apart on the shell and only their buried slivers overlap, which is allowed.
+  m.lifters.count = 24;
+  m.lifters.profile = Triangular{0.02, 0.034};
+  EXPECT_FALSE(check_validity(m).has("lifters_overlap"));
+  EXPECT_NEAR(mill_properties(m).gap_at_shell_m, 0.0004, 0.0001);
+  m.lifters.profile = Triangular{0.02, 0.036};  // 2 mm wider: the faces now cross above the shell
+  EXPECT_TRUE(check_validity(m).has("lifters_overlap"));
+  EXPECT_LT(mill_properties(m).gap_at_shell_m, 0);
   // Semicircles are checked through a circumscribed polygon. The shell is 785.4 mm round: 40 half discs 19.8 mm
   // wide get 19.6 mm each and overlap...
   m.lifters.count = 40;
