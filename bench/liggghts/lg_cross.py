@@ -120,7 +120,8 @@ def load_case(a):
     n = sum(m["count"] for m in media)
     c["settle_ke"] = a.settle_ke_per_particle * n
     c["settle_min"] = a.settle_min
-    c["skin"] = a.skin if a.skin > 0 else 0.3 * min(m["d"] for m in media) / 2
+    # LIGGGHTS' own best: 0.5 x the smallest radius ran ~10 % faster than liftopt's 0.3 (and 0.75 no faster)
+    c["skin"] = a.skin if a.skin > 0 else 0.5 * min(m["d"] for m in media) / 2
     c["case"] = a.case
     return c
 
@@ -747,7 +748,7 @@ def main():
     d.add_argument("--spinup-revs", type=int, default=None, help="default: run.spinup_revolutions")
     d.add_argument("--measure-revs", type=int, default=None, help="default: run.measured_revolutions")
     d.add_argument("--skin", type=float, default=float(os.environ.get("SKIN", 0) or 0),
-                   help="LIGGGHTS neighbour skin, m (default: 0.3 x smallest radius, as liftopt)")
+                   help="LIGGGHTS neighbour skin, m (default: 0.5 x smallest radius)")
     d.add_argument("--blocks-per-rev", type=int, default=40, help="averaging blocks per revolution")
     d.add_argument("--settle-ke-per-particle", type=float, default=1e-6,
                    help="settled when KE per particle < this, J (liftopt's default)")
