@@ -1,5 +1,5 @@
 // Optimizer figures. Default: Google Benchmark of choosing the next batch with 200 points in the archive.
-// `bench_optimizer --table [--seeds N] [--first-seed S] [--budget B] [--problems zdt1,zdt2] [--noise F] [--parego]`: the ZDT/DTLZ table
+// `bench_optimizer --table [--seeds N] [--first-seed S] [--budget B] [--problems zdt1,zdt2] [--noise F] [--parego] [--batch q]`: the ZDT/DTLZ table
 // (median HV / HV_true over seeds), which takes minutes and so is not a test.
 #include <benchmark/benchmark.h>
 
@@ -60,6 +60,7 @@ int table(int argc, char** argv) {
   int seeds = 10, budget = 100;
   double noise = 0;
   bool parego = false;
+  int batch = 1;
   std::string problems = "zdt1,zdt2,zdt3,dtlz2";
   std::uint64_t first_seed = 1;
   for (int i = 1; i < argc; ++i) {
@@ -71,9 +72,11 @@ int table(int argc, char** argv) {
     if (a == "--noise") noise = std::stod(next());
     if (a == "--problems") problems = next();
     if (a == "--parego") parego = true;
+    if (a == "--batch") batch = std::stoi(next());
   }
   std::stringstream ss(problems);
   std::string name;
+  std::printf("batch q = %d\n", batch);
   std::printf("problem acquisition noise budget seeds median_ratio min_ratio max_ratio median_wall_s median_cpu_s\n");
   while (std::getline(ss, name, ',')) {
     std::vector<double> ratio, wall, cpu;
@@ -83,6 +86,7 @@ int table(int argc, char** argv) {
       o.budget = budget;
       o.seed = first_seed + static_cast<std::uint64_t>(s);
       o.noise_fraction = noise;
+      o.batch_q = batch;
       if (parego) o.search.acquisition.kind = opt::AcquisitionOptions::Kind::parego;
       const std::clock_t c0 = std::clock();
       const auto r = opt::run_test_problem(o);
