@@ -135,18 +135,18 @@ template <bool Hertz, bool Roll>
   const double vtx = in.vrx - vn * in.nx, vty = in.vry - vn * in.ny, vtz = in.vrz - vn * in.nz;
   // keep the shear spring in the current tangent plane, preserving its length (LIGGGHTS tangential_history)
   const double sn = sx * in.nx + sy * in.ny + sz * in.nz;
-  if (sn != 0) {
-    const double s2_old = sx * sx + sy * sy + sz * sz;
+  const double s2_old = sx * sx + sy * sy + sz * sz;
+  if (s2_old > 0) {
     sx -= sn * in.nx;
     sy -= sn * in.ny;
     sz -= sn * in.nz;
-    const double s2_new = sx * sx + sy * sy + sz * sz;
-    if (s2_new > 0) {
-      const double f = std::sqrt(s2_old / s2_new);
-      sx *= f;
-      sy *= f;
-      sz *= f;
-    }
+    // length kept: factor sqrt(1 / (1 - x)), x = sn^2 / |s|^2 (the normal turns by a tiny angle per step, so
+    // x ~ 1e-6 and the series 1 + x/2 + 3x^2/8 is exact to round-off; the root only for large turns)
+    const double x = sn * sn / s2_old;
+    const double f = x < 1e-3 ? 1 + x * (0.5 + 0.375 * x) : (x < 1 ? std::sqrt(1 / (1 - x)) : 0.0);
+    sx *= f;
+    sy *= f;
+    sz *= f;
   }
   sx += vtx * dt;
   sy += vty * dt;
@@ -301,7 +301,12 @@ class Engine {
   std::vector<Pos> pos_;
   std::vector<Vel> vel_;
   std::vector<Vel> velp_;  // predicted full-step velocity v_{n-1/2} + a_{n-1} dt/2, for energy accounting only
-  std::vector<double> mass_, inv_mass_, inv_inertia_, budget_, last_contact_t_;
+  std::vector<double> mass_, inv_mass_, inv_inertia_, last_contact_t_;
+  struct WallBudget {
+    double x, y, z, b0;  // position at the last wall query and gap - r then (<= 0: query every step)
+    std::int64_t step;
+  };
+  std::vector<WallBudget> budget_;
   std::vector<int> mat_, id_;
   std::vector<Vec3> pos0_;  // at the last rebuild
   std::vector<WallSlot> slots_;
@@ -314,8 +319,16 @@ class Engine {
   // neighbour list (half list, i < j, grouped by i)
   std::vector<int> pstart_, pj_;
   std::vector<PairState> pst_;
+  std::vector<std::uint8_t> ptouch_;        // pst_[k].touching, compact for the branch-free first pass
+  std::vector<std::vector<int>> act_;       // per thread: the active pairs of one particle
   std::vector<int> thread_begin_;  // i ranges per thread, balanced by pair count
   int rebuilds_ = 0;
+  struct Scratch {  // rebuild buffers, kept so a rebuild allocates nothing once warm
+    std::vector<std::pair<std::uint64_t, PairState>> old;
+    std::vector<int> ob, oj, fill, cstart, cidx, cell_of, new_start, new_j;
+    std::vector<const PairState*> os;
+    std::vector<PairState> new_st;
+  } scr_;
   // walls
   std::unique_ptr<geometry::WallQuery> wq_;
   double shell_r_ = 0, mill_len_ = 0;
@@ -382,7 +395,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   mass_.resize(n_);
   inv_mass_.resize(n_);
   inv_inertia_.resize(n_);
-  budget_.assign(n_, -1.0);
+  budget_.assign(n_, WallBudget{0, 0, 0, -1.0, 0});
   last_contact_t_.assign(n_, -std::numeric_limits<double>::infinity());
   mat_.resize(n_);
   id_.resize(n_);
@@ -422,6 +435,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   fwall_.resize(n_);
   cwall_.resize(n_);
   acc_.resize(threads_);
+  act_.resize(threads_);
   lifter_mean_f_.assign(lifters_, 0.0);
   lifter_peak_f_.assign(lifters_, 0.0);
   lifter_diss_.assign(lifters_, 0.0);
@@ -466,7 +480,8 @@ void Engine::rebuild() {
     for (Pos& p : pos_) p.z -= period_len_ * std::floor((p.z - period_z0_) / period_len_);
   if (settings_.reorder_every_rebuilds > 0 && rebuilds_ % settings_.reorder_every_rebuilds == 0) reorder();
   // keep the touching pairs' history, keyed by (i, j) slot indices
-  std::vector<std::pair<std::uint64_t, PairState>> old;
+  std::vector<std::pair<std::uint64_t, PairState>>& old = scr_.old;
+  old.clear();
   for (int i = 0; i + 1 < static_cast<int>(pstart_.size()); ++i)
     for (int k = pstart_[i]; k < pstart_[i + 1]; ++k)
       if (pst_[k].touching) old.emplace_back((static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint32_t>(pj_[k]), pst_[k]);
@@ -585,13 +600,17 @@ void Engine::reorder() {
 
 void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>& old) {
   // old histories bucketed by i
-  std::vector<int> ob(n_ + 1, 0);
+  std::vector<int>& ob = scr_.ob;
+  ob.assign(n_ + 1, 0);
   for (const auto& o : old) ++ob[(o.first >> 32) + 1];
   for (int i = 0; i < n_; ++i) ob[i + 1] += ob[i];
-  std::vector<int> oj(old.size());
-  std::vector<const PairState*> os(old.size());
+  std::vector<int>& oj = scr_.oj;
+  oj.resize(old.size());
+  std::vector<const PairState*>& os = scr_.os;
+  os.resize(old.size());
   {
-    std::vector<int> fill(ob.begin(), ob.end() - 1);
+    std::vector<int>& fill = scr_.fill;
+    fill.assign(ob.begin(), ob.end() - 1);
     for (const auto& o : old) {
       const int i = static_cast<int>(o.first >> 32);
       oj[fill[i]] = static_cast<int>(o.first & 0xffffffffu);
@@ -601,8 +620,12 @@ void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>&
   const double cut = 2 * r_max_ + skin_;
   const cells::Grid g = make_grid(pos_, cut, periodic_, period_z0_, period_len_);
   const int nc = g.nx * g.ny * g.nz;
-  std::vector<int> cstart(nc + 1, 0), cidx(n_);
-  std::vector<int> cell_of(n_);
+  std::vector<int>& cstart = scr_.cstart;
+  cstart.assign(nc + 1, 0);
+  std::vector<int>& cidx = scr_.cidx;
+  cidx.resize(n_);
+  std::vector<int>& cell_of = scr_.cell_of;
+  cell_of.resize(n_);
   const double zinv = periodic_ ? g.nz / period_len_ : g.inv;
   auto cell_of_pos = [&](const Pos& p) {
     const int cx = std::clamp(static_cast<int>((p.x - g.x0) * g.inv), 0, g.nx - 1);
@@ -617,13 +640,16 @@ void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>&
   }
   for (int c = 0; c < nc; ++c) cstart[c + 1] += cstart[c];
   {
-    std::vector<int> fill(cstart.begin(), cstart.end() - 1);
+    std::vector<int>& fill = scr_.fill;
+    fill.assign(cstart.begin(), cstart.end() - 1);
     for (int i = 0; i < n_; ++i) cidx[fill[cell_of[i]]++] = i;
   }
-  std::vector<int> new_start(n_ + 1, 0), new_j;
-  std::vector<PairState> new_st;
-  new_j.reserve(pj_.size() + n_);
-  new_st.reserve(pj_.size() + n_);
+  std::vector<int>& new_start = scr_.new_start;
+  new_start.assign(n_ + 1, 0);
+  std::vector<int>& new_j = scr_.new_j;
+  new_j.clear();
+  std::vector<PairState>& new_st = scr_.new_st;
+  new_st.clear();
   const int zr = (periodic_ && g.nz < 3) ? 0 : 1;
   const double L = period_len_;
   for (int i = 0; i < n_; ++i) {
@@ -669,6 +695,13 @@ void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>&
   pstart_.swap(new_start);
   pj_.swap(new_j);
   pst_.swap(new_st);
+  ptouch_.resize(pst_.size());
+  int most = 0;
+  for (int i = 0; i < n_; ++i) most = std::max(most, pstart_[i + 1] - pstart_[i]);
+  for (std::size_t k = 0; k < pst_.size(); ++k) ptouch_[k] = pst_[k].touching ? 1 : 0;
+  act_.resize(threads_);
+  for (auto& a : act_)
+    if (static_cast<int>(a.size()) < most) a.resize(most);
   // balance the threads by pair count
   thread_begin_.assign(threads_ + 1, n_);
   thread_begin_[0] = 0;
@@ -691,6 +724,8 @@ void Engine::pair_forces(int t, StepAcc& acc) {
   const Pos* P = pos_.data();
   const Vel* V = vel_.data();
   const Vel* U = velp_.data();
+  std::uint8_t* ptouch = ptouch_.data();
+  int* act = act_[t].data();
   for (int i = thread_begin_[t]; i < thread_begin_[t + 1]; ++i) {
     const Pos pi = P[i];
     const Vel vi = V[i];
@@ -699,7 +734,21 @@ void Engine::pair_forces(int t, StepAcc& acc) {
     const int mati = mat_[i] * nm_;
     FT fi = F[i];
     int ci = 0;
-    for (int k = pstart_[i]; k < pstart_[i + 1]; ++k) {
+    // pass 1, branch-free: the pairs that touch now or touched last step (whether a neighbour touches is a coin
+    // toss the branch predictor loses; the compacted list is then processed with predictable branches)
+    int na = 0;
+    const int k0 = pstart_[i], k1 = pstart_[i + 1];
+    for (int k = k0; k < k1; ++k) {
+      const Pos& pj = P[pj_[k]];
+      const double dx = pi.x - pj.x, dy = pi.y - pj.y;
+      double dz = pi.z - pj.z;
+      if constexpr (Periodic) dz -= L * std::nearbyint(dz * invL);
+      const double rs = pi.r + pj.r;
+      act[na] = k;
+      na += (dx * dx + dy * dy + dz * dz < rs * rs) | ptouch[k];
+    }
+    for (int a = 0; a < na; ++a) {
+      const int k = act[a];
       const int j = pj_[k];
       const Pos& pj = P[j];
       const double dx = pi.x - pj.x, dy = pi.y - pj.y;
@@ -708,6 +757,7 @@ void Engine::pair_forces(int t, StepAcc& acc) {
       const double d2 = dx * dx + dy * dy + dz * dz, rs = pi.r + pj.r;
       PairState& st = pst_[k];
       if (d2 >= rs * rs) {
+        ptouch[k] = 0;
         if (st.touching) {
           // contact over: leftover tangential spring energy is lost with it
           st.diss += st.ut;
@@ -730,6 +780,7 @@ void Engine::pair_forces(int t, StepAcc& acc) {
       if (!st.touching) {
         st = PairState{};
         st.touching = 1;
+        ptouch[k] = 1;
         st.t_begin = now;
         ++begun;
       }
@@ -886,7 +937,20 @@ void Engine::wall_forces(int i, StepAcc& acc) {
   const bool any = active_[i] != 0;
   if (any)
     for (int k = 0; k < wall_slots; ++k) sl[k].seen = false;
-  const bool query = wq_ && budget_[i] <= 0;
+  // re-query the walls only when the particle may have come within reach since the last query: it has moved at
+  // most |x - x_q| in the lab and the walls at most omega R per second (gap budget b0 = gap - r at the query)
+  bool query = false;
+  if (wq_) {
+    const WallBudget& wb = budget_[i];
+    const double b = wb.b0 - omega_ * shell_r_ * dt_ * static_cast<double>(step_ - wb.step);
+    if (b <= 0) {
+      query = true;
+    } else {
+      const Pos& q = pos_[i];
+      const double ex = q.x - wb.x, ey = q.y - wb.y, ez = q.z - wb.z;
+      query = ex * ex + ey * ey + ez * ez >= b * b;
+    }
+  }
   if (!any && !query && scene_.planes.empty()) {
     fwall_[i] = f;
     return;
@@ -914,7 +978,7 @@ void Engine::wall_forces(int i, StepAcc& acc) {
       const double nx = cos_t_ * c.normal.x() - sin_t_ * c.normal.y(), ny = sin_t_ * c.normal.x() + cos_t_ * c.normal.y();
       wall_contact<Hertz, Roll>(i, static_cast<int>(c.kind), c.index, c.gap_m, nx, ny, c.normal.z(), p, v, acc, f);
     }
-    budget_[i] = min_gap - p.r;
+    budget_[i] = WallBudget{p.x, p.y, p.z, min_gap - p.r, step_};
   }
   int active = 0;
   for (int k = 0; k < wall_slots; ++k)
@@ -938,7 +1002,6 @@ void Engine::step() {
   const int T = threads_;
   const double dt = dt_;
   const Vec3 g = scene_.gravity_m_s2;
-  const double speed_bound = omega_ * shell_r_;
   const double now = window_time();
 #pragma omp parallel num_threads(T) if (T > 1)
   {
@@ -1002,8 +1065,7 @@ void Engine::step() {
       const Vec3& q0 = pos0_[i];
       const double ex = p.x - q0.x(), ey = p.y - q0.y(), ez = p.z - q0.z();
       const double d2 = ex * ex + ey * ey + ez * ez;
-      md2 = (d2 > md2 || d2 != d2) ? d2 : md2;  // NaN propagates to the check below
-      budget_[i] -= (std::sqrt(v.vx * v.vx + v.vy * v.vy + v.vz * v.vz) + speed_bound) * dt;
+      md2 = d2 > md2 ? d2 : md2;  // a NaN shows up in the energies, checked after the step
     }
     acc.ke_t = ke_t, acc.ke_r = ke_r, acc.pe = pe, acc.mx = mx, acc.my = my, acc.max_disp2 = md2;
   }
@@ -1023,7 +1085,7 @@ void Engine::step() {
     for (int l = 0; l < 3 * lifters_; ++l) s.lifter_f[l] += a.lifter_f[l];
     for (int l = 0; l < lifters_; ++l) s.lifter_diss[l] += a.lifter_diss[l];
     s.ke_t += a.ke_t, s.ke_r += a.ke_r, s.pe += a.pe, s.mx += a.mx, s.my += a.my;
-    s.max_disp2 = (a.max_disp2 > s.max_disp2 || a.max_disp2 != a.max_disp2) ? a.max_disp2 : s.max_disp2;
+    s.max_disp2 = std::max(s.max_disp2, a.max_disp2);
     if (a.err_kind && a.err_particle < s.err_particle) s.error(a.err_kind, a.err_particle, a.err_value);
     for (const Collision& c : a.ended) finish_collision(c);
   }
@@ -1313,7 +1375,7 @@ RunRecord Engine::run(const Progress* progress) {
     rec_.lifter_loads[l].impact_energy_J = lifter_diss_[l];
     rec_.lifter_loads[l].impact_power_W = T > 0 ? lifter_diss_[l] / T : 0;
   }
-  rec_.bytes_per_particle = sizeof(Pos) + 2 * sizeof(Vel) + 5 * sizeof(double) + 2 * sizeof(int) + sizeof(Vec3) +
+  rec_.bytes_per_particle = sizeof(Pos) + 2 * sizeof(Vel) + 4 * sizeof(double) + sizeof(WallBudget) + 2 * sizeof(int) + sizeof(Vec3) +
                             wall_slots * sizeof(WallSlot) + threads_ * (sizeof(FT) + sizeof(int)) + sizeof(FT) + sizeof(int);
   rec_.contact_bytes = pj_.capacity() * sizeof(int) + pst_.capacity() * sizeof(PairState) + pstart_.capacity() * sizeof(int);
   rec_.final_particles.resize(n_);
