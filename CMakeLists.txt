@@ -34,7 +34,8 @@ endif()
 find_package(benchmark QUIET)
 
 add_library(liftopt_warnings INTERFACE)
-target_compile_options(liftopt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter
+# -Wno-restrict: GCC 12 false positive in std::string (GCC bug 105329) at -O3.
+target_compile_options(liftopt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter -Wno-restrict
                        $<$<BOOL:${LIFTOPT_WERROR}>:-Werror>)
 
 add_subdirectory(core)

@@ -10,11 +10,13 @@ add_library(liftopt_app STATIC
   cmd_evaluate.cpp
   cmd_sweep.cpp
   cmd_trajectory.cpp
+  cmd_optimize.cpp
+  plot.cpp
   cmd_geometry.cpp
 )
 target_link_libraries(liftopt_app
-  PUBLIC liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX)
+  PUBLIC liftopt::optimizer liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json
+  PRIVATE tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX PkgConfig::CAIRO)
 
 add_executable(liftopt main.cpp)
 target_link_libraries(liftopt PRIVATE liftopt_app CLI11::CLI11)

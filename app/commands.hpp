@@ -62,3 +62,33 @@ struct TrajectoryOptions {
 int run_trajectory(const TrajectoryOptions& o);
 
 }  // namespace liftopt::app
+
+namespace liftopt::app {
+
+struct OptimizeOptions {
+  std::string config;                 ///< empty with --problem
+  std::vector<std::string> overrides;
+  std::string problem;                ///< zdt1 | zdt2 | zdt3 | dtlz2: a built-in test problem instead of a mill
+  double noise_fraction = 0;          ///< test problems: Gaussian noise, fraction of each objective's front range
+  int budget = 0;                     ///< 0: search.budget of the config (100 for test problems)
+  int batch = 0;                      ///< 0: search.batch of the config
+  int jobs = 1;
+  int initial_designs = 0;            ///< 0: search.initial_designs of the config
+  std::uint64_t seed = 1;
+  std::string archive_path;           ///< default: <config stem>.search.db
+  bool resume = false;
+  std::string json_path;
+  std::string csv_path = "pareto.csv";
+  std::string plot_path = "pareto.svg";
+};
+int run_optimize(const OptimizeOptions& o);
+
+struct ParetoOptions {
+  std::string archive_path;
+  std::string json_path;
+  std::string csv_path = "pareto.csv";
+  std::string plot_path = "pareto.svg";
+};
+int run_pareto(const ParetoOptions& o);
+
+}  // namespace liftopt::app

@@ -273,7 +273,7 @@ const std::map<std::string, std::vector<std::string>> kProfileKeys = {
     {"triangular", {"height_m", "width_m", "height_width_ratio"}},
     {"ladder", {"height_m", "width_m", "height_width_ratio", "step_count"}},
     {"semicircle", {"height_m"}},
-    {"tilted_roof", {"height_m", "width_m", "height_width_ratio", "base_height_m", "tilted_height_m"}},
+    {"tilted_roof", {"height_m", "width_m", "height_width_ratio", "base_height_m", "base_height_fraction", "tilted_height_m"}},
 };
 
 std::vector<std::string> all_lifter_keys() {
@@ -379,21 +379,28 @@ void read_lifters(Reader& r, const toml::table& doc, Config& c) {
     }
     L.shape = Trapezoidal{h.value_or(0), w.value_or(0), top};
   } else if (L.profile == "tilted_roof") {
-    std::optional<double> base = r.number(*t, p, "base_height_m", active, 0, big, true, false, "m");
-    std::optional<double> total, tilted;
-    if (r.exactly_one(*t, p, "height_m", "tilted_height_m")) {
-      if (t->contains("height_m")) {
-        total = r.number(*t, p, "height_m", true, 0, big, true, false, "m");
-        if (total && base) {
-          if (*base >= *total)
-            r.problem(t->get("base_height_m"), p + "base_height_m",
-                      "must be below height_m (got " + fmt_double(*base) + " m; height_m = " + fmt_double(*total) + " m)");
-          else
-            tilted = *total - *base;
-        }
-      } else {
-        tilted = r.number(*t, p, "tilted_height_m", true, 0, big, true, false, "m");
-        if (tilted && base) total = *tilted + *base;
+    // Total height and base height: height_m or tilted_height_m, and base_height_m or base_height_fraction
+    // (of the total; default 0.5, seed 000 Figure 6's "4 + 4 mm" and "6 + 6 mm" designs).
+    std::optional<double> total, base, tilted;
+    if (t->contains("base_height_m") && t->contains("base_height_fraction"))
+      r.problem(t->get("base_height_fraction"), p + "base_height_fraction", "give either base_height_m or base_height_fraction, not both");
+    const auto fraction = r.number(*t, p, "base_height_fraction", false, 0, 1, true, true);
+    if (t->contains("height_m") && t->contains("tilted_height_m"))
+      r.problem(t->get("tilted_height_m"), p + "tilted_height_m", "give either height_m or tilted_height_m, not both");
+    if (t->contains("tilted_height_m")) {
+      tilted = r.number(*t, p, "tilted_height_m", true, 0, big, true, false, "m");
+      base = r.number(*t, p, "base_height_m", active, 0, big, true, false, "m");
+      if (tilted && base) total = *tilted + *base;
+    } else {
+      total = height();
+      if (t->contains("base_height_m")) base = r.number(*t, p, "base_height_m", true, 0, big, true, false, "m");
+      else if (total) base = *total * fraction.value_or(0.5);
+      if (total && base) {
+        if (*base >= *total)
+          r.problem(t->get("base_height_m"), p + "base_height_m",
+                    "must be below height_m (got " + fmt_double(*base) + " m; height_m = " + fmt_double(*total) + " m)");
+        else
+          tilted = *total - *base;
       }
     }
     auto w = width(total);
@@ -625,6 +632,16 @@ void cross_check(Reader& r, Config& c) {
 }
 
 }  // namespace
+
+std::vector<std::string> profiles_using_key(const std::string& key) {
+  const std::string k = key.rfind("lifters.", 0) == 0 ? key.substr(8) : key;
+  if (k == key || std::find(kLifterCommon.begin(), kLifterCommon.end(), k) != kLifterCommon.end()) return {};
+  std::vector<std::string> users;
+  for (const auto& [name, ks] : kProfileKeys)
+    if (std::find(ks.begin(), ks.end(), k) != ks.end()) users.push_back(name);
+  if (users.size() == kProfileKeys.size()) return {};
+  return users;
+}
 
 const std::vector<std::pair<std::string, std::string>>& known_objectives() {
   static const std::vector<std::pair<std::string, std::string>> k = {

@@ -112,6 +112,10 @@ struct Config {
 /// taken as a string). Throws core::InputError listing every problem.
 Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
 
+/// The lifter profiles that use a config key (e.g. "lifters.top_width_m" -> {"trapezoidal"}); empty when the key is
+/// not profile-specific. The search makes such keys conditional on the profile.
+std::vector<std::string> profiles_using_key(const std::string& key);
+
 /// The objective names liftopt knows, with their units.
 const std::vector<std::pair<std::string, std::string>>& known_objectives();
 

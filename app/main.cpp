@@ -65,6 +65,30 @@ int main(int argc, char** argv) {
   trajectory->add_option("--charge-incline", tr.charge_incline_deg, "incline of the charge surface [deg]")->check(CLI::Range(0.0, 80.0));
   trajectory->add_option("--csv", tr.csv_path, "write the table as CSV");
 
+  app::OptimizeOptions op;
+  CLI::App* optimize = app.add_subcommand("optimize", "surrogate-driven multi-objective search over the lifter design space");
+  optimize->add_option("config", op.config, "mill configuration (TOML) with a [search] table");
+  add_set_option(optimize, op.overrides);
+  optimize->add_option("--problem", op.problem, "a built-in test problem instead of a mill")->check(CLI::IsMember({"zdt1", "zdt2", "zdt3", "dtlz2"}));
+  optimize->add_option("--noise", op.noise_fraction, "test problems: Gaussian noise as a fraction of each objective's range")->check(CLI::Range(0.0, 1.0));
+  optimize->add_option("--budget", op.budget, "evaluations to run (default: search.budget; 100 for --problem)")->check(CLI::PositiveNumber);
+  optimize->add_option("--batch", op.batch, "proposals per round (default: search.batch)")->check(CLI::PositiveNumber);
+  optimize->add_option("--jobs", op.jobs, "evaluations at once (worker processes)")->check(CLI::PositiveNumber);
+  optimize->add_option("--initial", op.initial_designs, "space-filling designs first (default: search.initial_designs)")->check(CLI::PositiveNumber);
+  optimize->add_option("--seed", op.seed, "seed of the search (and of each evaluation's DEM run)");
+  optimize->add_option("--archive", op.archive_path, "SQLite archive (default: CONFIG-STEM.search.db)");
+  optimize->add_flag("--resume", op.resume, "continue the search stored in the archive");
+  optimize->add_option("--json", op.json_path, "write the front and its hypervolume as JSON");
+  optimize->add_option("--csv", op.csv_path, "CSV of every evaluation with its front membership (default pareto.csv)");
+  optimize->add_option("--plot", op.plot_path, "Pareto plot, .svg or .png (default pareto.svg)");
+
+  app::ParetoOptions pa;
+  CLI::App* pareto = app.add_subcommand("pareto", "print and plot the Pareto front of a stored search");
+  pareto->add_option("archive", pa.archive_path, "SQLite archive written by optimize")->required();
+  pareto->add_option("--json", pa.json_path, "write the front and its hypervolume as JSON");
+  pareto->add_option("--csv", pa.csv_path, "CSV of every evaluation (default pareto.csv)");
+  pareto->add_option("--plot", pa.plot_path, "Pareto plot, .svg or .png (default pareto.svg)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -83,6 +107,8 @@ int main(int argc, char** argv) {
     if (*evaluate) return app::run_evaluate(ev);
     if (*sweep) return app::run_sweep(sw);
     if (*trajectory) return app::run_trajectory(tr);
+    if (*optimize) return app::run_optimize(op);
+    if (*pareto) return app::run_pareto(pa);
   } catch (const core::InputError& e) {
     for (const auto& p : e.problems()) std::cerr << "liftopt: error: " << p << '\n';
     return exit_input_error;

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/units.hpp"
+#include "geometry/properties.hpp"
 
 namespace liftopt::objectives {
 namespace {
@@ -88,25 +89,6 @@ ForceStats force_stats(const dem::ForceSamples& f) {
   s.p99_tangential_N = f.percentile_tangential_N(99);
   s.tangential_over_normal = s.mean_normal_N > 0 ? s.mean_tangential_N / s.mean_normal_N : nan;
   return s;
-}
-
-/// Exposed surface of one lifter per unit length: the outline's perimeter without its buried base (v = 0).
-double exposed_perimeter_m(const geometry::MillGeometry& mill) {
-  const geometry::Outline o = geometry::profile_outline(mill.lifters.profile);
-  double length = 0;
-  for (std::size_t i = 0; i < o.edges.size(); ++i) {
-    const core::Vec2 a = o.edges[i].start, b = o.edges[(i + 1) % o.edges.size()].start;
-    if (std::abs(a.y()) < 1e-12 && std::abs(b.y()) < 1e-12) continue;  // the base, buried in the shell
-    if (const auto& c = o.edges[i].arc_center) {
-      const double r = (a - *c).norm();
-      double sweep = std::atan2((b - *c).y(), (b - *c).x()) - std::atan2((a - *c).y(), (a - *c).x());
-      if (sweep <= 0) sweep += 2 * core::pi;
-      length += r * sweep;
-    } else {
-      length += (b - a).norm();
-    }
-  }
-  return length;
 }
 
 }  // namespace
@@ -290,7 +272,7 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
   o.forces_ball_wall = force_stats(run.forces_ball_wall);
 
   if (has_mill && scene.mill->geometry.lifters.count > 0) {
-    const double face_area_m2 = exposed_perimeter_m(scene.mill->geometry) * scene.mill->geometry.length_m;
+    const double face_area_m2 = geometry::mill_properties(scene.mill->geometry).exposed_perimeter_m * scene.mill->geometry.length_m;
     for (const dem::LifterLoad& l : run.lifter_loads)
       o.lifters.push_back({l.mean_force_N, l.peak_force_N, l.impact_power_W,
                            face_area_m2 > 0 ? l.impact_power_W / face_area_m2 : nan});

@@ -1,0 +1,409 @@
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+#include <unordered_map>
+
+#include "app/commands.hpp"
+#include "app/config.hpp"
+#include "app/evaluation.hpp"
+#include "app/output.hpp"
+#include "app/plot.hpp"
+#include "core/error.hpp"
+#include "optimizer/search.hpp"
+#include "optimizer/test_problems.hpp"
+
+namespace liftopt::app {
+namespace {
+
+namespace opt = liftopt::optimizer;
+
+/// An objective of the search as named in the archive: "net_power:min".
+struct Objective {
+  std::string name;
+  bool maximize = false;
+  std::string unit;
+  std::string archive_name() const { return name + (maximize ? ":max" : ":min"); }
+  std::string label() const { return name + " [" + unit + "] (" + (maximize ? "max" : "min") + ")"; }
+  /// The reported value from the minimised one the search sees.
+  double reported(double minimised) const { return maximize ? -minimised : minimised; }
+};
+
+Objective objective_from_archive_name(const std::string& s) {
+  Objective o;
+  const auto colon = s.rfind(':');
+  o.name = s.substr(0, colon);
+  o.maximize = colon != std::string::npos && s.substr(colon + 1) == "max";
+  for (const auto& [n, u] : known_objectives())
+    if (n == o.name) o.unit = u;
+  return o;
+}
+
+std::string strip_quotes(const std::string& s) {
+  return s.size() >= 2 && s.front() == '"' && s.back() == '"' ? s.substr(1, s.size() - 2) : s;
+}
+
+std::string number_literal(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+
+/// The search space of a config's [search] table, with the conditions the mill implies: a profile's own keys
+/// only when that profile is chosen, and no lifter keys at all when the count is 0.
+struct MillSpace {
+  opt::DesignSpace space;
+  std::vector<SearchVariable> variables;  ///< in space order
+};
+
+MillSpace mill_space(const Config& c, const std::function<std::string(const opt::Design&)>& constraint) {
+  std::vector<SearchVariable> vars = c.search.variables;
+  if (vars.empty())
+    throw core::InputError(c.path + ": [search]: no design variables (add e.g. \"lifters.count\" = { min = 0, max = 8 })");
+  auto rank = [](const SearchVariable& v) { return v.key == "lifters.count" ? 0 : v.key == "lifters.profile" ? 1 : 2; };
+  std::stable_sort(vars.begin(), vars.end(), [&](auto& a, auto& b) { return rank(a) < rank(b); });
+  const SearchVariable* count = nullptr;
+  const SearchVariable* profile = nullptr;
+  for (const auto& v : vars) {
+    if (v.key == "lifters.count") count = &v;
+    if (v.key == "lifters.profile") profile = &v;
+  }
+  std::vector<std::string> problems;
+  std::vector<opt::Variable> out;
+  for (const auto& v : vars) {
+    opt::Variable ov;
+    ov.name = v.key;
+    if (v.kind == SearchVariable::Kind::continuous) ov.domain = opt::Continuous{v.min, v.max};
+    else if (v.kind == SearchVariable::Kind::integer) ov.domain = opt::Integer{static_cast<long>(v.min), static_cast<long>(v.max)};
+    else ov.domain = opt::Categorical{v.choices};
+    const std::vector<std::string> users = profiles_using_key(v.key);
+    if (!users.empty()) {
+      if (profile) {
+        std::vector<std::string> when;
+        for (const auto& ch : profile->choices)
+          if (std::find(users.begin(), users.end(), strip_quotes(ch)) != users.end()) when.push_back(ch);
+        if (when.empty()) problems.push_back(c.path + ": search.\"" + v.key + "\": used by none of the searched profiles");
+        ov.active_when = opt::WhenChoice{"lifters.profile", when};
+      } else if (std::find(users.begin(), users.end(), c.lifters.profile) == users.end()) {
+        problems.push_back(c.path + ": search.\"" + v.key + "\": not used by profile '" + c.lifters.profile + "'");
+      }
+    } else if (count && count->min <= 0 && v.key != "lifters.count" && v.key.rfind("lifters.", 0) == 0) {
+      ov.active_when = opt::WhenNonZero{"lifters.count"};
+    }
+    out.push_back(ov);
+  }
+  if (!problems.empty()) throw core::InputError(problems);
+  return {opt::DesignSpace(out, constraint), vars};
+}
+
+/// The --set overrides that make a design: one per active variable.
+std::vector<std::string> design_overrides(const MillSpace& s, const opt::Design& d) {
+  const std::vector<bool> active = s.space.active(d);
+  std::vector<std::string> ov;
+  for (std::size_t i = 0; i < s.variables.size(); ++i) {
+    if (!active[i]) continue;
+    const SearchVariable& v = s.variables[i];
+    const double x = d.values[i];
+    if (v.kind == SearchVariable::Kind::categorical) ov.push_back(v.key + "=" + v.choices.at(static_cast<std::size_t>(x)));
+    else if (v.kind == SearchVariable::Kind::integer) ov.push_back(v.key + "=" + std::to_string(std::lround(x)));
+    else ov.push_back(v.key + "=" + number_literal(x));
+  }
+  return ov;
+}
+
+/// A human-readable value of variable i in design d ("-" when inactive).
+std::string design_cell(const std::vector<std::string>& labels_json_keys, const nlohmann::json& design, std::size_t i) {
+  const auto it = design.find(labels_json_keys[i]);
+  if (it == design.end()) return "-";
+  if (it->is_string()) return strip_quotes(it->get<std::string>());
+  if (it->is_number()) return format_number(it->get<double>(), 4);
+  return it->dump();
+}
+
+/// Prints the front, writes CSV / JSON / plot. `values` are the minimised values the front was chosen on.
+void report_front(const std::string& title, const std::vector<Objective>& objectives, const std::vector<std::string>& variables,
+                  const std::vector<opt::EvaluationRecord>& records, const std::vector<std::size_t>& front, double hypervolume,
+                  const std::vector<double>& reference, const std::string& csv_path, const std::string& json_path,
+                  const std::string& plot_path) {
+  std::vector<std::size_t> sorted = front;
+  std::sort(sorted.begin(), sorted.end(), [&](std::size_t a, std::size_t b) {
+    return objectives[0].reported(records[a].means[0]) < objectives[0].reported(records[b].means[0]);
+  });
+  int ok = 0;
+  for (const auto& r : records) ok += r.status == opt::Status::ok;
+  std::ostringstream os;
+  os << "\n" << title << ": Pareto front of " << ok << " successful evaluations (" << sorted.size() << " on the front, "
+     << ok - static_cast<int>(sorted.size()) << " dominated), sorted by " << objectives[0].name << "; ± one standard error\n";
+  std::vector<std::size_t> width;
+  std::vector<std::string> header = {"id"};
+  for (const auto& v : variables) header.push_back(v.rfind("lifters.", 0) == 0 ? v.substr(8) : v);
+  for (const auto& o : objectives) header.push_back(o.name + " [" + o.unit + "]");
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t i : sorted) {
+    const auto& r = records[i];
+    const nlohmann::json design = nlohmann::json::parse(r.design_json.empty() ? "{}" : r.design_json, nullptr, false);
+    std::vector<std::string> row = {std::to_string(r.id)};
+    for (std::size_t k = 0; k < variables.size(); ++k) row.push_back(design.is_object() ? design_cell(variables, design, k) : "?");
+    for (std::size_t k = 0; k < objectives.size(); ++k)
+      row.push_back(format_estimate(objectives[k].reported(r.means[k]), k < r.stderrs.size() ? r.stderrs[k] : NAN, 4));
+    rows.push_back(row);
+  }
+  for (std::size_t k = 0; k < header.size(); ++k) {
+    std::size_t w = header[k].size();
+    for (const auto& row : rows) w = std::max(w, row[k].size());
+    width.push_back(w + 2);
+  }
+  os << "  ";
+  for (std::size_t k = 0; k < header.size(); ++k) os << std::left << std::setw(static_cast<int>(width[k])) << header[k];
+  os << "\n";
+  for (const auto& row : rows) {
+    os << "  ";
+    for (std::size_t k = 0; k < row.size(); ++k) os << std::left << std::setw(static_cast<int>(width[k])) << row[k];
+    os << "\n";
+  }
+  os << "  hypervolume " << format_number(hypervolume, 5) << " (of the minimised objectives";
+  for (const auto& o : objectives) os << (o.maximize ? ", -" : ", ") << o.name;
+  os << "; reference point";
+  for (double x : reference) os << " " << format_number(x, 4);
+  os << ")\n";
+  std::cout << os.str();
+
+  if (!csv_path.empty()) {
+    std::ostringstream csv;
+    csv.precision(10);
+    csv << "id,status";
+    for (const auto& v : variables) csv << ',' << v;
+    for (const auto& o : objectives) csv << ',' << o.name << ',' << o.name << "_stderr";
+    csv << ",on_front,wall_s,error\n";
+    for (std::size_t i = 0; i < records.size(); ++i) {
+      const auto& r = records[i];
+      const nlohmann::json design = nlohmann::json::parse(r.design_json.empty() ? "{}" : r.design_json, nullptr, false);
+      csv << r.id << ',' << opt::status_name(r.status);
+      for (std::size_t k = 0; k < variables.size(); ++k) csv << ',' << (design.is_object() ? design_cell(variables, design, k) : "");
+      for (std::size_t k = 0; k < objectives.size(); ++k) {
+        if (r.status == opt::Status::ok) csv << ',' << objectives[k].reported(r.means[k]) << ',' << (k < r.stderrs.size() ? r.stderrs[k] : NAN);
+        else csv << ",,";
+      }
+      std::string err = r.error;
+      std::replace(err.begin(), err.end(), '"', '\'');
+      std::replace(err.begin(), err.end(), '\n', ' ');
+      csv << ',' << (std::find(front.begin(), front.end(), i) != front.end() ? 1 : 0) << ',' << r.wall_s << ",\"" << err << "\"\n";
+    }
+    write_file_atomically(csv_path, csv.str());
+  }
+  if (!json_path.empty()) {
+    nlohmann::json j;
+    j["hypervolume"] = hypervolume;
+    j["reference_point"] = reference;
+    j["evaluations"] = records.size();
+    j["ok"] = ok;
+    nlohmann::json f = nlohmann::json::array();
+    for (std::size_t i : sorted) {
+      const auto& r = records[i];
+      nlohmann::json e;
+      e["id"] = r.id;
+      e["design"] = nlohmann::json::parse(r.design_json.empty() ? "{}" : r.design_json, nullptr, false);
+      for (std::size_t k = 0; k < objectives.size(); ++k)
+        e["objectives"][objectives[k].name] = {{"mean", objectives[k].reported(r.means[k])},
+                                                {"stderr", k < r.stderrs.size() && std::isfinite(r.stderrs[k]) ? nlohmann::json(r.stderrs[k]) : nlohmann::json(nullptr)},
+                                                {"unit", objectives[k].unit}, {"direction", objectives[k].maximize ? "max" : "min"}};
+      f.push_back(e);
+    }
+    j["front"] = f;
+    write_file_atomically(json_path, j.dump(2) + "\n");
+  }
+  if (!plot_path.empty() && objectives.size() >= 2) {
+    ScatterData d;
+    d.title = title;
+    for (const auto& o : objectives) d.axis_labels.push_back(o.label());
+    for (std::size_t i = 0; i < records.size(); ++i) {
+      if (records[i].status != opt::Status::ok) continue;
+      std::vector<double> p;
+      for (std::size_t k = 0; k < objectives.size(); ++k) p.push_back(objectives[k].reported(records[i].means[k]));
+      d.points.push_back(p);
+      d.on_front.push_back(std::find(front.begin(), front.end(), i) != front.end());
+    }
+    write_scatter_plot(plot_path, d);
+  }
+  if (!csv_path.empty()) std::cout << "  wrote " << csv_path << "\n";
+  if (!json_path.empty()) std::cout << "  wrote " << json_path << "\n";
+  if (!plot_path.empty() && objectives.size() >= 2) std::cout << "  wrote " << plot_path << "\n";
+}
+
+int run_test_problem(const OptimizeOptions& o) {
+  opt::TestRunOptions t;
+  t.problem = o.problem;
+  t.budget = o.budget > 0 ? o.budget : 100;
+  t.seed = o.seed;
+  t.noise_fraction = o.noise_fraction;
+  t.batch_q = std::max(1, o.batch);
+  t.jobs = o.jobs;
+  t.initial_designs = o.initial_designs;
+  t.archive_path = o.archive_path;
+  t.resume = o.resume;
+  const opt::TestRunResult r = opt::run_test_problem(t);
+  std::cout << "liftopt optimize --problem " << o.problem << ": " << r.evaluations << " evaluations, seed " << o.seed
+            << ", noise " << o.noise_fraction << " of the front range\n"
+            << "  hypervolume " << format_number(r.hypervolume, 6) << " (true front " << format_number(opt::test_problem(o.problem).true_hypervolume, 6)
+            << "), ratio " << format_number(r.hypervolume_ratio, 4) << ", wall time " << format_number(r.wall_seconds, 3) << " s\n";
+  if (!o.json_path.empty()) {
+    nlohmann::json j{{"problem", o.problem}, {"seed", o.seed}, {"budget", t.budget}, {"noise_fraction", o.noise_fraction},
+                     {"hypervolume", r.hypervolume}, {"hypervolume_ratio", r.hypervolume_ratio},
+                     {"evaluations", r.evaluations}, {"wall_seconds", r.wall_seconds}};
+    write_file_atomically(o.json_path, j.dump(2) + "\n");
+  }
+  return 0;
+}
+
+}  // namespace
+
+int run_optimize(const OptimizeOptions& o) {
+  if (!o.problem.empty()) {
+    if (!o.config.empty()) throw core::InputError("optimize: give either a CONFIG or --problem, not both");
+    return run_test_problem(o);
+  }
+  if (o.config.empty()) throw core::InputError("optimize: a CONFIG (or --problem zdt1|zdt2|zdt3|dtlz2) is required");
+  const Config base = load_config(o.config, o.overrides);
+  for (const auto& w : base.warnings) std::cerr << "liftopt: " << w << '\n';
+  std::vector<Objective> objectives;
+  for (const auto& spec : base.search.objectives) objectives.push_back(objective_from_archive_name(spec.name + (spec.maximize ? ":max" : ":min")));
+  if (objectives.empty())
+    throw core::InputError(base.path + ": [search].objectives: missing (e.g. objectives = [\"net_power:min\", \"kinetic_energy:max\"])");
+
+  // The validity of a design: its config must load and its layout must pass the geometry rules. Cached, since
+  // the search asks about many candidates.
+  std::shared_ptr<MillSpace> space_ptr;
+  std::mutex cache_mutex;
+  std::unordered_map<std::string, std::string> cache;
+  auto constraint = [&](const opt::Design& d) -> std::string {
+    std::vector<std::string> ov = o.overrides;
+    const auto dov = design_overrides(*space_ptr, d);
+    ov.insert(ov.end(), dov.begin(), dov.end());
+    std::string key;
+    for (const auto& x : dov) key += x + ";";
+    {
+      std::lock_guard<std::mutex> lock(cache_mutex);
+      if (auto it = cache.find(key); it != cache.end()) return it->second;
+    }
+    std::string reason;
+    try {
+      const Config c = load_config(o.config, ov);
+      for (const auto& p : layout_problems(c)) reason += (reason.empty() ? "" : "; ") + p;
+    } catch (const core::InputError& e) {
+      for (const auto& p : e.problems()) reason += (reason.empty() ? "" : "; ") + p;
+    }
+    std::lock_guard<std::mutex> lock(cache_mutex);
+    cache[key] = reason;
+    return reason;
+  };
+  space_ptr = std::make_shared<MillSpace>(mill_space(base, constraint));
+  const MillSpace& space = *space_ptr;
+
+  opt::SearchSpec spec;
+  spec.space = space.space;
+  for (const auto& ob : objectives) spec.objectives.push_back(ob.archive_name());
+
+  opt::SearchOptions so;
+  so.budget = o.budget > 0 ? o.budget : base.search.budget;
+  so.batch_q = o.batch > 0 ? o.batch : base.search.batch;
+  so.jobs = o.jobs;
+  so.initial_designs = o.initial_designs > 0 ? o.initial_designs : base.search.initial_designs;
+  so.seed = o.seed;
+  so.archive_path = o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".search.db" : o.archive_path;
+  so.resume = o.resume;
+  so.executor = opt::ExecutorKind::processes;
+  if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
+  if (!o.resume && std::filesystem::exists(so.archive_path))
+    throw core::InputError(so.archive_path + ": an archive of that name exists; continue it with --resume, or choose another with --archive");
+
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads_per_job = std::max(1, cores / std::max(1, o.jobs));
+  const std::vector<std::string> base_overrides = o.overrides;
+  const std::string config_path = o.config;
+  opt::Evaluator evaluator = [space_ptr, objectives, base_overrides, config_path, threads_per_job](const opt::Design& d, std::uint64_t seed) {
+    std::vector<std::string> ov = base_overrides;
+    const auto dov = design_overrides(*space_ptr, d);
+    ov.insert(ov.end(), dov.begin(), dov.end());
+    ov.push_back("run.seed=" + std::to_string(seed % 2'000'000'000ULL));
+    Config c = load_config(config_path, ov);
+    if (c.run.threads == 0) c.run.threads = threads_per_job;
+    const Evaluation e = evaluate_config(c, false);
+    opt::Evaluation out;
+    for (const auto& ob : objectives) {
+      const dem::Estimate x = objectives::objective_by_name(e.objectives, ob.name);
+      if (!std::isfinite(x.mean)) throw core::RunError("objective " + ob.name + " is undefined for this design (no data in the window)");
+      out.means.push_back(ob.maximize ? -x.mean : x.mean);
+      out.stderrs.push_back(std::isfinite(x.stderr_) ? x.stderr_ : 0.0);
+    }
+    out.extra_json = evaluation_json(c, e).dump();
+    return out;
+  };
+
+  std::cout << "liftopt optimize " << o.config << ": " << space.variables.size() << " design variables, "
+            << objectives.size() << " objectives, budget " << so.budget << " DEM runs (" << so.initial_designs
+            << " space-filling first), batches of " << so.batch_q << ", " << o.jobs << " at a time\n"
+            << "  archive " << so.archive_path << (o.resume ? " (resumed)" : "") << "\n";
+  so.progress = [&](const opt::Progress& p) {
+    if (!p.record) return;
+    const auto& r = *p.record;
+    std::ostringstream line;
+    line << "  [" << p.finished << "/" << p.budget << "] ";
+    const nlohmann::json design = nlohmann::json::parse(r.design_json.empty() ? "{}" : r.design_json, nullptr, false);
+    if (design.is_object())
+      for (auto it = design.begin(); it != design.end(); ++it)
+        line << (it.key().rfind("lifters.", 0) == 0 ? it.key().substr(8) : it.key()) << "="
+             << (it->is_string() ? strip_quotes(it->get<std::string>()) : it->is_number() ? format_number(it->get<double>(), 4) : it->dump()) << " ";
+    if (r.status == opt::Status::ok) {
+      line << "->";
+      for (std::size_t k = 0; k < objectives.size(); ++k)
+        line << " " << objectives[k].name << " " << format_estimate(objectives[k].reported(r.means[k]), r.stderrs[k], 3) << " " << objectives[k].unit;
+    } else {
+      line << "-> " << opt::status_name(r.status) << ": " << r.error.substr(0, 160);
+    }
+    line << " | hypervolume " << format_number(p.hypervolume, 4) << ", " << format_number(r.wall_s, 3) << " s, about "
+         << format_number(p.remaining_s / 60, 2) << " min left";
+    std::cout << line.str() << std::endl;
+  };
+
+  const opt::SearchResult result = opt::run_search(spec, evaluator, so);
+  std::cout << "  " << result.ok << " ok, " << result.failed << " failed, " << result.invalid << " invalid (not simulated) in "
+            << format_number(result.wall_s / 60, 3) << " min" << (result.exhausted ? "; stopped: no new valid design left" : "") << "\n";
+  std::vector<std::string> names;
+  for (const auto& v : space.variables) names.push_back(v.key);
+  report_front("liftopt optimize " + o.config, objectives, names, result.evaluations, result.pareto, result.hypervolume,
+               result.reference_point, o.csv_path, o.json_path, o.plot_path);
+  return 0;
+}
+
+int run_pareto(const ParetoOptions& o) {
+  const opt::ArchiveContents a = opt::read_archive(o.archive_path);
+  std::vector<Objective> objectives;
+  for (const auto& n : a.objectives) objectives.push_back(objective_from_archive_name(n));
+  // The stored front is recomputed from the observed means of the ok evaluations (optimize itself may have
+  // chosen it on GP posterior means when the objectives are noisy).
+  std::vector<std::size_t> ok_index;
+  std::vector<opt::Point> values;
+  for (std::size_t i = 0; i < a.evaluations.size(); ++i)
+    if (a.evaluations[i].status == opt::Status::ok) {
+      ok_index.push_back(i);
+      values.push_back(a.evaluations[i].means);
+    }
+  if (values.empty()) throw core::InputError(o.archive_path + ": the archive holds no successful evaluation yet");
+  std::vector<std::size_t> front;
+  for (std::size_t k : opt::pareto_front(values)) front.push_back(ok_index[k]);
+  const std::vector<double> reference = opt::automatic_reference_point(values, objectives.size());
+  std::vector<opt::Point> front_values;
+  for (std::size_t i : front) front_values.push_back(a.evaluations[i].means);
+  const double hv = opt::hypervolume(front_values, reference);
+  report_front("liftopt pareto " + o.archive_path, objectives, a.variables, a.evaluations, front, hv, reference, o.csv_path,
+               o.json_path, o.plot_path);
+  return 0;
+}
+
+}  // namespace liftopt::app
