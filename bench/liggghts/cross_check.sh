@@ -7,7 +7,8 @@
 #       --set overrides (contact.model=hertz_mindlin and contact.rolling_friction=true come first), e.g.
 #       --set lifters.count=0.
 #       --stl FILE      the mill mesh (metres, axis z, lids z = 0 and L); default: `liftopt geometry --stl`
-#       --chord-tolerance M  passed to `liftopt geometry` (STL facet accuracy; LIGGGHTS' speed depends on it)
+#       --chord-tolerance M  passed to `liftopt geometry` (STL facet accuracy, default liftopt's 0.2 mm;
+#                       LIGGGHTS' speed depends on it)
 #       --liftopt       also run `liftopt evaluate --json` first (1 thread), give LIGGGHTS its timestep_s
 #                       (unless --dt) and print both codes side by side
 #       --case NAME --workdir DIR (default /tmp/liftopt_liggghts/NAME)
@@ -41,7 +42,8 @@ case "$cmd" in
 esac
 
 stl="" config="$repo/configs/tehran_lab_mill.toml" with_liftopt=0 workdir="${WORKDIR:-}" case_name="${CASE:-}"
-dt_given=0 chord=""
+dt_given=0
+chord="${CHORD_TOLERANCE:-}"  # empty: liftopt's default (0.2 mm)
 # both codes run Hertz-Mindlin with CDT rolling friction and the same overrides (later ones win);
 # CROSS_SET='k=v k=v' adds overrides from the environment
 sets=(--set contact.model=hertz_mindlin --set contact.rolling_friction=true)
