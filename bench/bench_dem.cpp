@@ -2,7 +2,10 @@
 // 10,000 balls, on 1 and 2 threads, plus memory per particle. A plain program printing figures (not a test).
 //   bench_dem            both mills, 1 and 2 threads
 //   bench_dem lab 1      one case
+//   bench_dem dtcheck    net power at the default time step against half of it
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -91,8 +94,31 @@ void run(const char* name, const dem::Scene& scene, int threads, double spinup, 
 
 }  // namespace
 
+// Net power of the lab mill at the default time step (20 % of the Rayleigh time) against half of it.
+void timestep_check() {
+  const dem::Scene scene = lab_mill();
+  double p[2], e[2];
+  for (int k = 0; k < 2; ++k) {
+    dem::Settings st;
+    st.timestep_fraction = k == 0 ? 0.2 : 0.1;
+    st.record_collisions = false;
+    const dem::RunRecord r = dem::simulate(scene, st, 1);
+    p[k] = r.net_power_W.mean;
+    e[k] = r.net_power_W.stderr_;
+    std::printf("timestep %.0f %% Rayleigh (%.3g s): net power %.3f +- %.3f W, KE %.4f J, wall %.1f s\n",
+                100 * st.timestep_fraction, r.timestep_s, p[k], e[k], r.kinetic_energy_J.mean, r.wall_seconds);
+    std::fflush(stdout);
+  }
+  std::printf("net power change from halving the time step: %.2f %% (combined standard error %.2f %%)\n",
+              100 * (p[0] - p[1]) / p[1], 100 * std::hypot(e[0], e[1]) / p[1]);
+}
+
 int main(int argc, char** argv) {
   const std::string which = argc > 1 ? argv[1] : "all";
+  if (which == "dtcheck") {
+    timestep_check();
+    return 0;
+  }
   const int only_threads = argc > 2 ? std::atoi(argv[2]) : 0;
   for (int t : {1, 2}) {
     if (only_threads && t != only_threads) continue;

@@ -284,6 +284,8 @@ class Engine {
   void check_step(const StepAcc& total);
   double mill_angle() const { return omega_ * dt_ * static_cast<double>(step_ - spin_start_step_); }
   double window_time() const { return dt_ * static_cast<double>(step_ - window_start_step_); }
+  double abs_time() const { return dt_ * static_cast<double>(step_); }  // contact clocks use this
+  double window_start_time() const { return dt_ * static_cast<double>(window_start_step_); }
   void take_sample(const StepAcc& s);
   void take_snapshot();
   void offer_forces();
@@ -718,7 +720,7 @@ void Engine::pair_forces(int t, StepAcc& acc) {
   std::vector<int>& C = cbuf_[t];
   const double dt = dt_, L = period_len_, invL = Periodic ? 1 / period_len_ : 0;
   const double lim = settings_.overlap_limit_fraction;
-  const double now = window_time();
+  const double now = abs_time(), t0 = window_start_time();
   double d_nd = 0, d_td = 0, d_sf = 0, d_rf = 0, elastic = 0;
   int contacts = 0, begun = 0;
   const Pos* P = pos_.data();
@@ -764,7 +766,7 @@ void Engine::pair_forces(int t, StepAcc& acc) {
           d_sf += st.ut;
           if (measuring_) {
             Collision c{PairKind::ball_ball, -1, std::min(id_[i], id_[j]), std::max(id_[i], id_[j]),
-                        static_cast<float>(st.t_begin), static_cast<float>(now - st.t_begin),
+                        static_cast<float>(st.t_begin - t0), static_cast<float>(now - st.t_begin),
                         static_cast<float>(st.diss), st.fmax};
             acc.ended.push_back(c);
           }
@@ -839,8 +841,8 @@ void Engine::end_wall_slot(int i, WallSlot& s, StepAcc& acc) {
   acc.diss[2][kind] += s.ut;
   if (s.kind == slot_lifter && s.index >= 0 && s.index < lifters_) acc.lifter_diss[s.index] += s.ut;
   if (measuring_) {
-    const double now = window_time();
-    Collision c{static_cast<PairKind>(kind), s.index, id_[i], -1, static_cast<float>(s.t_begin),
+    const double now = abs_time();
+    Collision c{static_cast<PairKind>(kind), s.index, id_[i], -1, static_cast<float>(s.t_begin - window_start_time()),
                 static_cast<float>(now - s.t_begin), static_cast<float>(s.diss), s.fmax};
     acc.ended.push_back(c);
   }
@@ -874,7 +876,7 @@ void Engine::wall_contact(int i, int kind, int index, double gap, double nx, dou
     s = WallSlot{};
     s.kind = static_cast<std::int8_t>(kind);
     s.index = static_cast<std::int16_t>(index);
-    s.t_begin = window_time();
+    s.t_begin = abs_time();
     ++acc.begun[pk];
   }
   WallSlot& s = sl[best];
@@ -1002,7 +1004,7 @@ void Engine::step() {
   const int T = threads_;
   const double dt = dt_;
   const Vec3 g = scene_.gravity_m_s2;
-  const double now = window_time();
+  const double now = abs_time();
 #pragma omp parallel num_threads(T) if (T > 1)
   {
     const int t = omp_get_thread_num();
@@ -1160,7 +1162,7 @@ void Engine::take_snapshot() {
   for (int s = 0; s < n_; ++s) {
     const Pos& p = pos_[s];
     const Vel& v = vel_[s];
-    const double since = snap.time_s - last_contact_t_[s];
+    const double since = abs_time() - last_contact_t_[s];
     ParticleState& q = snap.particles[id_[s]];
     q = {static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z), static_cast<float>(v.vx),
          static_cast<float>(v.vy), static_cast<float>(v.vz), static_cast<float>(v.wx), static_cast<float>(v.wy),

@@ -8,6 +8,23 @@
 #include "dem/settings.hpp"
 
 /// The DEM kernel's entry points: plain structs in, RunRecord out.
+///
+/// Typical use (a mill evaluation):
+///
+///     dem::Scene scene;
+///     scene.materials = {glass, plexiglas};                  // dem::Material, indices used below
+///     scene.contact = dem::HertzMindlin{};                    // or dem::Linear{}
+///     scene.mill = dem::MillWalls{mill_geometry, 1, 1, 1};    // shell, lifter, lid materials
+///     scene.media = {{0.025, 0, 90, 0}, {0.016, 0, 500, 0}};  // diameter, material, count (or fill fraction)
+///     scene.mill_speed_rad_s = core::rpm_to_rad_s(71);
+///     dem::Settings settings;                                 // 1 spin-up + 3 measured revolutions, dt 20 % Rayleigh
+///     const dem::RunRecord run = dem::simulate(scene, settings, seed);
+///     run.net_power_W.mean, run.net_power_W.stderr_, run.kinetic_energy_J, run.samples, run.collisions ...
+///
+/// Everything is in the lab frame of core/frame.hpp; the mill frame (where the geometry lives) is the lab frame
+/// rotated by omega t, t counted from the end of settling (the mill is at rest while the charge settles).
+/// Energies/forces in the record come from the measured window only. Threads: Settings::threads (OpenMP); the
+/// result of a given thread count is reproducible bit for bit, different thread counts agree to round-off.
 namespace liftopt::dem {
 
 /// Progress of a run, for terminals.
