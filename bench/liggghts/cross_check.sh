@@ -25,7 +25,12 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
 py="$here/lg_cross.py"
 LIGGGHTS="${LIGGGHTS:-liggghts}"
+# liftopt binary: $LIFTOPT, else build/liftopt, else the newest build*/liftopt of the checkout
 LIFTOPT="${LIFTOPT:-$repo/build/liftopt}"
+if [[ ! -x "$LIFTOPT" ]]; then
+  newest="$(ls -t "$repo"/build*/liftopt 2>/dev/null | head -1 || true)"
+  [[ -n "$newest" ]] && LIFTOPT="$newest"
+fi
 
 die() { echo "cross_check: $*" >&2; exit 2; }
 now() { date +%s.%N; }
