@@ -120,10 +120,11 @@ int main(int argc, char** argv) {
     return 0;
   }
   const int only_threads = argc > 2 ? std::atoi(argv[2]) : 0;
+  const double big_revs = argc > 3 ? std::atof(argv[3]) : 0.25;  // measured revolutions of the big mill
   for (int t : {1, 2}) {
     if (only_threads && t != only_threads) continue;
     if (which == "all" || which == "lab") run("lab", lab_mill(), t, 1, 3);
-    if (which == "all" || which == "big") run("big", big_mill(), t, 0.1, 0.25);
+    if (which == "all" || which == "big") run("big", big_mill(), t, 0.1, big_revs);
   }
   return 0;
 }

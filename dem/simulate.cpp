@@ -1025,18 +1025,16 @@ void Engine::step() {
         periodic_ ? pair_forces<false, false, true>(t, acc) : pair_forces<false, false, false>(t, acc);
       }
     }
-#pragma omp for schedule(static)
+#pragma omp barrier
+    // every pair force buffer is complete; walls and the update of particle i touch only particle i
+    double ke_t = 0, ke_r = 0, pe = 0, mx = 0, my = 0, md2 = 0;
+#pragma omp for schedule(static) nowait
     for (int i = 0; i < n_; ++i) {
       if (hertz_) {
         roll_ ? wall_forces<true, true>(i, acc) : wall_forces<true, false>(i, acc);
       } else {
         roll_ ? wall_forces<false, true>(i, acc) : wall_forces<false, false>(i, acc);
       }
-    }
-    // implicit barrier: every force buffer is complete
-    double ke_t = 0, ke_r = 0, pe = 0, mx = 0, my = 0, md2 = 0;
-#pragma omp for schedule(static)
-    for (int i = 0; i < n_; ++i) {
       FT f = fwall_[i];
       int c = cwall_[i];
       for (int b = 0; b < T; ++b) {

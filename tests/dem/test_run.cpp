@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "geometry/wall_query.hpp"
 #include "dem_test_util.hpp"
 
 namespace liftopt::dem {
@@ -130,5 +131,24 @@ TEST(Run, InvalidSceneIsAnInputError) {
   }
 }
 
+}  // namespace
+}  // namespace liftopt::dem
+
+namespace liftopt::dem {
+namespace {
+// Filling by fill fraction: 15 % of the mill volume pi R^2 L = 8.84e-4 m3 as solid 10 mm balls (5.24e-7 m3 each)
+// is round(253.1) = 253 balls, placed without overlap, clear of shell, lifters and lids (every wall gap > r).
+TEST(Fill, FillFractionPlacesTheRightCountWithoutOverlap) {
+  Scene s = testing::small_mill(0, 4, 0.75);
+  s.media = {{0.010, 0, 0, 0.15}};
+  const std::vector<Particle> p = fill_media(s, 3);
+  ASSERT_EQ(p.size(), 253u);
+  const geometry::WallQuery wq(s.mill->geometry);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_GT(wq.nearest(p[i].position_m).gap_m, p[i].radius_m) << i;
+    for (std::size_t j = i + 1; j < p.size(); ++j)
+      EXPECT_GE((p[i].position_m - p[j].position_m).norm(), p[i].radius_m + p[j].radius_m) << i << " " << j;
+  }
+}
 }  // namespace
 }  // namespace liftopt::dem
