@@ -77,6 +77,7 @@ void run(const char* name, const dem::Scene& scene, int threads, double spinup, 
   st.spinup_revolutions = spinup;
   st.measured_revolutions = measured;
   st.record_collisions = false;
+  if (const char* skin = std::getenv("LIFTOPT_BENCH_SKIN")) st.skin_fraction = std::atof(skin);  // tuning aid
   const dem::RunRecord r = dem::simulate(scene, st, 1);
   const double ps = static_cast<double>(r.particles) * static_cast<double>(r.measured_steps) / r.measured_wall_seconds;
   std::printf(

@@ -788,8 +788,11 @@ void Engine::pair_forces(int t, StepAcc& acc) {
       }
       const Vel& vj = V[j];
       const double mj = mass_[j];
-      in.reff = pi.r * pj.r / rs;
-      in.meff = mi * mj / (mi + mj);
+      {  // R* = ri rj / (ri + rj), m* = mi mj / (mi + mj) with one division
+        const double ms = mi + mj, inv = 1 / (rs * ms);
+        in.reff = pi.r * pj.r * ms * inv;
+        in.meff = mi * mj * rs * inv;
+      }
       // contact point at the middle of the overlap: arms a_i = -(r_i - d/2) n, a_j = (r_j - d/2) n
       const double ai = pi.r - 0.5 * in.delta, aj = pj.r - 0.5 * in.delta;
       const double wx = ai * vi.wx + aj * vj.wx, wy = ai * vi.wy + aj * vj.wy, wz = ai * vi.wz + aj * vj.wz;
