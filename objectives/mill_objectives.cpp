@@ -177,14 +177,14 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
       total_mass += mass[i];
     }
     // Free flight: the contact-free interval that contains the snapshot instant must last at least
-    // free_flight_diameters * sqrt(2 d / g). Its start is t - time_since_contact; its length is bounded below
+    // sqrt(2 k d / g), the time to fall k = free_flight_diameters diameters. Its start is t - time_since_contact; its length is bounded below
     // by the last snapshot that still sees the same interval (the snapshot spacing sets the resolution).
     const double g = scene.gravity_m_s2.norm();
     const std::size_t m = run.snapshots.size();
     std::vector<std::vector<char>> in_flight(m, std::vector<char>(n, 0));
     for (std::size_t i = 0; i < n; ++i) {
       const double d = 2.0 * run.snapshots.front().particles[i].radius_m;
-      const double t_free = settings.free_flight_diameters * std::sqrt(2 * d / g);
+      const double t_free = std::sqrt(2 * settings.free_flight_diameters * d / g);
       std::size_t k = 0;
       while (k < m) {
         const auto& p = run.snapshots[k].particles[i];

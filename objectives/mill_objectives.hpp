@@ -15,10 +15,11 @@ using dem::Estimate;
 struct ObjectiveSettings {
   /// A collision that dissipates more than this counts towards impact_energy_rate_W (a breakage threshold).
   double impact_energy_threshold_J = 1e-3;
-  /// A ball is in free flight when its contact-free interval lasts at least this many times the time it takes
-  /// to fall one of its own diameters from rest, sqrt(2 d / g): long enough that a bounce within the cascading
-  /// layer does not count, short against a cataracting flight (0.1-0.4 s in a lab mill). Independent of dt.
-  double free_flight_diameters = 1.0;
+  /// A ball is in free flight when its contact-free interval lasts at least the time it takes to fall this many
+  /// of its own diameters from rest, sqrt(2 k d / g): 4 diameters (90 ms for a 10 mm ball) is long enough that
+  /// bounces in the cascading layer and balls that roll off a slow lifter onto the charge do not count, and short
+  /// against a cataracting flight (0.15-0.4 s in a lab mill). A physical time, so independent of the time step.
+  double free_flight_diameters = 4.0;
   /// Airborne mass fraction from which the regime is called cataracting.
   double cataracting_threshold = 0.03;
 };
