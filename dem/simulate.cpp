@@ -307,6 +307,8 @@ class Engine {
   struct WallBudget {
     double x, y, z, b0;  // position at the last wall query and gap - r then (<= 0: query every step)
     std::int64_t step;
+    double lx, ly, lz, lb0;  // the same for the lifters alone, at the last full WallQuery
+    std::int64_t lstep;
   };
   std::vector<WallBudget> budget_;
   std::vector<int> mat_, id_;
@@ -397,7 +399,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   mass_.resize(n_);
   inv_mass_.resize(n_);
   inv_inertia_.resize(n_);
-  budget_.assign(n_, WallBudget{0, 0, 0, -1.0, 0});
+  budget_.assign(n_, WallBudget{0, 0, 0, -1.0, 0, 0, 0, 0, -1.0, 0});
   last_contact_t_.assign(n_, -std::numeric_limits<double>::infinity());
   mat_.resize(n_);
   id_.resize(n_);
@@ -968,7 +970,34 @@ void Engine::wall_forces(int i, StepAcc& acc) {
     const double gap = (p.x - pl.point_m.x()) * nn.x() + (p.y - pl.point_m.y()) * nn.y() + (p.z - pl.point_m.z()) * nn.z();
     if (gap < p.r) wall_contact<Hertz, Roll>(i, slot_plane, k, gap, nn.x(), nn.y(), nn.z(), p, v, acc, f);
   }
-  if (query) {
+  bool full = query && lifters_ > 0;
+  if (full) {
+    // lifters out of reach since the last full query (same bound as above): shell and lids suffice
+    const WallBudget& wb = budget_[i];
+    const double b = wb.lb0 - omega_ * shell_r_ * dt_ * static_cast<double>(step_ - wb.lstep);
+    if (b > 0) {
+      const double ex = p.x - wb.lx, ey = p.y - wb.ly, ez = p.z - wb.lz;
+      full = ex * ex + ey * ey + ez * ez >= b * b;
+    }
+  }
+  if (query && !full) {
+    // no lifter within reach: the shell is the cylinder rho = R and the lids the planes z = 0, L
+    // (core/frame.hpp), exactly what WallQuery reports away from lifters, and rotation-invariant, so they are
+    // evaluated in the lab frame directly
+    const double range = p.r + skin_;
+    double min_gap = range;
+    const double rho = std::sqrt(p.x * p.x + p.y * p.y), gs = shell_r_ - rho;
+    min_gap = std::min(min_gap, gs);
+    if (gs < p.r) wall_contact<Hertz, Roll>(i, slot_shell, 0, gs, -p.x / rho, -p.y / rho, 0, p, v, acc, f);
+    if (!periodic_) {
+      const double g0 = p.z, g1 = mill_len_ - p.z;
+      min_gap = std::min({min_gap, g0, g1});
+      if (g0 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 0, g0, 0, 0, 1, p, v, acc, f);
+      if (g1 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 1, g1, 0, 0, -1, p, v, acc, f);
+    }
+    WallBudget& wb = budget_[i];
+    wb.x = p.x, wb.y = p.y, wb.z = p.z, wb.b0 = min_gap - p.r, wb.step = step_;
+  } else if (query) {
     // mill frame = lab frame rotated by theta: p_mill = R(-theta) p
     double zm = p.z;
     if (periodic_) zm -= period_len_ * std::floor(zm / period_len_);
@@ -976,14 +1005,15 @@ void Engine::wall_forces(int i, StepAcc& acc) {
     const double range = p.r + skin_;
     geometry::WallContacts wc;
     wq_->query(pm, range, wc);
-    double min_gap = range;
+    double min_gap = range, min_lifter = range;
     for (const geometry::WallContact& c : wc) {
       min_gap = std::min(min_gap, c.gap_m);
+      if (c.kind == geometry::WallKind::lifter) min_lifter = std::min(min_lifter, c.gap_m);
       if (c.gap_m >= p.r) continue;
       const double nx = cos_t_ * c.normal.x() - sin_t_ * c.normal.y(), ny = sin_t_ * c.normal.x() + cos_t_ * c.normal.y();
       wall_contact<Hertz, Roll>(i, static_cast<int>(c.kind), c.index, c.gap_m, nx, ny, c.normal.z(), p, v, acc, f);
     }
-    budget_[i] = WallBudget{p.x, p.y, p.z, min_gap - p.r, step_};
+    budget_[i] = WallBudget{p.x, p.y, p.z, min_gap - p.r, step_, p.x, p.y, p.z, min_lifter - p.r, step_};
   }
   int active = 0;
   for (int k = 0; k < wall_slots; ++k)
