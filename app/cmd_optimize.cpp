@@ -44,8 +44,10 @@ Objective objective_from_archive_name(const std::string& s) {
   return o;
 }
 
+/// A choice's label without the TOML quotes it is stored with ("rectangular" or 'rectangular').
 std::string strip_quotes(const std::string& s) {
-  return s.size() >= 2 && s.front() == '"' && s.back() == '"' ? s.substr(1, s.size() - 2) : s;
+  const bool quoted = s.size() >= 2 && s.front() == s.back() && (s.front() == '"' || s.front() == '\'');
+  return quoted ? s.substr(1, s.size() - 2) : s;
 }
 
 std::string number_literal(double v) {

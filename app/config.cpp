@@ -646,7 +646,7 @@ std::vector<std::string> profiles_using_key(const std::string& key) {
 const std::vector<std::pair<std::string, std::string>>& known_objectives() {
   static const std::vector<std::pair<std::string, std::string>> k = {
       {"net_power", "W"}, {"kinetic_energy", "J"}, {"milling_rate", "J/contact"},
-      {"cataracting_fraction", "1"}, {"impact_energy_rate", "W"}};
+      {"cataracting_fraction", "-"}, {"impact_energy_rate", "W"}};
   return k;
 }
 
