@@ -1085,7 +1085,7 @@ void Engine::step() {
       const double ux = v.vx + 0.5 * dt * ax, uy = v.vy + 0.5 * dt * ay, uz = v.vz + 0.5 * dt * az;
       const double wx = v.wx + 0.5 * dt * bx, wy = v.wy + 0.5 * dt * by, wz = v.wz + 0.5 * dt * bz;
       ke_t += 0.5 * m * (ux * ux + uy * uy + uz * uz);
-      ke_r += 0.5 / ii * (wx * wx + wy * wy + wz * wz);
+      ke_r += 0.2 * m * p.r * p.r * (wx * wx + wy * wy + wz * wz);  // I/2 = m r^2 / 5 (solid sphere)
       pe -= m * (g.x() * p.x + g.y() * p.y + g.z() * p.z);
       mx += m * p.x, my += m * p.y;
       // central difference (seed 001 eqs 4-5)
