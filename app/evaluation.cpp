@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "dem/simulate.hpp"
 #include "geometry/validity.hpp"
+#include "objectives/empirical_power.hpp"
 
 namespace liftopt::app {
 namespace {
@@ -37,6 +38,42 @@ std::string describe_mill(const Config& c, int particles) {
   }
   os << ", " << particles << " balls, contact model " << c.contact.model;
   return os.str();
+}
+
+/// Empirical power estimates beside the DEM (labelled as such; they do not see the lifters).
+struct EmpiricalPower {
+  double bulk_fill = 0, centroid_angle_deg = 0;
+  double low_speed_W = NAN, torque_arm_W = NAN;
+  objectives::BondPower bond;
+  bool ok = false;
+};
+
+EmpiricalPower empirical_power(const Config& c, const Evaluation& e) {
+  EmpiricalPower out;
+  const double R = c.mill.diameter_m / 2;
+  double solid = 0;
+  for (const auto& m : c.media)
+    solid += m.count ? *m.count * core::pi / 6 * std::pow(m.diameter_m, 3) / (core::pi * R * R * c.mill.length_m)
+                     : m.fill_fraction.value_or(0) * (1 - bed_porosity);
+  out.bulk_fill = solid / (1 - bed_porosity);
+  if (!(out.bulk_fill > 0 && out.bulk_fill < 1)) return out;
+  try {
+    const double omega = core::rpm_to_rad_s(c.mill.speed_rpm);
+    const double m = e.run.charge_mass_kg;
+    const double theta = objectives::charge_angle_rad(out.bulk_fill);
+    // beta: the DEM's measured angle between the downward vertical and the line from the axis to the charge's
+    // centre of mass; the formulas take it as an input.
+    const double beta = std::atan2(e.run.x_cm_m.mean, -e.run.y_cm_m.mean);
+    out.centroid_angle_deg = core::rad_to_deg(beta);
+    out.low_speed_W = objectives::low_speed_power_W(m, R, omega, theta, beta, out.bulk_fill);
+    out.torque_arm_W = objectives::torque_arm_power_W(m, objectives::charge_centroid_radius_m(R, out.bulk_fill), beta, omega);
+    out.bond = objectives::bond_ball_mill_power(c.mill.diameter_m, out.bulk_fill, std::min(c.mill.speed_fraction_critical, 1.19),
+                                                c.largest_ball_diameter_m(), m);
+    out.ok = true;
+  } catch (const std::exception&) {
+    out.ok = false;  // outside a formula's domain: no estimate, not an error of the run
+  }
+  return out;
 }
 
 }  // namespace
@@ -135,6 +172,13 @@ nlohmann::json evaluation_json(const Config& c, const Evaluation& e) {
     if (b.collisions_per_s > 0)
       spectrum.push_back({{"lower_J", b.lower_J}, {"upper_J", b.upper_J}, {"collisions_per_s", b.collisions_per_s}});
   j["collision_energy_spectrum"] = spectrum;
+  const EmpiricalPower emp = empirical_power(c, e);
+  if (emp.ok)
+    j["empirical_power_estimates"] = {{"bulk_fill_fraction", emp.bulk_fill}, {"charge_angle_from_vertical_deg", emp.centroid_angle_deg},
+                                      {"low_speed_seed002_eq1_W", number(emp.low_speed_W)},
+                                      {"torque_arm_seed004_eq12_W", number(emp.torque_arm_W)},
+                                      {"bond_rowland_kjos_W", number(emp.bond.power_W)},
+                                      {"bond_within_validity", emp.bond.within_validity}};
   return j;
 }
 
@@ -180,6 +224,13 @@ std::string evaluation_report(const Config& c, const Evaluation& e) {
      << " N, p99 " << format_number(bb.p99_normal_N, 3) << " N, Ft/Fn " << format_number(bb.tangential_over_normal, 3) << "\n";
   os << "  contact forces ball-wall: mean " << format_number(bw.mean_normal_N, 3) << " N, p95 " << format_number(bw.p95_normal_N, 3)
      << " N, p99 " << format_number(bw.p99_normal_N, 3) << " N, Ft/Fn " << format_number(bw.tangential_over_normal, 3) << "\n";
+  if (const EmpiricalPower emp = empirical_power(c, e); emp.ok) {
+    os << "  empirical estimates (not DEM; blind to lifters): seed 002 eq 1 " << format_number(emp.low_speed_W, 3)
+       << " W, seed 004 eq 12 " << format_number(emp.torque_arm_W, 3) << " W (both with the DEM's charge angle "
+       << format_number(emp.centroid_angle_deg, 3) << " deg from vertical, bulk fill " << format_number(100 * emp.bulk_fill, 3)
+       << " %), Bond " << format_number(emp.bond.power_W, 3) << " W" << (emp.bond.within_validity ? "" : " (outside its validity range)")
+       << "\n";
+  }
   if (!o.lifters.empty()) {
     double mean = 0, peak = 0, wear = 0;
     for (const auto& l : o.lifters) mean += l.mean_force_N / o.lifters.size(), peak = std::max(peak, l.peak_force_N),
