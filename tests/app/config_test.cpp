@@ -97,7 +97,13 @@ TEST(ShippedConfigs, TehranLabMillMatchesSeed000Table1) {
   // Nc = 42.3 / sqrt(0.25 - 0.025) = 89.18 rpm, so 71 rpm is 0.796 of critical.
   EXPECT_NEAR(c.mill.speed_fraction_critical, 71 / (42.3 / std::sqrt(0.225)), 1e-12);
   EXPECT_EQ(c.contact.model, "linear");
-  EXPECT_DOUBLE_EQ(c.materials.at("plastic").kn_N_m.value(), 1500);
+  // Table 4: walls and lids 4e5 N/m, balls Kn 6e5 / Ks 8e6 N/m, friction 0.25 (big) and 0.45 (small). The
+  // lifters' published 1500 N/m is replaced by the wall value (see the comment in the config).
+  EXPECT_DOUBLE_EQ(c.materials.at("plexiglas").kn_N_m.value(), 4e5);
+  EXPECT_DOUBLE_EQ(c.materials.at("glass_big").ks_N_m.value(), 8e6);
+  EXPECT_DOUBLE_EQ(c.materials.at("glass_big").friction, 0.25);
+  EXPECT_DOUBLE_EQ(c.materials.at("glass_small").friction, 0.45);
+  EXPECT_DOUBLE_EQ(c.materials.at("plastic").kn_N_m.value(), 4e5);
   EXPECT_EQ(c.search.objectives.size(), 4u);
 }
 
