@@ -176,9 +176,10 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
       mass[i] = rho * 4.0 / 3.0 * core::pi * std::pow(static_cast<double>(p.radius_m), 3);
       total_mass += mass[i];
     }
-    // Free flight: the contact-free interval that contains the snapshot instant must last at least
-    // sqrt(2 k d / g), the time to fall k = free_flight_diameters diameters. Its start is t - time_since_contact; its length is bounded below
-    // by the last snapshot that still sees the same interval (the snapshot spacing sets the resolution).
+    // Free flight: the contact-free interval that contains the snapshot instant must last at least sqrt(2 k d / g),
+    // the time to fall k = free_flight_diameters diameters. The interval starts at t - time_since_contact; its
+    // length is bounded below by the last snapshot that still sees the same interval (the snapshot spacing sets
+    // the resolution).
     const double g = scene.gravity_m_s2.norm();
     const std::size_t m = run.snapshots.size();
     std::vector<std::vector<char>> in_flight(m, std::vector<char>(n, 0));
