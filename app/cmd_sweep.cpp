@@ -151,9 +151,10 @@ int run_sweep(const SweepOptions& o) {
     for (const auto& ov : p.overrides) csv << ov.substr(ov.find('=') + 1) << ',';
     if (p.ok) {
       const auto& ob = p.evaluation.objectives;
+      csv << "ok,";
       for (const dem::Estimate* e : {&ob.net_power_W, &ob.kinetic_energy_J, &ob.milling_rate_J_per_contact,
                                      &ob.cataracting_fraction, &ob.impact_energy_rate_W})
-        csv << (e == &ob.net_power_W ? "ok," : "") << e->mean << ',' << e->stderr_ << ',';
+        csv << e->mean << ',' << e->stderr_ << ',';
       csv << objectives::regime_name(ob.regime) << ',' << p.evaluation.run.wall_seconds << ",\n";
       all.push_back(evaluation_json(p.config, p.evaluation));
     } else {
