@@ -367,6 +367,10 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   n_ = static_cast<int>(parts.size());
   nm_ = static_cast<int>(scene.materials.size());
   threads_ = std::max(1, settings.threads);
+  // Each thread owns a fixed range of pairs: OpenMP must not hand out fewer threads than asked for, or the
+  // ranges of the missing ones would be skipped.
+  omp_set_dynamic(0);
+  if (threads_ > 1 && omp_get_thread_limit() < threads_) threads_ = omp_get_thread_limit();
   hertz_ = std::holds_alternative<HertzMindlin>(scene.contact);
   pc_.resize(static_cast<std::size_t>(nm_ * nm_));
   bool any_mur = false;
@@ -654,12 +658,16 @@ void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>&
   new_j.clear();
   std::vector<PairState>& new_st = scr_.new_st;
   new_st.clear();
-  const int zr = (periodic_ && g.nz < 3) ? 0 : 1;
+  // z neighbours: -1, 0, +1; in a periodic slice of only 1 or 2 cells the wrapped neighbours coincide with the
+  // cell itself or with each other, so each cell is visited once (a pair must be found exactly once).
+  int dz_lo = -1, dz_hi = 1;
+  if (periodic_ && g.nz == 1) dz_lo = dz_hi = 0;
+  if (periodic_ && g.nz == 2) dz_lo = 0;
   const double L = period_len_;
   for (int i = 0; i < n_; ++i) {
     const Pos& p = pos_[i];
     const auto c = cell_of_pos(p);
-    for (int dz = -zr; dz <= zr; ++dz) {
+    for (int dz = dz_lo; dz <= dz_hi; ++dz) {
       int cz = c[2] + dz;
       if (periodic_) {
         cz = (cz + g.nz) % g.nz;

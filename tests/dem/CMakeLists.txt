@@ -4,4 +4,5 @@ liftopt_test(dem_tests LIBS liftopt::dem SOURCES
   test_energy.cpp
   test_mill.cpp
   test_run.cpp
+  test_periodic.cpp
 )
