@@ -18,10 +18,7 @@ int run_geometry(const GeometryOptions& o) {
   const Config config = load_config(o.config, o.overrides);
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   const geometry::MillGeometry mill = config.mill_geometry();
-  geometry::ValidityLimits limits;
-  limits.max_ball_diameter_m = config.largest_ball_diameter_m();
-  limits.max_height_fraction = config.lifters.max_height_fraction_of_radius;
-  const geometry::Verdict verdict = geometry::check_validity(mill, limits);
+  const geometry::Verdict verdict = geometry::check_validity(mill, config.validity_limits());
 
   std::ostringstream os;
   os << "liftopt geometry " << config.path << "\n";

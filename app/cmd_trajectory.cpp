@@ -6,7 +6,6 @@
 
 #include "app/commands.hpp"
 #include "app/config.hpp"
-#include "app/mill_case.hpp"
 #include "app/output.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
@@ -35,13 +34,7 @@ int run_trajectory(const TrajectoryOptions& o) {
   if (angles_deg.empty())
     angles_deg = {c.lifters.count > 0 ? core::rad_to_deg(geometry::mill_properties(mill).leading_face_angle_rad) : 0.0};
   std::vector<double> speeds = o.speeds.empty() ? std::vector<double>{c.mill.speed_fraction_critical} : o.speeds;
-  // Bulk fill of the charge (solid ball volume / mill volume, over the bed's packing 1 - porosity).
-  double solid = 0;
-  for (const auto& m : c.media)
-    if (m.count) solid += *m.count * core::pi / 6 * std::pow(m.diameter_m, 3);
-  double fill = solid / (core::pi * R * R * c.mill.length_m) / (1 - bed_porosity);
-  for (const auto& m : c.media)
-    if (m.fill_fraction) fill += *m.fill_fraction;
+  const double fill = c.bulk_fill_fraction();
   const auto charge = objectives::ChargeSurface::from_fill(std::min(fill, 0.6), core::deg_to_rad(o.charge_incline_deg));
 
   std::vector<double> angles_rad;

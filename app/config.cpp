@@ -656,6 +656,22 @@ double Config::largest_ball_diameter_m() const {
   return d;
 }
 
+double Config::bulk_fill_fraction() const {
+  const double mill_volume_m3 = core::pi * mill.diameter_m * mill.diameter_m / 4 * mill.length_m;
+  double bulk = 0;
+  for (const auto& m : media)
+    bulk += m.count ? *m.count * core::pi / 6 * std::pow(m.diameter_m, 3) / mill_volume_m3 / (1 - bed_porosity)
+                    : m.fill_fraction.value_or(0);
+  return bulk;
+}
+
+geometry::ValidityLimits Config::validity_limits() const {
+  geometry::ValidityLimits limits;
+  limits.max_ball_diameter_m = largest_ball_diameter_m();
+  limits.max_height_fraction = lifters.max_height_fraction_of_radius;
+  return limits;
+}
+
 geometry::MillGeometry Config::mill_geometry() const {
   geometry::MillGeometry g;
   g.diameter_m = mill.diameter_m;

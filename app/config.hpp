@@ -5,11 +5,16 @@
 #include <vector>
 
 #include "geometry/profiles.hpp"
+#include "geometry/validity.hpp"
 
 /// The liftopt configuration file (TOML): what is read, with its units, defaults and checks. toml++ stays inside
 /// config.cpp. Every problem is reported as `file:line:col: key: what is wrong (got X; allowed Y)`, all of them at
 /// once, through core::InputError.
 namespace liftopt::app {
+
+/// Bed porosity used to turn a bulk fill fraction (the industry's "mill filling", seed 003 Table 2) into the
+/// solid ball volume the filler places: solid = bulk x (1 - 0.4), the usual random-packing assumption.
+inline constexpr double bed_porosity = 0.4;
 
 /// One material, with the parameters of both contact models (only the chosen model's are required).
 struct MaterialConfig {
@@ -106,6 +111,11 @@ struct Config {
   /// The mill's walls as the geometry layer sees them (lifter density from the lifter material).
   geometry::MillGeometry mill_geometry() const;
   double largest_ball_diameter_m() const;
+  /// Bulk fill of the charge: solid ball volume over the mill volume pi R^2 L, divided by 1 - bed_porosity
+  /// (fill_fraction media count as given).
+  double bulk_fill_fraction() const;
+  /// The limits the layout is checked against: largest ball, lifters.max_height_fraction_of_radius.
+  geometry::ValidityLimits validity_limits() const;
 };
 
 /// Reads and checks `path`, after applying `overrides` ("section.key=value", TOML value syntax; a bare word is

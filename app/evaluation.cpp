@@ -51,11 +51,7 @@ struct EmpiricalPower {
 EmpiricalPower empirical_power(const Config& c, const Evaluation& e) {
   EmpiricalPower out;
   const double R = c.mill.diameter_m / 2;
-  double solid = 0;
-  for (const auto& m : c.media)
-    solid += m.count ? *m.count * core::pi / 6 * std::pow(m.diameter_m, 3) / (core::pi * R * R * c.mill.length_m)
-                     : m.fill_fraction.value_or(0) * (1 - bed_porosity);
-  out.bulk_fill = solid / (1 - bed_porosity);
+  out.bulk_fill = c.bulk_fill_fraction();
   if (!(out.bulk_fill > 0 && out.bulk_fill < 1)) return out;
   try {
     const double omega = core::rpm_to_rad_s(c.mill.speed_rpm);
@@ -79,11 +75,8 @@ EmpiricalPower empirical_power(const Config& c, const Evaluation& e) {
 }  // namespace
 
 std::vector<std::string> layout_problems(const Config& config) {
-  geometry::ValidityLimits limits;
-  limits.max_ball_diameter_m = config.largest_ball_diameter_m();
-  limits.max_height_fraction = config.lifters.max_height_fraction_of_radius;
   std::vector<std::string> problems;
-  for (const auto& f : geometry::check_validity(config.mill_geometry(), limits).findings)
+  for (const auto& f : geometry::check_validity(config.mill_geometry(), config.validity_limits()).findings)
     if (f.severity == geometry::Severity::error) problems.push_back(config.path + ": invalid layout [" + f.rule + "]: " + f.message);
   return problems;
 }

@@ -10,10 +10,6 @@
 /// Turns a checked Config into what the DEM kernel runs.
 namespace liftopt::app {
 
-/// Bed porosity used to turn a bulk fill fraction (the industry's "mill filling", seed 003 Table 2) into the
-/// solid ball volume the filler places: solid = bulk x (1 - 0.4), the usual random-packing assumption.
-inline constexpr double bed_porosity = 0.4;
-
 /// A DEM scene, its settings and seed, built from a config.
 struct MillCase {
   dem::Scene scene;
