@@ -13,6 +13,8 @@ add_library(liftopt_app STATIC
   cmd_optimize.cpp
   plot.cpp
   cmd_geometry.cpp
+  calibration.cpp
+  cmd_calibrate.cpp
 )
 target_link_libraries(liftopt_app
   PUBLIC liftopt::optimizer liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json

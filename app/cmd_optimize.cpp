@@ -50,13 +50,6 @@ std::string strip_quotes(const std::string& s) {
   return quoted ? s.substr(1, s.size() - 2) : s;
 }
 
-std::string number_literal(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
-
 /// The search space of a config's [search] table, with the conditions the mill implies: a profile's own keys
 /// only when that profile is chosen, and no lifter keys at all when the count is 0.
 struct MillSpace {

@@ -1,4 +1,5 @@
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -90,5 +91,25 @@ struct ParetoOptions {
   std::string plot_path = "pareto.svg";
 };
 int run_pareto(const ParetoOptions& o);
+
+}  // namespace liftopt::app
+
+namespace liftopt::app {
+
+struct CalibrateOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::string measured_path;          ///< CSV of measured setups (README: "calibrate")
+  std::vector<std::string> fit;       ///< "KEY", "KEY=LO:HI", "KEY1+KEY2[=LO:HI]"
+  bool coefficient_only = false;      ///< no fit: simulate the setups as configured and regress
+  int budget = 0;                     ///< parameter sets simulated; 0: 4 + 4 x parameters
+  std::string method = "auto";        ///< auto | surrogate | direct
+  int jobs = 1;
+  std::uint64_t seed = 1;
+  std::string archive_path;           ///< default: <config stem>.calibrate.db
+  bool resume = false;
+  std::string json_path, csv_path;
+};
+int run_calibrate(const CalibrateOptions& o);
 
 }  // namespace liftopt::app

@@ -467,7 +467,8 @@ void read_media(Reader& r, const toml::table& doc, Config& c) {
     mc.diameter_m = r.number(m, p, "diameter_m", true, 0, 1, true, false, "m").value_or(0);
     if (r.exactly_one(m, p, "count", "fill_fraction")) {
       if (m.contains("count")) {
-        if (auto k = r.integer(m, p, "count", true, 1, 5'000'000)) mc.count = static_cast<int>(*k);
+        // 0 leaves the class out (e.g. seed 000 Table 3's "big balls only" setups, --set media.small.count=0)
+        if (auto k = r.integer(m, p, "count", true, 0, 5'000'000)) mc.count = static_cast<int>(*k);
       } else {
         mc.fill_fraction = r.number(m, p, "fill_fraction", true, 0, 0.6, true, false);
       }
@@ -610,6 +611,9 @@ void cross_check(Reader& r, Config& c) {
     }
   }
 
+  if (!c.media.empty() && std::all_of(c.media.begin(), c.media.end(), [](const MediaConfig& m) { return m.count && *m.count == 0; }))
+    r.problems.push_back(r.file() + ": media: every class has count = 0; the mill needs at least one ball");
+
   // Resolve the speed both ways; the critical speed uses the largest ball (Nc = 42.3 / sqrt(D - d)).
   const double d = c.largest_ball_diameter_m();
   if (c.mill.diameter_m > 0 && d > 0) {
@@ -652,7 +656,8 @@ const std::vector<std::pair<std::string, std::string>>& known_objectives() {
 
 double Config::largest_ball_diameter_m() const {
   double d = 0;
-  for (const auto& m : media) d = std::max(d, m.diameter_m);
+  for (const auto& m : media)
+    if (!m.count || *m.count > 0) d = std::max(d, m.diameter_m);  // a class left out (count 0) sets no scale
   return d;
 }
 

@@ -89,6 +89,24 @@ int main(int argc, char** argv) {
   pareto->add_option("--csv", pa.csv_path, "CSV of every evaluation (default pareto.csv)");
   pareto->add_option("--plot", pa.plot_path, "Pareto plot, .svg or .png (default pareto.svg)");
 
+  app::CalibrateOptions ca;
+  CLI::App* calibrate = app.add_subcommand("calibrate", "fit material parameters to measured power draws and regress measured on predicted power (seed 000 section 3)");
+  calibrate->add_option("config", ca.config, "base mill configuration (TOML)")->required();
+  add_set_option(calibrate, ca.overrides);
+  calibrate->add_option("--measured", ca.measured_path, "CSV: one row per measured setup (its differing config keys and measured_net_power_W)")->required();
+  calibrate->add_option("--fit", ca.fit, "a material parameter to fit, e.g. materials.glass.friction or materials.a.kn_N_m+materials.b.kn_N_m=1e5:1e7 (repeatable)")
+      ->type_name("KEY[+KEY][=LO:HI]")->delimiter(',')->allow_extra_args(false);
+  calibrate->add_flag("--coefficient-only", ca.coefficient_only, "no fit: simulate the setups as configured and regress measured on predicted power");
+  calibrate->add_option("--budget", ca.budget, "parameter sets to simulate, each = every setup (default 4 + 4 x fitted parameters)")->check(CLI::PositiveNumber);
+  calibrate->add_option("--method", ca.method, "auto (surrogate under 10 sets per parameter), surrogate (GP + expected improvement) or direct (NLopt)")
+      ->check(CLI::IsMember({"auto", "surrogate", "direct"}));
+  calibrate->add_option("--jobs", ca.jobs, "DEM runs at once")->check(CLI::PositiveNumber);
+  calibrate->add_option("--seed", ca.seed, "seed of every DEM run (the same for every parameter set)");
+  calibrate->add_option("--archive", ca.archive_path, "SQLite archive of the fit (default: CONFIG-STEM.calibrate.db)");
+  calibrate->add_flag("--resume", ca.resume, "continue the fit stored in the archive");
+  calibrate->add_option("--json", ca.json_path, "write the result as JSON");
+  calibrate->add_option("--csv", ca.csv_path, "write the per-setup table as CSV");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -109,6 +127,7 @@ int main(int argc, char** argv) {
     if (*trajectory) return app::run_trajectory(tr);
     if (*optimize) return app::run_optimize(op);
     if (*pareto) return app::run_pareto(pa);
+    if (*calibrate) return app::run_calibrate(ca);
   } catch (const core::InputError& e) {
     for (const auto& p : e.problems()) std::cerr << "liftopt: error: " << p << '\n';
     return exit_input_error;

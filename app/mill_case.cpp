@@ -27,6 +27,7 @@ MillCase build_mill_case(const Config& c) {
     s.materials.push_back(d);
   }
   for (const MediaConfig& m : c.media) {
+    if (m.count && *m.count == 0) continue;  // a class left out
     dem::MediaClass k;
     k.diameter_m = m.diameter_m;
     k.material = index.at(m.material);

@@ -54,6 +54,13 @@ std::string format_estimate(double mean, double stderr_value, int digits) {
   return format_number(mean, digits) + " ± " + format_number(stderr_value, 2);
 }
 
+std::string number_literal(double value) {
+  std::ostringstream os;
+  os.precision(17);
+  os << value;
+  return os.str();
+}
+
 bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
 
 }  // namespace liftopt::app

@@ -14,6 +14,9 @@ std::string format_number(double value, int digits = 4);
 /// "12.3 ± 0.4" with the standard error, or "12.3" when the error is unknown.
 std::string format_estimate(double mean, double stderr_value, int digits = 4);
 
+/// A number as --set takes it, with 17 significant digits (round-trips exactly).
+std::string number_literal(double value);
+
 /// True when standard error is a terminal (progress lines are shown only there).
 bool stderr_is_terminal();
 

@@ -6,6 +6,8 @@ add_library(liftopt_optimizer
   executor.cpp
   gaussian_process.cpp
   pareto.cpp
+  regression.cpp
+  local_minimise.cpp
   search.cpp
   test_problems.cpp)
 add_library(liftopt::optimizer ALIAS liftopt_optimizer)

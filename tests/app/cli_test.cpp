@@ -76,3 +76,47 @@ TEST(Cli, SweepRejectsABadGridBeforeAnyRun) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("design [count=x]"), std::string::npos) << r.output;
 }
+
+TEST(Cli, CalibrateNeedsAFitOrCoefficientOnly) {
+  const Result r = liftopt("calibrate " + config("tehran_lab_mill.toml") + " --measured " + config("tehran_measured.csv"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("say what to fit (--fit materials.NAME.FIELD[=LO:HI], repeatable) or give --coefficient-only"), std::string::npos)
+      << r.output;
+}
+
+TEST(Cli, CalibrateChecksEverySetupBeforeAnyRun) {
+  const auto csv = scratch() / "typo.csv";
+  std::ofstream(csv) << "setup,lifters.count,lifters.heigth_m,measured_net_power_W\nA,4,0.006,12\n";
+  const auto json = scratch() / "never_calibrated.json";
+  std::filesystem::remove(json);
+  const Result r = liftopt("calibrate " + config("tehran_lab_mill.toml") + " --measured " + csv.string() +
+                           " --coefficient-only --json " + json.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find(csv.string() + ":2: setup 'A': --set lifters.heigth_m=0.006: lifters.heigth_m: unknown key"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(std::filesystem::exists(json));
+}
+
+// A tiny fit (40 balls, 2 setups, 4 parameter sets) on disk, then the same command with --resume: every finished
+// evaluation is reused from the archive, none is simulated again, and the answer is the same.
+TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
+  const auto csv = scratch() / "tiny_measured.csv";
+  std::ofstream(csv) << "setup,mill.speed_rpm,measured_net_power_W\nslow,60,0.95\nfast,80,1.25\n";
+  const auto db = scratch() / "tiny.calibrate.db";
+  std::filesystem::remove(db);
+  const std::string cmd = "calibrate " + config("tehran_lab_mill.toml") +
+                          " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
+                          " --set run.measured_revolutions=2 --set run.spinup_revolutions=0.5 --set run.threads=1"
+                          " --measured " + csv.string() + " --fit materials.glass_small.density_kg_m3 --budget 4 --jobs 2 --archive " + db.string();
+  const Result first = liftopt(cmd);
+  ASSERT_EQ(first.status, 0) << first.output;
+  EXPECT_NE(first.output.find("[4/4]"), std::string::npos) << first.output;
+  const Result again = liftopt(cmd);
+  EXPECT_EQ(again.status, 2);  // an archive of that name exists: refuse to mix fits
+  EXPECT_NE(again.output.find("continue it with --resume"), std::string::npos) << again.output;
+  const Result resumed = liftopt(cmd + " --resume");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_EQ(resumed.output.find("[1/4]"), std::string::npos) << resumed.output;  // nothing simulated again
+  const auto fitted = [](const std::string& out) { return out.substr(out.find("fitted values"), 120); };
+  EXPECT_EQ(fitted(first.output), fitted(resumed.output));
+}

@@ -217,3 +217,17 @@ TEST(BadInput, SuspiciousValuesWarn) {
   ASSERT_FALSE(c.warnings.empty());
   EXPECT_NE(c.warnings[0].find("above the critical speed"), std::string::npos);
 }
+
+// A media class can be left out with count = 0 (seed 000 Table 3 runs big balls only and small balls only); the
+// critical speed then comes from the balls that remain, and a mill with no ball at all is an error.
+TEST(Overrides, MediaCountZeroLeavesTheClassOut) {
+  const Config c = load_config(config_path("tehran_lab_mill.toml"), {"media.big.count=0"});
+  EXPECT_EQ(c.media[0].count.value(), 0);
+  EXPECT_DOUBLE_EQ(c.largest_ball_diameter_m(), 0.016);
+  try {
+    load_config(config_path("tehran_lab_mill.toml"), {"media.big.count=0", "media.small.count=0"});
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_TRUE(has_problem(e.problems(), R"(media: every class has count = 0; the mill needs at least one ball)")) << e.what();
+  }
+}

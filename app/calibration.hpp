@@ -1,0 +1,108 @@
+#pragma once
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "dem/estimate.hpp"
+#include "optimizer/regression.hpp"
+
+/// Calibration from measured power draws (seed 000 section 3): measured setups read from CSV, material
+/// parameters fitted so that the DEM's net power matches them, and the linear calibration coefficient.
+namespace liftopt::app {
+
+/// One measured mill configuration: the config keys that differ from the base config and its net power.
+struct MeasuredSetup {
+  std::string label;                       ///< the `setup` column, or "row N"
+  std::vector<std::string> overrides;      ///< "key=value" as --set takes them (empty cells are left out)
+  double measured_W = 0;                   ///< measured net power draw
+  double reference_predicted_W = std::numeric_limits<double>::quiet_NaN();  ///< optional: another model's prediction
+  int line = 0;                            ///< line in the file (for messages)
+};
+
+/// Reads a measured-power CSV: a header naming the columns, then one row per setup. Columns: `setup` (optional
+/// label), `measured_net_power_W` (required, > 0), `reference_predicted_W` (optional), every other column a config
+/// key. `#` starts a comment line; fields may be double-quoted. Throws core::InputError naming file:line and
+/// column for every problem.
+std::vector<MeasuredSetup> read_measured_csv(const std::string& path);
+
+/// A fitted parameter: one or more config keys tied to one value ("a+b" in --fit), within bounds. Stiffnesses
+/// and moduli are searched on a log scale, since their plausible range spans decades.
+struct FitParameter {
+  std::vector<std::string> keys;
+  double lower = 0, upper = 0;
+  bool log_scale = false;
+  std::string name() const;  ///< the keys joined by '+'
+  /// Value from the search coordinate (the value itself, or log10 of it).
+  double value(double coordinate) const { return log_scale ? std::pow(10.0, coordinate) : coordinate; }
+  double coordinate(double v) const { return log_scale ? std::log10(v) : v; }
+};
+
+/// Parses `--fit` items: "KEY", "KEY=LO:HI" or "KEY1+KEY2[=LO:HI]". Keys must be material parameters
+/// (materials.NAME.FIELD) of `base_config_path`; without bounds, the field's default range is used (README:
+/// "calibrate"). Throws core::InputError for every problem.
+std::vector<FitParameter> parse_fit_parameters(const std::vector<std::string>& items, const std::string& base_config_path,
+                                               const std::vector<std::string>& base_overrides);
+
+/// Net power predicted by the DEM for every setup at one set of parameter values.
+struct SetupPrediction {
+  std::vector<dem::Estimate> power_W;      ///< per setup, batch-means estimate
+  double loss = 0;                         ///< mean over setups of ((predicted - measured) / measured)^2
+  double loss_stderr = 0;                  ///< from the setups' standard errors (second order, see calibration.cpp)
+  double wall_s = 0;
+};
+
+/// The loss of a set of predictions against the measurements (and its standard error).
+void compute_loss(const std::vector<MeasuredSetup>& setups, SetupPrediction& p);
+
+/// Everything a calibration needs: the base config, the measurements, what to fit and how hard to try.
+struct CalibrationProblem {
+  std::string config_path;
+  std::vector<std::string> base_overrides;
+  std::vector<MeasuredSetup> setups;
+  std::vector<FitParameter> parameters;
+};
+
+/// Overrides for one evaluation: base, then the setup's keys, then the parameter values, then the seed.
+std::vector<std::string> setup_overrides(const CalibrationProblem& problem, std::size_t setup,
+                                         const std::vector<double>& values, std::uint64_t seed);
+
+/// Simulates every setup at `values` (one per parameter), `jobs` setups at a time (threads), each DEM run with
+/// `threads_per_run` threads and the same seed (common random numbers, so the loss surface is not re-drawn at
+/// every point). Throws core::RunError when a setup's run fails.
+SetupPrediction predict_setups(const CalibrationProblem& problem, const std::vector<double>& values, int jobs,
+                               int threads_per_run, std::uint64_t seed);
+
+struct CalibrationOptions {
+  int budget = 0;                  ///< parameter sets simulated in all (each = every setup); 0: 4 + 4 x parameters
+  enum class Method { automatic, surrogate, direct } method = Method::automatic;
+  int jobs = 1;                    ///< GP path: parameter sets at once (processes); direct path: setups at once
+  std::uint64_t seed = 1;
+  std::string archive_path;        ///< SQLite archive of every evaluation ("" or ":memory:" for none)
+  bool resume = false;
+  /// One line per finished evaluation: index, parameter values, loss, its stderr, wall seconds.
+  std::function<void(int index, int budget, const std::vector<double>& values, double loss, double loss_stderr,
+                     double wall_s)> progress;
+};
+
+/// The result of a fit.
+struct CalibrationResult {
+  std::vector<double> values;      ///< fitted parameter values
+  SetupPrediction prediction;      ///< the setups simulated at the fitted values
+  std::string method;              ///< how it was fitted, in words
+  int evaluations = 0;             ///< parameter sets simulated (this session and a resumed archive)
+  std::vector<double> best_evaluated_values;   ///< the evaluated parameter set of lowest observed loss
+  double best_evaluated_loss = 0;
+  double wall_s = 0;
+};
+
+/// Fits the parameters (seed 000 section 3, automated). With a small budget (under 10 evaluations per parameter):
+/// the optimizer's search on the loss (Latin hypercube, GP, expected improvement) for all but 2 evaluations, then
+/// 2 steps to the loss minimum of per-setup GP emulators of net power, each simulated; the last is the answer.
+/// With a large budget: NLopt directly on the simulated loss. Every evaluation is committed to the archive as it
+/// finishes, and a resumed fit reuses the stored ones.
+CalibrationResult calibrate(const CalibrationProblem& problem, const CalibrationOptions& options);
+
+}  // namespace liftopt::app

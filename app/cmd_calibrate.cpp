@@ -1,0 +1,206 @@
+#include <algorithm>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "app/calibration.hpp"
+#include "app/commands.hpp"
+#include "app/config.hpp"
+#include "app/evaluation.hpp"
+#include "app/output.hpp"
+#include "core/error.hpp"
+
+namespace liftopt::app {
+namespace {
+
+namespace opt = liftopt::optimizer;
+
+std::string percent(double fraction) { return format_number(100 * fraction, 3) + " %"; }
+
+/// Seed 000 Figure 3: measured = k x predicted through the origin, with every setup and without the one of largest
+/// residual. Returns the text and fills `j`.
+std::string regression_report(const std::string& title, const std::vector<double>& predicted,
+                              const std::vector<MeasuredSetup>& setups, nlohmann::json& j) {
+  std::vector<double> measured;
+  for (const auto& s : setups) measured.push_back(s.measured_W);
+  const opt::ProportionalFit all = opt::fit_proportional(predicted, measured);
+  auto line = [](const opt::ProportionalFit& f) {
+    return "k = " + format_estimate(f.coefficient, f.coefficient_stderr, 3) + ", R² = " + format_number(f.r_squared, 3) +
+           " (centred; " + format_number(f.r_squared_uncentred, 3) + " uncentred, " + format_number(f.r_squared_reverse, 3) +
+           " for predicted on measured), r² = " + format_number(f.pearson_r_squared, 3);
+  };
+  auto to_json = [](const opt::ProportionalFit& f) {
+    return nlohmann::json{{"points", f.points},
+                          {"coefficient", f.coefficient},
+                          {"coefficient_stderr", f.coefficient_stderr},
+                          {"r_squared", f.r_squared},
+                          {"r_squared_uncentred", f.r_squared_uncentred},
+                          {"r_squared_reverse", f.r_squared_reverse},
+                          {"pearson_r_squared", f.pearson_r_squared},
+                          {"residuals_W", f.residuals}};
+  };
+  std::ostringstream os;
+  os << title << "\n    all " << all.points << " setups:   " << line(all) << "\n";
+  j = to_json(all);
+  if (all.points >= 3) {
+    const opt::ProportionalFit without = opt::fit_proportional_without(predicted, measured, all.worst);
+    os << "    without '" << setups[all.worst].label << "' (largest residual, "
+       << format_number(all.residuals[all.worst], 3) << " W): " << line(without) << "\n";
+    j["without_worst"] = to_json(without);
+    j["without_worst"]["left_out"] = setups[all.worst].label;
+  }
+  return os.str();
+}
+
+/// The per-setup table: measured, predicted ± se, difference and relative error.
+std::string setup_table(const std::vector<MeasuredSetup>& setups, const SetupPrediction& p, bool with_reference) {
+  std::size_t w0 = 8;
+  for (const auto& s : setups) w0 = std::max(w0, s.label.size() + 2);
+  std::ostringstream os;
+  os << std::left << "    " << std::setw(static_cast<int>(w0)) << "setup" << std::setw(14) << "measured [W]" << std::setw(20)
+     << "predicted [W]" << std::setw(26) << "predicted - measured [W]" << std::setw(16) << "relative error";
+  if (with_reference) os << "reference [W]";
+  os << "\n";
+  for (std::size_t i = 0; i < setups.size(); ++i) {
+    const double diff = p.power_W[i].mean - setups[i].measured_W;
+    os << "    " << std::setw(static_cast<int>(w0)) << setups[i].label << std::setw(14) << format_number(setups[i].measured_W, 4)
+       << std::setw(20) << format_estimate(p.power_W[i].mean, p.power_W[i].stderr_, 4) << std::setw(26) << format_number(diff, 3)
+       << std::setw(16) << percent(diff / setups[i].measured_W);
+    if (with_reference) os << format_number(setups[i].reference_predicted_W, 4);
+    os << "\n";
+  }
+  os << "    loss (mean squared relative error) " << format_estimate(p.loss, p.loss_stderr, 3) << ", rms relative error "
+     << percent(std::sqrt(p.loss)) << "\n";
+  return os.str();
+}
+
+std::string setups_csv(const std::vector<MeasuredSetup>& setups, const SetupPrediction& p) {
+  std::ostringstream csv;
+  csv.precision(9);
+  csv << "setup,overrides,measured_net_power_W,predicted_net_power_W,predicted_stderr_W,relative_error,reference_predicted_W\n";
+  for (std::size_t i = 0; i < setups.size(); ++i) {
+    std::string ov;
+    for (const auto& o : setups[i].overrides) ov += (ov.empty() ? "" : " ") + o;
+    csv << '"' << setups[i].label << "\",\"" << ov << "\"," << setups[i].measured_W << ',' << p.power_W[i].mean << ','
+        << p.power_W[i].stderr_ << ',' << (p.power_W[i].mean - setups[i].measured_W) / setups[i].measured_W << ',';
+    if (std::isfinite(setups[i].reference_predicted_W)) csv << setups[i].reference_predicted_W;
+    csv << "\n";
+  }
+  return csv.str();
+}
+
+}  // namespace
+
+int run_calibrate(const CalibrateOptions& o) {
+  CalibrationProblem problem;
+  problem.config_path = o.config;
+  problem.base_overrides = o.overrides;
+  problem.setups = read_measured_csv(o.measured_path);
+  if (!o.coefficient_only && o.fit.empty())
+    throw core::InputError("calibrate: say what to fit (--fit materials.NAME.FIELD[=LO:HI], repeatable) or give --coefficient-only");
+  if (o.coefficient_only && !o.fit.empty())
+    throw core::InputError("calibrate: --coefficient-only simulates the setups as configured; it cannot be combined with --fit");
+  if (!o.coefficient_only) problem.parameters = parse_fit_parameters(o.fit, o.config, o.overrides);
+
+  // Every setup must load and have a valid layout before any DEM time is spent (at the config's parameter values).
+  std::vector<std::string> problems;
+  for (std::size_t i = 0; i < problem.setups.size(); ++i) {
+    const auto& s = problem.setups[i];
+    std::vector<std::string> ov = o.overrides;
+    ov.insert(ov.end(), s.overrides.begin(), s.overrides.end());
+    try {
+      const Config c = load_config(o.config, ov);
+      for (const auto& p : layout_problems(c)) problems.push_back(o.measured_path + ":" + std::to_string(s.line) + ": setup '" + s.label + "': " + p);
+    } catch (const core::InputError& e) {
+      for (const auto& p : e.problems()) problems.push_back(o.measured_path + ":" + std::to_string(s.line) + ": setup '" + s.label + "': " + p);
+    }
+  }
+  if (!problems.empty()) throw core::InputError(problems);
+  const bool with_reference = std::all_of(problem.setups.begin(), problem.setups.end(),
+                                          [](const MeasuredSetup& s) { return std::isfinite(s.reference_predicted_W); });
+
+  std::cout << "liftopt calibrate " << o.config << ": " << problem.setups.size() << " measured setups from " << o.measured_path << "\n";
+  nlohmann::json out = {{"config", o.config}, {"measured", o.measured_path}};
+  SetupPrediction prediction;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (o.coefficient_only) {
+    const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(problem.setups.size())));
+    std::cout << "  simulating every setup at the config's parameter values, " << jobs << " at a time\n" << std::flush;
+    prediction = predict_setups(problem, {}, jobs, std::max(1, cores / jobs), o.seed);
+    std::cout << "  " << format_number(prediction.wall_s, 3) << " s\n";
+  } else {
+    CalibrationOptions co;
+    co.budget = o.budget;
+    co.jobs = o.jobs;
+    co.seed = o.seed;
+    co.method = o.method == "surrogate" ? CalibrationOptions::Method::surrogate
+                : o.method == "direct"  ? CalibrationOptions::Method::direct
+                                        : CalibrationOptions::Method::automatic;
+    co.archive_path = o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".calibrate.db" : o.archive_path;
+    co.resume = o.resume;
+    const auto& params = problem.parameters;
+    for (const auto& p : params)
+      std::cout << "  fitting " << p.name() << " in [" << format_number(p.lower, 4) << ", " << format_number(p.upper, 4) << "]"
+                << (p.log_scale ? " (log scale)" : "") << "\n";
+    std::cout << "  budget " << (co.budget > 0 ? co.budget : 4 + 4 * static_cast<int>(params.size())) << " parameter sets x "
+              << problem.setups.size() << " DEM runs, archive " << co.archive_path << (o.resume ? " (resumed)" : "") << "\n"
+              << std::flush;
+    co.progress = [&](int index, int budget, const std::vector<double>& v, double loss, double se, double wall_s) {
+      std::ostringstream line;
+      line << "  [" << index << "/" << budget << "]";
+      for (std::size_t i = 0; i < params.size(); ++i) line << " " << params[i].name() << "=" << format_number(v[i], 4);
+      line << " -> loss " << format_estimate(loss, se, 3) << " (rms relative error " << percent(std::sqrt(std::max(0.0, loss)))
+           << "), " << format_number(wall_s, 3) << " s";
+      std::cout << line.str() << std::endl;
+    };
+    const CalibrationResult r = calibrate(problem, co);
+    prediction = r.prediction;
+    std::cout << "  method: " << r.method << "\n  " << r.evaluations << " parameter sets simulated, "
+              << format_number(r.wall_s / 60, 3) << " min\n\nfitted values\n";
+    nlohmann::json fitted = nlohmann::json::array();
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      std::cout << "    " << params[i].name() << " = " << format_number(r.values[i], 5) << "   (best simulated set: "
+                << format_number(r.best_evaluated_values[i], 5) << ")\n";
+      fitted.push_back({{"keys", params[i].keys}, {"value", r.values[i]}, {"lower", params[i].lower}, {"upper", params[i].upper},
+                        {"log_scale", params[i].log_scale}, {"best_evaluated_value", r.best_evaluated_values[i]}});
+    }
+    std::cout << "    best simulated loss " << format_number(r.best_evaluated_loss, 3) << "\n";
+    out["fitted"] = fitted;
+    out["method"] = r.method;
+    out["evaluations"] = r.evaluations;
+    out["wall_s"] = r.wall_s;
+  }
+
+  std::cout << "\nsetups" << (o.coefficient_only ? " at the config's values" : " at the fitted values")
+            << " (± one standard error over revolutions)\n"
+            << setup_table(problem.setups, prediction, with_reference);
+  std::vector<double> predicted;
+  for (const auto& e : prediction.power_W) predicted.push_back(e.mean);
+  nlohmann::json reg;
+  std::cout << "\n" << regression_report("calibration coefficient, measured = k x predicted (through the origin, seed 000 Fig. 3)",
+                                           predicted, problem.setups, reg);
+  out["regression"] = reg;
+  if (with_reference) {
+    std::vector<double> ref;
+    for (const auto& s : problem.setups) ref.push_back(s.reference_predicted_W);
+    nlohmann::json rj;
+    std::cout << regression_report("  the same regression on the file's reference_predicted_W", ref, problem.setups, rj);
+    out["reference_regression"] = rj;
+  }
+  out["loss"] = prediction.loss;
+  out["loss_stderr"] = prediction.loss_stderr;
+  for (std::size_t i = 0; i < problem.setups.size(); ++i)
+    out["setups"].push_back({{"setup", problem.setups[i].label},
+                             {"overrides", problem.setups[i].overrides},
+                             {"measured_net_power_W", problem.setups[i].measured_W},
+                             {"predicted_net_power_W", prediction.power_W[i].mean},
+                             {"predicted_stderr_W", prediction.power_W[i].stderr_}});
+  if (!o.json_path.empty()) write_file_atomically(o.json_path, out.dump(2) + "\n");
+  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, setups_csv(problem.setups, prediction));
+  return 0;
+}
+
+}  // namespace liftopt::app
