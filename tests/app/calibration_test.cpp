@@ -85,17 +85,18 @@ TEST(FitParameters, DefaultBoundsTiesAndErrors) {
 // "Measurements" made by the DEM at a known ball density (2800 kg/m3; the config says 2500, and seed 000 gives
 // none, so density is a real unknown of the lab mill) are fitted back from the default range [1250, 5000]. Net
 // power of a cascading charge scales nearly with its mass (P = M g x_cm omega), so the loss has one clear minimum;
-// common random numbers (one seed) keep its noise near 0.5 % of power. 40 balls in a 4 cm slice of the plain
-// shell at two speeds keep every DEM run near a second of CPU.
+// common random numbers (one seed) keep it from being redrawn at every point. 40 balls in a 4 cm slice of the plain
+// shell keep every DEM run near 2 s of CPU; such a small charge scatters by about 3 % in power from seed to seed
+// over 2 revolutions, so the test measures over 3 revolutions at three speeds (60, 71, 85 rpm).
 TEST(Calibrate, RecoversAKnownDensityWithin5Percent) {
   app::CalibrationProblem p;
   p.config_path = lab_mill();
   p.base_overrides = {"media.big.count=0", "media.small.count=40", "mill.length_m=0.04", "lifters.count=0",
-                      "run.measured_revolutions=2", "run.spinup_revolutions=0.5", "run.threads=1"};
+                      "run.measured_revolutions=3", "run.spinup_revolutions=0.5", "run.threads=1"};
   p.parameters = app::parse_fit_parameters({"materials.glass_small.density_kg_m3"}, p.config_path, p.base_overrides);
   ASSERT_DOUBLE_EQ(p.parameters[0].lower, 1250);
   const double true_density = 2800;
-  for (const char* speed : {"mill.speed_rpm=60", "mill.speed_rpm=80"}) {
+  for (const char* speed : {"mill.speed_rpm=60", "mill.speed_rpm=71", "mill.speed_rpm=85"}) {
     app::MeasuredSetup s;
     s.label = speed;
     s.overrides = {speed};
