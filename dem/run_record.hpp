@@ -127,6 +127,7 @@ struct RunRecord {
   bool collisions_truncated = false;
   EnergyHistogram collision_energy;
   std::vector<Snapshot> snapshots;
+  std::vector<Snapshot> frames;                      ///< Settings::final_revolution_frames, for pictures
   ForceSamples forces_ball_ball, forces_ball_wall;
   std::vector<LifterLoad> lifter_loads;              ///< one per lifter (empty without lifters)
   // --- state at the end (input order; filled media appended after the given particles)

@@ -34,6 +34,10 @@ struct Settings {
   double overlap_limit_fraction = 0.25;  ///< RunError if an overlap exceeds this fraction of the smaller radius
   // --- probes (cheap, optional)
   int snapshot_every_samples = 0;   ///< particle snapshots every k samples of the window (0 = none)
+  /// Picture frames: this many snapshots evenly spaced over the last revolution of the window (the whole window
+  /// for a mill at rest), the last at its end, into RunRecord::frames. Kept apart from `snapshots`, whose spacing
+  /// the objectives' free-flight test depends on, so asking for pictures never changes an objective.
+  int final_revolution_frames = 0;
   bool record_collisions = true;    ///< per-collision log (energy dissipated over each contact's life)
   std::size_t max_collision_records = 200000;  ///< raw log is capped; the histogram and counts are complete
   std::size_t force_sample_capacity = 20000;   ///< reservoir size per force class (ball-ball, ball-wall)

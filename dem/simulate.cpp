@@ -287,7 +287,7 @@ class Engine {
   double abs_time() const { return dt_ * static_cast<double>(step_); }  // contact clocks use this
   double window_start_time() const { return dt_ * static_cast<double>(window_start_step_); }
   void take_sample(const StepAcc& s);
-  void take_snapshot();
+  void take_snapshot(std::vector<Snapshot>& into);
   void offer_forces();
   void finish_collision(const Collision& c);
 
@@ -1193,7 +1193,7 @@ void Engine::offer_forces() {
     if (s.kind != slot_free) offer(rec_.forces_ball_wall, std::abs(s.fn), std::sqrt(s.ft));
 }
 
-void Engine::take_snapshot() {
+void Engine::take_snapshot(std::vector<Snapshot>& into) {
   Snapshot snap;
   snap.time_s = window_time();
   snap.mill_angle_rad = mill_angle();
@@ -1209,7 +1209,7 @@ void Engine::take_snapshot() {
          std::isfinite(since) ? static_cast<float>(std::max(0.0, since - dt_)) : std::numeric_limits<float>::infinity(),
          static_cast<std::int16_t>(mat_[s]), since <= dt_ * 1.5};
   }
-  rec_.snapshots.push_back(std::move(snap));
+  into.push_back(std::move(snap));
 }
 
 void Engine::take_sample(const StepAcc& s) {
@@ -1232,7 +1232,7 @@ void Engine::take_sample(const StepAcc& s) {
     rec_.samples.push_back(q);
   }
   offer_forces();
-  if (settings_.snapshot_every_samples > 0 && samples_taken_ % settings_.snapshot_every_samples == 0) take_snapshot();
+  if (settings_.snapshot_every_samples > 0 && samples_taken_ % settings_.snapshot_every_samples == 0) take_snapshot(rec_.snapshots);
   ++samples_taken_;
   sample_ = Integrals{};
 }
@@ -1320,6 +1320,14 @@ RunRecord Engine::run(const Progress* progress) {
   std::int64_t batch_end = window_steps / nb;
   int batch_k = 0;
   std::array<std::uint64_t, pair_kind_count> begun{};
+  // Picture frames: frame j of N follows window step W - S + round((j + 1) S / N), W the window's steps and S one
+  // revolution's (or W if the window is shorter), so the N frames split the last revolution evenly, the last at the end.
+  const std::int64_t frame_span = rotating ? std::min<std::int64_t>(window_steps, std::llround(period / dt_)) : window_steps;
+  std::vector<std::int64_t> frame_steps;
+  for (int j = 0; j < settings_.final_revolution_frames; ++j)
+    frame_steps.push_back(std::max<std::int64_t>(1, window_steps - frame_span + std::llround(static_cast<double>(frame_span) * (j + 1) /
+                                                                                           settings_.final_revolution_frames)));
+  std::size_t next_frame = 0;
   for (std::int64_t k = 0; k < window_steps; ++k) {
     step();
     const StepAcc& s = total_;
@@ -1355,6 +1363,7 @@ RunRecord Engine::run(const Progress* progress) {
       lifter_diss_[l] += s.lifter_diss[l];
     }
     if ((k + 1) % sample_every == 0) take_sample(s);
+    for (; next_frame < frame_steps.size() && frame_steps[next_frame] == k + 1; ++next_frame) take_snapshot(rec_.frames);
     if (k + 1 == batch_end || k + 1 == window_steps) {
       batches_.push_back(batch_);
       batch_ = Integrals{};

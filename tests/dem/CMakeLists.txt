@@ -5,4 +5,5 @@ liftopt_test(dem_tests LIBS liftopt::dem SOURCES
   test_mill.cpp
   test_run.cpp
   test_periodic.cpp
+  test_frames.cpp
 )
