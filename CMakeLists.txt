@@ -29,6 +29,7 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_package(Threads REQUIRED)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
+  find_package(EXPAT REQUIRED)  # test-only: the VTK output is read back with a real XML parser
   include(GoogleTest)
 endif()
 find_package(benchmark QUIET)

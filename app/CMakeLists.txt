@@ -11,7 +11,10 @@ add_library(liftopt_app STATIC
   cmd_sweep.cpp
   cmd_trajectory.cpp
   cmd_optimize.cpp
+  canvas.cpp
   plot.cpp
+  pictures.cpp
+  vtk.cpp
   cmd_geometry.cpp
 )
 target_link_libraries(liftopt_app

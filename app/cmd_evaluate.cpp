@@ -1,11 +1,18 @@
+#include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "app/commands.hpp"
 #include "app/evaluation.hpp"
+#include "app/canvas.hpp"
 #include "app/output.hpp"
+#include "app/pictures.hpp"
+#include "app/vtk.hpp"
 #include "core/error.hpp"
+#include "geometry/mesh.hpp"
 
 namespace liftopt::app {
 
@@ -39,16 +46,70 @@ std::vector<std::string> read_design_file(const std::string& path) {
   return overrides;
 }
 
+namespace {
+
+std::string mill_caption(const Config& c, int balls) {
+  std::ostringstream os;
+  if (c.lifters.count == 0) os << "plain shell";
+  else
+    os << c.lifters.count << " " << c.lifters.profile << " lifters " << format_number(geometry::profile_height_m(c.lifters.shape) * 1e3, 3)
+       << " x " << format_number(geometry::profile_width_m(c.lifters.shape) * 1e3, 3) << " mm"
+       << (std::isfinite(c.lifters.helical_pitch_m) ? " (helical: section at mid-length)" : "");
+  os << ", D = " << format_number(c.mill.diameter_m * 1e3, 4) << " mm, " << balls << " balls, seen from +z";
+  return os.str();
+}
+
+void write_pictures(const EvaluateOptions& o, const Config& c, const Evaluation& e) {
+  const dem::RunRecord& r = e.run;
+  const geometry::MillGeometry mill = c.mill_geometry();
+  const std::string speed = format_number(c.mill.speed_rpm, 3) + " rpm (" + format_number(c.mill.speed_fraction_critical, 2) +
+                            " of critical)";
+  if (!o.snapshot_path.empty()) {
+    const std::vector<std::string> paths = frame_paths(o.snapshot_path, static_cast<int>(r.frames.size()));
+    SnapshotCaption caption;
+    caption.subtitle = mill_caption(c, r.particles);
+    caption.speed_scale_max_m_s = speed_scale_max_m_s(r.frames);
+    for (std::size_t k = 0; k < r.frames.size(); ++k) {
+      caption.title = "t = " + format_number(r.spinup_time_s + r.frames[k].time_s, 4) + " s after start-up, " + speed;
+      write_snapshot_picture(paths[k], mill, r.frames[k], caption);
+    }
+    std::cout << "  wrote " << paths.size() << " snapshot picture" << (paths.size() == 1 ? "" : "s") << ": " << paths.front()
+              << (paths.size() > 1 ? " ... " + paths.back() : "") << "\n";
+  }
+  if (!o.plots_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.plots_dir, ec);
+    const std::filesystem::path dir(o.plots_dir);
+    const std::string what = format_number(c.mill.diameter_m * 1e3, 4) + " mm mill, " + speed;
+    write_time_series_plot((dir / "power_energy.png").string(), r, "Net power and kinetic energy, " + what);
+    write_collision_spectrum_plot((dir / "collision_spectrum.png").string(), r, "Collision-energy spectrum, " + what);
+    std::cout << "  wrote " << (dir / "power_energy.png").string() << " and " << (dir / "collision_spectrum.png").string() << "\n";
+  }
+  if (!o.vtk_dir.empty()) {
+    std::vector<std::string> names;
+    for (const auto& m : e.mill_case.scene.materials) names.push_back(m.name);
+    const VtkSeries v = write_vtk_series(o.vtk_dir, r.frames, r.spinup_time_s, geometry::mill_mesh(mill), names);
+    std::cout << "  wrote " << v.particle_files.size() << " ParaView frames (particles_NNN.vtp, mill_NNN.vtp) and " << v.collection_file
+              << "\n";
+  }
+}
+
+}  // namespace
+
 int run_evaluate(const EvaluateOptions& o) {
   std::vector<std::string> overrides;
   if (!o.design_file.empty()) overrides = read_design_file(o.design_file);
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
   const Config config = load_config(o.config, overrides);
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
-  const Evaluation e = evaluate_config(config, !o.quiet);
+  // Output paths are checked before the run, so a typo costs no DEM time.
+  if (!o.snapshot_path.empty()) check_picture_path(o.snapshot_path);
+  const bool frames = !o.snapshot_path.empty() || !o.vtk_dir.empty();
+  const Evaluation e = evaluate_config(config, !o.quiet, frames ? o.snapshots : 0);
   std::cout << evaluation_report(config, e);
   if (!o.json_path.empty()) write_file_atomically(o.json_path, evaluation_json(config, e).dump(2) + "\n");
   if (!o.csv_path.empty()) write_file_atomically(o.csv_path, time_series_csv(e));
+  write_pictures(o, config, e);
   return 0;
 }
 

@@ -1,11 +1,14 @@
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
 
 #include "app/commands.hpp"
 #include "app/config.hpp"
+#include "app/canvas.hpp"
 #include "app/output.hpp"
+#include "app/pictures.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
 #include "geometry/mesh.hpp"
@@ -15,6 +18,7 @@
 namespace liftopt::app {
 
 int run_geometry(const GeometryOptions& o) {
+  if (!o.picture_path.empty()) check_picture_path(o.picture_path);
   const Config config = load_config(o.config, o.overrides);
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   const geometry::MillGeometry mill = config.mill_geometry();
@@ -63,7 +67,14 @@ int run_geometry(const GeometryOptions& o) {
   std::cout << os.str();
   if (!ok) {
     if (!o.stl_path.empty()) std::cerr << "liftopt: no STL written: the layout is invalid\n";
+    if (!o.picture_path.empty()) std::cerr << "liftopt: no picture written: the layout is invalid\n";
     return 2;
+  }
+  if (!o.picture_path.empty()) {
+    const std::string title = "Lifter layout, " + std::filesystem::path(config.path).filename().string() +
+                              (o.overrides.empty() ? "" : " (with --set)");
+    write_layout_picture(o.picture_path, mill, geometry::mill_properties(mill), title);
+    std::cout << "  wrote " << o.picture_path << "\n";
   }
   if (!o.stl_path.empty()) {
     geometry::MeshOptions mo;

@@ -12,6 +12,7 @@ struct GeometryOptions {
   std::string stl_path;            ///< empty: no STL
   bool stl_ascii = true;
   double chord_tolerance_m = 2e-4; ///< STL tessellation of the shell and arcs
+  std::string picture_path;        ///< empty: no picture; .png or .svg: the dimensioned layout
 };
 int run_geometry(const GeometryOptions& o);
 
@@ -25,6 +26,10 @@ struct EvaluateOptions {
   std::string design_file;  ///< optional TOML-like file of `key = value` design overrides
   std::string json_path, csv_path;
   bool quiet = false;
+  std::string snapshot_path;  ///< empty: none; .png/.svg: end view of the charge (FILE-000.EXT ... when snapshots > 1)
+  int snapshots = 1;          ///< frames evenly spaced over the last revolution (for --snapshot and --vtk)
+  std::string plots_dir;      ///< empty: none; else power_energy.png and collision_spectrum.png in it
+  std::string vtk_dir;        ///< empty: none; else ParaView .vtp frames and liftopt.pvd in it
 };
 int run_evaluate(const EvaluateOptions& o);
 

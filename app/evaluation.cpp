@@ -81,11 +81,12 @@ std::vector<std::string> layout_problems(const Config& config) {
   return problems;
 }
 
-Evaluation evaluate_config(const Config& config, bool show_progress) {
+Evaluation evaluate_config(const Config& config, bool show_progress, int picture_frames) {
   // An invalid layout is never simulated.
   if (auto problems = layout_problems(config); !problems.empty()) throw core::InputError(problems);
   Evaluation e;
   e.mill_case = build_mill_case(config);
+  e.mill_case.settings.final_revolution_frames = picture_frames;
   dem::Progress progress;
   const bool draw = show_progress && stderr_is_terminal();
   if (draw) {

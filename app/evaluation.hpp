@@ -20,7 +20,8 @@ struct Evaluation {
 std::vector<std::string> layout_problems(const Config& config);
 
 /// Runs the DEM for a config (after checking its layout; an invalid one throws core::InputError) and computes its objectives. `show_progress` draws a progress line on stderr.
-Evaluation evaluate_config(const Config& config, bool show_progress);
+/// `picture_frames` > 0 also records that many particle frames over the last revolution (RunRecord::frames).
+Evaluation evaluate_config(const Config& config, bool show_progress, int picture_frames = 0);
 
 /// The evaluation under fixed keys (README: "JSON output"), e.g. net_power_W, net_power_stderr_W, ...
 nlohmann::json evaluation_json(const Config& config, const Evaluation& e);

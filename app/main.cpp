@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   geometry->add_flag("!--binary", geo.stl_ascii, "write binary STL instead of ASCII");
   geometry->add_option("--chord-tolerance", geo.chord_tolerance_m, "largest distance of the STL facets from the true surface [m]")
       ->check(CLI::PositiveNumber);
+  geometry->add_option("--picture", geo.picture_path, "draw the dimensioned lifter layout, .png or .svg");
 
   app::EvaluateOptions ev;
   CLI::App* evaluate = app.add_subcommand("evaluate", "simulate one design with the DEM and print its objectives");
@@ -43,6 +44,11 @@ int main(int argc, char** argv) {
   evaluate->add_option("--json", ev.json_path, "write the figures as JSON under fixed keys");
   evaluate->add_option("--csv", ev.csv_path, "write the time series (time, torque, power, kinetic energy, contacts)");
   evaluate->add_flag("--quiet", ev.quiet, "no progress line");
+  evaluate->add_option("--snapshot", ev.snapshot_path, "end view of the charge coloured by speed at the end of the run, .png or .svg");
+  evaluate->add_option("--snapshots", ev.snapshots, "frames evenly spaced over the last revolution, for --snapshot (FILE-000.png ...) and --vtk")
+      ->check(CLI::Range(1, 360));
+  evaluate->add_option("--plots", ev.plots_dir, "folder for power_energy.png (against time) and collision_spectrum.png");
+  evaluate->add_option("--vtk", ev.vtk_dir, "folder for ParaView files: particles_NNN.vtp, mill_NNN.vtp, liftopt.pvd");
 
   app::SweepOptions sw;
   CLI::App* sweep = app.add_subcommand("sweep", "full-factorial runs over config keys, tabulated like seed 000 Figure 4");

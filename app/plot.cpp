@@ -1,35 +1,14 @@
 #include "app/plot.hpp"
 
 #include <algorithm>
-#include <cairo-svg.h>
 #include <cairo.h>
 #include <cmath>
-#include <filesystem>
-#include <sstream>
-#include <unistd.h>
 
+#include "app/canvas.hpp"
 #include "core/error.hpp"
 
 namespace liftopt::app {
 namespace {
-
-std::string tick_text(double v) {
-  std::ostringstream os;
-  os.precision(3);
-  os << v;
-  return os.str();
-}
-
-/// "Nice" tick positions covering [lo, hi].
-std::vector<double> ticks(double lo, double hi) {
-  const double span = hi - lo;
-  if (!(span > 0)) return {lo};
-  const double raw = span / 4, mag = std::pow(10, std::floor(std::log10(raw)));
-  const double step = raw / mag < 1.5 ? mag : raw / mag < 3.5 ? 2 * mag : raw / mag < 7.5 ? 5 * mag : 10 * mag;
-  std::vector<double> t;
-  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0 : v);
-  return t;
-}
 
 struct Range {
   double lo, hi;
@@ -45,19 +24,6 @@ Range range_of(const ScatterData& d, std::size_t k) {
   return {lo - pad, hi + pad};
 }
 
-void text(cairo_t* cr, double x, double y, const std::string& s, double size, double align_x = 0, double align_y = 0,
-          bool vertical = false) {
-  cairo_set_font_size(cr, size);
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, s.c_str(), &e);
-  cairo_save(cr);
-  cairo_translate(cr, x, y);
-  if (vertical) cairo_rotate(cr, -M_PI / 2);
-  cairo_move_to(cr, -align_x * e.width - e.x_bearing, -align_y * e.height - e.y_bearing);
-  cairo_show_text(cr, s.c_str());
-  cairo_restore(cr);
-}
-
 /// One panel: objective kx against ky in the box (x0, y0, w, h).
 void panel(cairo_t* cr, const ScatterData& d, std::size_t kx, std::size_t ky, double x0, double y0, double w, double h,
            bool labels) {
@@ -69,17 +35,17 @@ void panel(cairo_t* cr, const ScatterData& d, std::size_t kx, std::size_t ky, do
   cairo_fill(cr);
   cairo_set_line_width(cr, 1);
   cairo_set_source_rgb(cr, 0.85, 0.85, 0.85);
-  for (double t : ticks(rx.lo, rx.hi)) cairo_move_to(cr, X(t), y0), cairo_line_to(cr, X(t), y0 + h);
-  for (double t : ticks(ry.lo, ry.hi)) cairo_move_to(cr, x0, Y(t)), cairo_line_to(cr, x0 + w, Y(t));
+  for (double t : nice_ticks(rx.lo, rx.hi)) cairo_move_to(cr, X(t), y0), cairo_line_to(cr, X(t), y0 + h);
+  for (double t : nice_ticks(ry.lo, ry.hi)) cairo_move_to(cr, x0, Y(t)), cairo_line_to(cr, x0 + w, Y(t));
   cairo_stroke(cr);
   cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
   cairo_rectangle(cr, x0, y0, w, h);
   cairo_stroke(cr);
-  for (double t : ticks(rx.lo, rx.hi)) text(cr, X(t), y0 + h + 4, tick_text(t), 10, 0.5, 0);
-  for (double t : ticks(ry.lo, ry.hi)) text(cr, x0 - 4, Y(t), tick_text(t), 10, 1, 0.5);
+  for (double t : nice_ticks(rx.lo, rx.hi)) draw_text(cr, X(t), y0 + h + 4, tick_text(t), 10, 0.5, 0);
+  for (double t : nice_ticks(ry.lo, ry.hi)) draw_text(cr, x0 - 4, Y(t), tick_text(t), 10, 1, 0.5);
   if (labels) {
-    text(cr, x0 + w / 2, y0 + h + 20, d.axis_labels[kx], 12, 0.5, 0);
-    text(cr, x0 - 48, y0 + h / 2, d.axis_labels[ky], 12, 0.5, 1, true);
+    draw_text(cr, x0 + w / 2, y0 + h + 20, d.axis_labels[kx], 12, 0.5, 0);
+    draw_text(cr, x0 - 48, y0 + h / 2, d.axis_labels[ky], 12, 0.5, 1, true);
   }
   // Dominated designs grey, the front red and joined in the order of the x objective (2D) .
   for (int pass = 0; pass < 2; ++pass)
@@ -98,9 +64,9 @@ void draw(cairo_t* cr, const ScatterData& d, double W, double H) {
   cairo_paint(cr);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_source_rgb(cr, 0, 0, 0);
-  text(cr, W / 2, 14, d.title, 14, 0.5, 0);
+  draw_text(cr, W / 2, 14, d.title, 14, 0.5, 0);
   cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
-  text(cr, W - 12, 16, "red: Pareto front   grey: dominated", 11, 1, 0);
+  draw_text(cr, W - 12, 16, "red: Pareto front   grey: dominated", 11, 1, 0);
   const std::size_t k = d.axis_labels.size();
   if (k == 2) {
     panel(cr, d, 0, 1, 90, 50, W - 130, H - 120, true);
@@ -117,35 +83,12 @@ void draw(cairo_t* cr, const ScatterData& d, double W, double H) {
 }  // namespace
 
 void write_scatter_plot(const std::string& path, const ScatterData& data) {
-  namespace fs = std::filesystem;
-  const std::string ext = fs::path(path).extension().string();
-  if (ext != ".png" && ext != ".svg") throw core::InputError(path + ": unknown picture type '" + ext + "' (allowed: .png, .svg)");
+  check_picture_path(path);
   if (data.axis_labels.size() < 2) throw core::InputError(path + ": a Pareto plot needs at least two objectives");
-  const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
-  if (!fs::is_directory(dir)) throw core::InputError(path + ": cannot write: folder " + dir.string() + " does not exist");
-  const std::string temp = (dir / ("." + fs::path(path).filename().string() + ".tmp" + std::to_string(::getpid()) + ext)).string();
-  const double W = data.axis_labels.size() == 2 ? 800 : 380 * (data.axis_labels.size() - 1) + 60;
-  const double H = data.axis_labels.size() == 2 ? 600 : 330 * (data.axis_labels.size() - 1) + 40;
-  cairo_surface_t* surface = ext == ".svg" ? cairo_svg_surface_create(temp.c_str(), W, H)
-                                           : cairo_image_surface_create(CAIRO_FORMAT_RGB24, static_cast<int>(W), static_cast<int>(H));
-  cairo_t* cr = cairo_create(surface);
-  draw(cr, data, W, H);
-  cairo_destroy(cr);
-  cairo_status_t status = CAIRO_STATUS_SUCCESS;
-  if (ext == ".png") status = cairo_surface_write_to_png(surface, temp.c_str());
-  cairo_surface_finish(surface);
-  if (status == CAIRO_STATUS_SUCCESS) status = cairo_surface_status(surface);
-  cairo_surface_destroy(surface);
-  std::error_code ec;
-  if (status != CAIRO_STATUS_SUCCESS) {
-    fs::remove(temp, ec);
-    throw core::InputError(path + ": cannot write the picture: " + cairo_status_to_string(status));
-  }
-  fs::rename(temp, path, ec);
-  if (ec) {
-    fs::remove(temp, ec);
-    throw core::InputError(path + ": cannot write: " + ec.message());
-  }
+  const std::size_t k = data.axis_labels.size();
+  const int W = k == 2 ? 800 : static_cast<int>(380 * (k - 1) + 60);
+  const int H = k == 2 ? 600 : static_cast<int>(330 * (k - 1) + 40);
+  write_picture(path, W, H, [&](cairo_t* cr) { draw(cr, data, W, H); });
 }
 
 }  // namespace liftopt::app

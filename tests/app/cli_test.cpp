@@ -7,25 +7,12 @@
 #include <fstream>
 #include <sys/wait.h>
 
+#include "run_liftopt.hpp"
+
 namespace {
 
-struct Result {
-  int status = -1;
-  std::string output;  ///< stdout and stderr together
-};
-
-/// Runs liftopt with `args` (a shell-quoted string) and captures its output and exit status.
-Result liftopt(const std::string& args) {
-  const std::string cmd = std::string(LIFTOPT_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe)) r.output += buf.data();
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
+using cli_testing::Result;
+Result liftopt(const std::string& args) { return cli_testing::run(args); }
 
 std::string config(const std::string& name) { return std::string(LIFTOPT_SOURCE_DIR) + "/configs/" + name; }
 

@@ -1,0 +1,122 @@
+#include "app/vtk.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "app/output.hpp"
+#include "core/error.hpp"
+
+namespace liftopt::app {
+namespace {
+
+/// A DataArray element; `write` appends its ASCII values.
+template <class Write>
+void data_array(std::ostringstream& os, const char* type, const char* name, int components, Write write) {
+  os << "        <DataArray type=\"" << type << "\"";
+  if (name) os << " Name=\"" << name << "\"";
+  if (components > 1) os << " NumberOfComponents=\"" << components << "\"";
+  os << " format=\"ascii\">\n";
+  write();
+  os << "\n        </DataArray>\n";
+}
+
+std::string particles_vtp(const dem::Snapshot& s, const std::vector<std::string>& material_names) {
+  std::ostringstream os;
+  os.precision(9);  // float round trip
+  const std::size_t n = s.particles.size();
+  os << "<?xml version=\"1.0\"?>\n";
+  os << "<!-- liftopt particle frame: t = " << s.time_s << " s into the measured window, mill angle " << s.mill_angle_rad
+     << " rad; lab frame (x horizontal, y up, z mill axis), SI units.";
+  for (std::size_t k = 0; k < material_names.size(); ++k) os << " material " << k << " = " << material_names[k] << ";";
+  os << " -->\n";
+  os << "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <PolyData>\n";
+  os << "    <Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"" << n
+     << "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+  os << "      <PointData Scalars=\"speed_m_s\" Vectors=\"velocity_m_s\">\n";
+  data_array(os, "Float32", "radius_m", 1, [&] {
+    for (const auto& p : s.particles) os << p.radius_m << ' ';
+  });
+  data_array(os, "Float32", "velocity_m_s", 3, [&] {
+    for (const auto& p : s.particles) os << p.vx_m_s << ' ' << p.vy_m_s << ' ' << p.vz_m_s << ' ';
+  });
+  data_array(os, "Float32", "speed_m_s", 1, [&] {
+    for (const auto& p : s.particles)
+      os << static_cast<float>(std::sqrt(double(p.vx_m_s) * p.vx_m_s + double(p.vy_m_s) * p.vy_m_s + double(p.vz_m_s) * p.vz_m_s)) << ' ';
+  });
+  data_array(os, "Float32", "angular_velocity_rad_s", 3, [&] {
+    for (const auto& p : s.particles) os << p.wx_rad_s << ' ' << p.wy_rad_s << ' ' << p.wz_rad_s << ' ';
+  });
+  data_array(os, "Int32", "material", 1, [&] {
+    for (const auto& p : s.particles) os << p.material << ' ';
+  });
+  os << "      </PointData>\n      <Points>\n";
+  data_array(os, "Float32", "position_m", 3, [&] {
+    for (const auto& p : s.particles) os << p.x_m << ' ' << p.y_m << ' ' << p.z_m << ' ';
+  });
+  os << "      </Points>\n      <Verts>\n";
+  data_array(os, "Int64", "connectivity", 1, [&] {
+    for (std::size_t i = 0; i < n; ++i) os << i << ' ';
+  });
+  data_array(os, "Int64", "offsets", 1, [&] {
+    for (std::size_t i = 0; i < n; ++i) os << i + 1 << ' ';
+  });
+  os << "      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  return os.str();
+}
+
+std::string mill_vtp(const geometry::TriangleMesh& m, double angle_rad) {
+  std::ostringstream os;
+  os.precision(9);
+  const double c = std::cos(angle_rad), s = std::sin(angle_rad);
+  os << "<?xml version=\"1.0\"?>\n<!-- liftopt mill surface (shell, lifters, lids) rotated by the mill angle " << angle_rad
+     << " rad about +z; lab frame, m -->\n";
+  os << "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <PolyData>\n";
+  os << "    <Piece NumberOfPoints=\"" << m.vertices.size() << "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\""
+     << m.triangles.size() << "\">\n      <Points>\n";
+  data_array(os, "Float32", "position_m", 3, [&] {
+    for (const auto& v : m.vertices) os << c * v.x() - s * v.y() << ' ' << s * v.x() + c * v.y() << ' ' << v.z() << ' ';
+  });
+  os << "      </Points>\n      <Polys>\n";
+  data_array(os, "Int64", "connectivity", 1, [&] {
+    for (const auto& t : m.triangles) os << t[0] << ' ' << t[1] << ' ' << t[2] << ' ';
+  });
+  data_array(os, "Int64", "offsets", 1, [&] {
+    for (std::size_t i = 0; i < m.triangles.size(); ++i) os << 3 * (i + 1) << ' ';
+  });
+  os << "      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  return os.str();
+}
+
+}  // namespace
+
+VtkSeries write_vtk_series(const std::string& dir, const std::vector<dem::Snapshot>& frames, double spinup_time_s,
+                           const geometry::TriangleMesh& mill_surface, const std::vector<std::string>& material_names) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir)) throw core::InputError(dir + ": cannot create the VTK folder" + (ec ? ": " + ec.message() : ""));
+  VtkSeries out;
+  std::ostringstream pvd;
+  pvd.precision(9);
+  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n";
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    char index[32];
+    std::snprintf(index, sizeof index, "%03zu", k);
+    const std::string particles = std::string("particles_") + index + ".vtp", mill = std::string("mill_") + index + ".vtp";
+    write_file_atomically((fs::path(dir) / particles).string(), particles_vtp(frames[k], material_names));
+    write_file_atomically((fs::path(dir) / mill).string(), mill_vtp(mill_surface, frames[k].mill_angle_rad));
+    out.particle_files.push_back((fs::path(dir) / particles).string());
+    out.mill_files.push_back((fs::path(dir) / mill).string());
+    const double t = spinup_time_s + frames[k].time_s;
+    pvd << "    <DataSet timestep=\"" << t << "\" group=\"\" part=\"0\" file=\"" << particles << "\"/>\n";
+    pvd << "    <DataSet timestep=\"" << t << "\" group=\"\" part=\"1\" file=\"" << mill << "\"/>\n";
+  }
+  pvd << "  </Collection>\n</VTKFile>\n";
+  out.collection_file = (fs::path(dir) / "liftopt.pvd").string();
+  write_file_atomically(out.collection_file, pvd.str());
+  return out;
+}
+
+}  // namespace liftopt::app
