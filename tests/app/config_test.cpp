@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <unistd.h>
 
 #include "app/config.hpp"
 #include "core/error.hpp"
@@ -20,7 +21,8 @@ std::string config_path(const std::string& name) { return std::string(LIFTOPT_SO
 
 /// A scratch TOML file for one test.
 std::string write_temp(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "liftopt_config_test";
+  // One folder per process: ctest -j runs these tests as parallel processes, which must not share a file.
+  const auto dir = std::filesystem::temp_directory_path() / ("liftopt_config_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto path = dir / name;
   std::ofstream(path) << text;
