@@ -4,6 +4,7 @@
 #include <array>
 #include <cairo.h>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <numeric>
 
@@ -22,7 +23,8 @@ struct Rgb {
   double r, g, b;
 };
 
-/// The blue-cyan-yellow-red ramp of the seeds' speed pictures (seed 003 Figs 8-12 use EDEM's default), t in [0, 1].
+/// Blue (at rest) through cyan, green and yellow to red (fastest), t in [0, 1]: the colours of seed 003's speed
+/// pictures (Figs 8-12: blue the dead zone, green the slow cascading zone, red the fast cataracting one).
 Rgb speed_colour(double t) {
   static constexpr std::array<std::array<double, 4>, 6> stops = {{{0.0, 0.0, 0.0, 0.55},
                                                                    {0.125, 0.0, 0.0, 1.0},
@@ -218,7 +220,8 @@ struct Axes {
 double pad_low(double lo, double hi) { return hi > lo ? lo - 0.06 * (hi - lo) : lo - 0.5 * std::max(std::abs(lo), 1e-9); }
 double pad_high(double lo, double hi) { return hi > lo ? hi + 0.06 * (hi - lo) : hi + 0.5 * std::max(std::abs(hi), 1e-9); }
 
-/// Horizontal dimension line with arrow heads from x0 to x1 at height y (device px), text above.
+/// Dimension line with arrow heads from a to b (device px), its label text_offset_px to the side (left of a->b
+/// for a positive offset in device coordinates), turned upright along a vertical line.
 void dimension(cairo_t* cr, Vec2 a, Vec2 b, const std::string& label, double text_offset_px) {
   cairo_set_source_rgb(cr, 0.05, 0.2, 0.6);
   cairo_set_line_width(cr, 1.2);
@@ -237,6 +240,10 @@ void dimension(cairo_t* cr, Vec2 a, Vec2 b, const std::string& label, double tex
   const Vec2 m = 0.5 * (a + b) + text_offset_px * n;
   const bool vertical = std::abs(d.y()) > std::abs(d.x());
   draw_text(cr, m.x(), m.y(), label, 13, 0.5, 0.5, vertical);
+}
+
+double speed_m_s(const dem::ParticleState& q) {
+  return std::sqrt(double(q.vx_m_s) * q.vx_m_s + double(q.vy_m_s) * q.vy_m_s + double(q.vz_m_s) * q.vz_m_s);
 }
 
 std::string mm(double m) { return format_number(m * 1e3, 3) + " mm"; }
@@ -260,8 +267,7 @@ std::vector<std::string> frame_paths(const std::string& path, int n) {
 double speed_scale_max_m_s(const std::vector<dem::Snapshot>& frames) {
   double v = 0;
   for (const dem::Snapshot& s : frames)
-    for (const dem::ParticleState& q : s.particles)
-      v = std::max(v, std::sqrt(double(q.vx_m_s) * q.vx_m_s + double(q.vy_m_s) * q.vy_m_s + double(q.vz_m_s) * q.vz_m_s));
+    for (const dem::ParticleState& q : s.particles) v = std::max(v, speed_m_s(q));
   return nice_ceil(v);
 }
 
@@ -274,6 +280,7 @@ void write_snapshot_picture(const std::string& path, const geometry::MillGeometr
     const double cx = 24 + side / 2, cy = top + side / 2;
     const double scale = side / 2 / (R * 1.12);  // px per m; the ring and the arrow fit inside
     const double px_m = 1 / scale;
+    double fastest = 0;
     cairo_save(cr);
     cairo_translate(cr, cx, cy);
     cairo_scale(cr, scale, -scale);  // y-up metres, the frame of core/frame.hpp seen from +z
@@ -286,7 +293,8 @@ void write_snapshot_picture(const std::string& path, const geometry::MillGeometr
     cairo_set_line_width(cr, 0.6 * px_m);
     for (std::size_t i : order) {
       const dem::ParticleState& q = snap.particles[i];
-      const double v = std::sqrt(double(q.vx_m_s) * q.vx_m_s + double(q.vy_m_s) * q.vy_m_s + double(q.vz_m_s) * q.vz_m_s);
+      const double v = speed_m_s(q);
+      fastest = std::max(fastest, v);
       const Rgb c = speed_colour(v / caption.speed_scale_max_m_s);
       cairo_new_path(cr);
       cairo_arc(cr, q.x_m, q.y_m, q.radius_m, 0, 2 * core::pi);
@@ -302,6 +310,8 @@ void write_snapshot_picture(const std::string& path, const geometry::MillGeometr
     draw_text(cr, W / 2, 12, caption.title, 16, 0.5, 0);
     draw_text(cr, W / 2, 36, caption.subtitle, 12, 0.5, 0);
     colour_bar(cr, W - 92, top + 50, 22, side - 120, caption.speed_scale_max_m_s, "speed (m/s)");
+    draw_text(cr, W - 81, top + side - 50, "fastest", 11, 0.5, 0);  // seed 003 quotes each picture's top speed
+    draw_text(cr, W - 81, top + side - 34, format_number(fastest, 3) + " m/s", 11, 0.5, 0);
   });
 }
 
