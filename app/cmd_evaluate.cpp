@@ -105,6 +105,8 @@ int run_evaluate(const EvaluateOptions& o) {
   // Output paths are checked before the run, so a typo costs no DEM time.
   if (!o.snapshot_path.empty()) check_picture_path(o.snapshot_path);
   const bool frames = !o.snapshot_path.empty() || !o.vtk_dir.empty();
+  if (o.snapshots > 1 && !frames)
+    throw core::InputError("--snapshots " + std::to_string(o.snapshots) + ": no frames are drawn without --snapshot FILE or --vtk DIR");
   const Evaluation e = evaluate_config(config, !o.quiet, frames ? o.snapshots : 0);
   std::cout << evaluation_report(config, e);
   if (!o.json_path.empty()) write_file_atomically(o.json_path, evaluation_json(config, e).dump(2) + "\n");

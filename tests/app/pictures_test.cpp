@@ -361,7 +361,7 @@ TEST(PicturesCli, EvaluateWritesSnapshotsPlotsAndVtk) {
   EXPECT_NE(r.output.find("wrote 3 snapshot pictures"), std::string::npos) << r.output;
 }
 
-TEST(PicturesCli, GeometryPictureAndABadExtensionBeforeAnyWork) {
+TEST(PicturesCli, GeometryPictureAndBadPictureOptionsBeforeAnyWork) {
   const fs::path d = scratch("cli_geometry");
   const Result ok = liftopt("geometry " + lab_config() + " --set lifters.count=8 --picture " + (d / "layout.png").string());
   ASSERT_EQ(ok.status, 0) << ok.output;
@@ -369,6 +369,12 @@ TEST(PicturesCli, GeometryPictureAndABadExtensionBeforeAnyWork) {
   const Result bad = liftopt("evaluate " + lab_config() + " --snapshot " + (d / "mill.gif").string());
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.output.find("unknown picture type '.gif' (allowed: .png, .svg)"), std::string::npos) << bad.output;
+  const Result lonely = liftopt("evaluate " + lab_config() + " --snapshots 4");
+  EXPECT_EQ(lonely.status, 2);
+  EXPECT_NE(lonely.output.find("--snapshots 4: no frames are drawn without --snapshot FILE or --vtk DIR"), std::string::npos)
+      << lonely.output;
+  const Result zero_frames = liftopt("evaluate " + lab_config() + " --snapshot x.png --snapshots 0");
+  EXPECT_EQ(zero_frames.status, 2) << zero_frames.output;
 }
 
 }  // namespace
