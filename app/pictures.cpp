@@ -417,14 +417,12 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
       cairo_set_source_rgb(cr, colours[kind].r, colours[kind].g, colours[kind].b);
       cairo_set_line_width(cr, 2);
       // A step line over the bins; empty bins drop to the bottom of the axes (log scale has no zero).
-      double prev_y = ax.y0 + ax.h;
-      cairo_move_to(cr, ax.X(h.bin_lower_J(kmin)), prev_y);
+      cairo_move_to(cr, ax.X(h.bin_lower_J(kmin)), ax.y0 + ax.h);
       for (int k = kmin; k <= kmax; ++k) {
         const double rate = k < static_cast<int>(c.size()) ? c[k] * per_s : 0;
         const double y = rate > 0 ? ax.Y(rate) : ax.y0 + ax.h + 2;
         cairo_line_to(cr, ax.X(h.bin_lower_J(k)), y);
         cairo_line_to(cr, ax.X(h.bin_lower_J(k + 1)), y);
-        prev_y = y;
       }
       cairo_line_to(cr, ax.X(h.bin_lower_J(kmax + 1)), ax.y0 + ax.h + 2);
       cairo_stroke(cr);
