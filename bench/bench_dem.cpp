@@ -1,11 +1,17 @@
 // Throughput of the DEM kernel: particle-steps per second on the 590-ball lab mill of seed 000 and on a mill of
 // 10,000 balls, on 1 and 2 threads, plus memory per particle. A plain program printing figures (not a test).
 //   bench_dem            both mills, 1 and 2 threads
-//   bench_dem lab 1      one case
+//   bench_dem lab 1      one case (lab, big, cross, linear)
+//   cross                configs/tehran_lab_mill.toml as bench/liggghts/cross_check.sh runs it: Hertz-Mindlin,
+//                        E = 1e8 Pa, rolling friction, 4 x 4 mm lifters, dt 20 % Rayleigh (4.33e-5 s)
+//   linear               configs/tehran_lab_mill.toml as `liftopt evaluate` runs it (linear, Table 4, 6 mm lifters)
+// CPU seconds (std::clock, this process) are printed beside wall seconds: the machine is shared, and on one
+// thread particle-steps per CPU second is the figure that does not depend on what else runs.
 //   bench_dem dtcheck    net power at the default time step against half of it
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <cstring>
 #include <string>
 
@@ -71,6 +77,45 @@ dem::Scene big_mill() {
   return s;
 }
 
+// The materials of configs/tehran_lab_mill.toml (seed 000 Table 4 plus its chosen values).
+dem::Material config_material(const char* name, double rho, double kn, double ks, double mu) {
+  dem::Material m;
+  m.name = name;
+  m.density_kg_m3 = rho;
+  m.kn_N_m = kn;
+  m.ks_N_m = ks;
+  m.friction = mu;
+  m.restitution = 0.5;
+  m.youngs_modulus_Pa = 1e8;
+  m.poisson_ratio = std::string(name).rfind("glass", 0) == 0 ? 0.25 : 0.35;
+  m.rolling_friction = 0.01;
+  return m;
+}
+
+// configs/tehran_lab_mill.toml: materials plexiglas (shell), plexiglas_lid, plastic (lifters), glass_big, glass_small.
+dem::Scene config_lab_mill(bool hertz, double lifter_height_m) {
+  dem::Scene s;
+  s.materials = {config_material("plexiglas", 1190, 4e5, 4e5, 0.85), config_material("plexiglas_lid", 1190, 4e5, 4e5, 0.85),
+                 config_material("plastic", 1200, 4e5, 4e5, 0.85), config_material("glass_big", 2500, 6e5, 8e6, 0.25),
+                 config_material("glass_small", 2500, 6e5, 8e6, 0.45)};
+  if (hertz) {
+    s.contact = dem::HertzMindlin{};
+    s.rolling_friction = true;
+  } else {
+    s.contact = dem::Linear{};
+    s.rolling_friction = false;
+  }
+  geometry::MillGeometry g;
+  g.diameter_m = 0.25;
+  g.length_m = 0.2;
+  g.lifters.count = 4;
+  g.lifters.profile = geometry::Rectangular{lifter_height_m, 0.020};
+  s.mill = dem::MillWalls{g, 0, 2, 1};
+  s.media = {{0.025, 3, 90, 0}, {0.016, 4, 500, 0}};
+  s.mill_speed_rad_s = core::rpm_to_rad_s(71);
+  return s;
+}
+
 void run(const char* name, const dem::Scene& scene, int threads, double spinup, double measured) {
   dem::Settings st;
   st.threads = threads;
@@ -78,15 +123,19 @@ void run(const char* name, const dem::Scene& scene, int threads, double spinup, 
   st.measured_revolutions = measured;
   st.record_collisions = false;
   if (const char* skin = std::getenv("LIFTOPT_BENCH_SKIN")) st.skin_fraction = std::atof(skin);  // tuning aid
+  const std::clock_t c0 = std::clock();
   const dem::RunRecord r = dem::simulate(scene, st, 1);
+  const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double ps = static_cast<double>(r.particles) * static_cast<double>(r.measured_steps) / r.measured_wall_seconds;
   std::printf(
-      "%-4s threads %d: %5d particles, dt %.3g s (%.0f %% Rayleigh), %lld steps, settle %.3f s sim, wall %.2f s\n"
-      "     particle-steps/s: %.3g whole run, %.3g measured window; rebuilds %lld\n"
+      "%-4s threads %d: %5d particles, dt %.3g s (%.0f %% Rayleigh), %lld steps, settle %.3f s sim, wall %.2f s, "
+      "CPU %.2f s\n"
+      "     particle-steps/s: %.3g whole run, %.3g measured window, %.3g per CPU second (whole run); rebuilds %lld\n"
       "     net power %.3f +- %.3f W (work %.3f W), KE %.4f J, energy balance error %.2e\n"
       "     memory: %zu B/particle + contacts %zu B (%.0f B/particle)\n",
       name, threads, r.particles, r.timestep_s, 100 * r.timestep_s / r.rayleigh_time_s, static_cast<long long>(r.steps),
-      r.settle_time_s, r.wall_seconds, r.particle_steps_per_second, ps, static_cast<long long>(r.neighbour_rebuilds),
+      r.settle_time_s, r.wall_seconds, cpu_s, r.particle_steps_per_second, ps,
+      static_cast<double>(r.particles) * static_cast<double>(r.steps) / cpu_s, static_cast<long long>(r.neighbour_rebuilds),
       r.net_power_W.mean, r.net_power_W.stderr_, r.net_power_work_W.mean, r.kinetic_energy_J.mean,
       r.energy_balance_error, r.bytes_per_particle, r.contact_bytes,
       static_cast<double>(r.contact_bytes) / r.particles);
@@ -126,6 +175,8 @@ int main(int argc, char** argv) {
     if (only_threads && t != only_threads) continue;
     if (which == "all" || which == "lab") run("lab", lab_mill(), t, 1, 3);
     if (which == "all" || which == "big") run("big", big_mill(), t, 0.1, big_revs);
+    if (which == "all" || which == "cross") run("cross", config_lab_mill(true, 0.004), t, 1, 3);
+    if (which == "all" || which == "linear") run("linear", config_lab_mill(false, 0.006), t, 1, 3);
   }
   return 0;
 }

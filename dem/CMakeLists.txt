@@ -6,6 +6,9 @@ add_library(liftopt_dem
 )
 add_library(liftopt::dem ALIAS liftopt_dem)
 target_link_libraries(liftopt_dem PUBLIC liftopt::geometry PRIVATE OpenMP::OpenMP_CXX liftopt_warnings)
-# -O3 lets GCC vectorise the per-particle loops; portable (no -march). LIFTOPT_DEM_NATIVE opts into -march=native.
+# -O3 lets GCC vectorise the per-particle loops and the batched contact law; portable (no -march: the law has an
+# AVX2 clone picked at run time). -fno-math-errno and -fno-trapping-math let sqrt and the law's selects
+# vectorise: errno and the floating-point exception flags are never read, and no result changes.
+# LIFTOPT_DEM_NATIVE opts into -march=native.
 option(LIFTOPT_DEM_NATIVE "Build the DEM kernel with -march=native (not portable)" OFF)
-target_compile_options(liftopt_dem PRIVATE $<$<CONFIG:Release>:-O3> $<$<BOOL:${LIFTOPT_DEM_NATIVE}>:-march=native>)
+target_compile_options(liftopt_dem PRIVATE $<$<CONFIG:Release>:-O3> -fno-math-errno -fno-trapping-math $<$<BOOL:${LIFTOPT_DEM_NATIVE}>:-march=native>)

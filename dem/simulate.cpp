@@ -89,115 +89,174 @@ struct WallSlot {
   bool seen;
 };
 
-// Contact law input/output (all in the lab frame; "i" is the particle, "other" the neighbour or the wall).
-struct LawIn {
-  double nx, ny, nz;     // unit normal, from the other body towards i
-  double delta, reff, meff;
-  double vrx, vry, vrz;  // velocity of i's material point at the contact relative to the other's
-  double wrx, wry, wrz;  // angular velocity of i relative to the other
-  // the same two at the full step (v_{n-1/2} + a_{n-1} dt/2): the forces use the half-step velocities (as
-  // LIGGGHTS), but the power a force absorbs over the step is force x full-step velocity, which is what makes the
-  // dissipation add up to the kinetic energy lost (a half-step velocity overstates it by O(dt / t_contact))
-  double vfx, vfy, vfz, wfx, wfy, wfz;
-};
-struct LawOut {
-  double fx, fy, fz;  // force on i
-  double mx, my, mz;  // rolling torque on i
-  double fn_el, fn, ft2;  // ft2 = |Ft|^2 (the root is taken only where a probe needs it)
-  double d_nd, d_td, d_sf, d_rf;  // dissipated this step by mechanism
-  double u_n;                     // normal elastic energy
+// ---------------------------------------------------------------- the contact law, batched
+// Contacts are gathered (scalar, by index) into a structure-of-arrays batch, the law runs over the batch in one
+// branch-free loop the compiler vectorises (selects instead of branches, no calls but sqrt), and the results
+// are scattered back (scalar). Field f of contact c is v[f * batch_size + c]; all in the lab frame, "i" the
+// particle, "j" the neighbour or the wall (arm aj = 0, its surface velocity in dv and du, its spin in wj, qj).
+constexpr int batch_size = 128;
+enum BatchField : int {
+  // inputs
+  b_nx, b_ny, b_nz,        // unit normal from j towards i
+  b_delta, b_reff, b_meff, // overlap, R*, m*
+  b_ai, b_aj,              // arms: contact point = x_i - ai n = x_j + aj n
+  b_dvx, b_dvy, b_dvz,     // v_i - v_j (half step); for a wall v_j = the wall's surface velocity at the contact
+  b_wix, b_wiy, b_wiz, b_wjx, b_wjy, b_wjz,  // angular velocities (half step)
+  b_dux, b_duy, b_duz,     // the same three at the full step (v_{n-1/2} + a_{n-1} dt/2), for the energy books:
+  b_qix, b_qiy, b_qiz, b_qjx, b_qjy, b_qjz,  // the forces use half-step velocities (as LIGGGHTS), the power a
+                           // force absorbs is force x full-step velocity, which makes the dissipation add up
+  b_sx, b_sy, b_sz, b_ut,  // shear spring of i relative to j and its stored energy (updated in place)
+  b_mu, b_mur,             // pair friction, rolling friction
+  b_c1, b_c2, b_c3, b_c4,  // Hertz: E*, G*, gn_fac, gt_ratio; linear: kn, ks, damp_lin, 0
+  // outputs
+  b_fx, b_fy, b_fz,        // force on i
+  b_tix, b_tiy, b_tiz, b_tjx, b_tjy, b_tjz,  // torque on i and on j (the wall's is taken from the force)
+  b_mz,                    // z of the rolling torque on i
+  b_fn, b_ft2,             // normal force, |Ft|^2 (the root only where a probe needs it)
+  b_dnd, b_dtd, b_dsf, b_drf,  // dissipated this step by mechanism
+  b_un,                    // normal elastic energy
+  b_fields
 };
 
-// Seed 003 eqs 1-4 (Hertz-Mindlin) or the linear PFC law, tangential history with Coulomb cap, CDT rolling.
+struct alignas(64) ContactBatch {
+  double v[b_fields * batch_size];
+  double& at(int f, int c) { return v[f * batch_size + c]; }
+  void set_const(int c, const PairConst& pc, bool hertz) {
+    at(b_mu, c) = pc.mu;
+    at(b_mur, c) = pc.mur;
+    at(b_c1, c) = hertz ? pc.e_star : pc.kn_lin;
+    at(b_c2, c) = hertz ? pc.g_star : pc.ks_lin;
+    at(b_c3, c) = hertz ? pc.gn_fac : pc.damp_lin;
+    at(b_c4, c) = hertz ? pc.gt_ratio : 0.0;
+  }
+};
+
+// Seed 003 eqs 1-4 (Hertz-Mindlin) or the linear PFC law, tangential history with Coulomb cap, CDT rolling
+// friction, for contacts [0, n) of the batch. Both sides of every select are computed, so the loop has no
+// branches; a side that is not taken may hold an inf or NaN, which the select drops.
 template <bool Hertz, bool Roll>
-[[gnu::always_inline]] inline void contact_law(const PairConst& pc, const LawIn& in, double& sx, double& sy, double& sz, double& ut,
-                        double dt, LawOut& o) {
-  double kn, kt, gn, gt;
-  if constexpr (Hertz) {
-    const double sq = std::sqrt(in.reff * in.delta);
-    kn = (4.0 / 3.0) * pc.e_star * sq;  // F = 4/3 E* sqrt(R*) d^1.5
-    kt = 8 * pc.g_star * sq;            // St
-    gn = pc.gn_fac * std::sqrt(sq * in.meff);
-    gt = gn * pc.gt_ratio;
-    o.u_n = 0.4 * kn * in.delta * in.delta;  // 8/15 E* sqrt(R*) d^2.5
-  } else {
-    kn = pc.kn_lin;
-    kt = pc.ks_lin;
-    gn = pc.damp_lin * std::sqrt(kn * in.meff);
-    gt = 0;
-    o.u_n = 0.5 * kn * in.delta * in.delta;
-  }
-  const double vn = in.vrx * in.nx + in.vry * in.ny + in.vrz * in.nz;  // > 0 separating
-  o.fn_el = kn * in.delta;
-  o.fn = o.fn_el - gn * vn;
-  const double vnf = in.vfx * in.nx + in.vfy * in.ny + in.vfz * in.nz;
-  o.d_nd = gn * vn * vnf * dt;
-  const double vtx = in.vrx - vn * in.nx, vty = in.vry - vn * in.ny, vtz = in.vrz - vn * in.nz;
-  // keep the shear spring in the current tangent plane, preserving its length (LIGGGHTS tangential_history)
-  const double sn = sx * in.nx + sy * in.ny + sz * in.nz;
-  const double s2_old = sx * sx + sy * sy + sz * sz;
-  if (s2_old > 0) {
-    sx -= sn * in.nx;
-    sy -= sn * in.ny;
-    sz -= sn * in.nz;
-    // length kept: factor sqrt(1 / (1 - x)), x = sn^2 / |s|^2 (the normal turns by a tiny angle per step, so
-    // x ~ 1e-6 and the series 1 + x/2 + 3x^2/8 is exact to round-off; the root only for large turns)
-    const double x = sn * sn / s2_old;
-    const double f = x < 1e-3 ? 1 + x * (0.5 + 0.375 * x) : (x < 1 ? std::sqrt(1 / (1 - x)) : 0.0);
-    sx *= f;
-    sy *= f;
-    sz *= f;
-  }
-  sx += vtx * dt;
-  sy += vty * dt;
-  sz += vtz * dt;
-  double ftx = -kt * sx - gt * vtx, fty = -kt * sy - gt * vty, ftz = -kt * sz - gt * vtz;
-  const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
-  const double cap = pc.mu * std::abs(o.fn);
-  const bool slip = ft2 > cap * cap;
-  if (slip) {
-    const double f = cap / std::sqrt(ft2);
-    ftx *= f;
-    fty *= f;
-    ftz *= f;
-    if (kt > 0) {
-      const double ik = 1 / kt;
-      sx = -(ftx + gt * vtx) * ik;
-      sy = -(fty + gt * vty) * ik;
-      sz = -(ftz + gt * vtz) * ik;
+[[gnu::always_inline]] inline void contact_law_batch(double* __restrict v, int n, double dt) {
+  constexpr int S = batch_size;
+  for (int c = 0; c < n; ++c) {
+    const double nx = v[b_nx * S + c], ny = v[b_ny * S + c], nz = v[b_nz * S + c];
+    const double delta = v[b_delta * S + c], reff = v[b_reff * S + c], meff = v[b_meff * S + c];
+    const double ai = v[b_ai * S + c], aj = v[b_aj * S + c];
+    const double wix = v[b_wix * S + c], wiy = v[b_wiy * S + c], wiz = v[b_wiz * S + c];
+    const double wjx = v[b_wjx * S + c], wjy = v[b_wjy * S + c], wjz = v[b_wjz * S + c];
+    const double qix = v[b_qix * S + c], qiy = v[b_qiy * S + c], qiz = v[b_qiz * S + c];
+    const double qjx = v[b_qjx * S + c], qjy = v[b_qjy * S + c], qjz = v[b_qjz * S + c];
+    // relative velocity of i's material point at the contact: v_i - v_j - (ai w_i + aj w_j) x n
+    const double ax = ai * wix + aj * wjx, ay = ai * wiy + aj * wjy, az = ai * wiz + aj * wjz;
+    const double vrx = v[b_dvx * S + c] - (ay * nz - az * ny);
+    const double vry = v[b_dvy * S + c] - (az * nx - ax * nz);
+    const double vrz = v[b_dvz * S + c] - (ax * ny - ay * nx);
+    const double bx = ai * qix + aj * qjx, by = ai * qiy + aj * qjy, bz = ai * qiz + aj * qjz;
+    const double ufx = v[b_dux * S + c] - (by * nz - bz * ny);
+    const double ufy = v[b_duy * S + c] - (bz * nx - bx * nz);
+    const double ufz = v[b_duz * S + c] - (bx * ny - by * nx);
+    double kn, kt, gn, gt, u_n;
+    if constexpr (Hertz) {
+      const double sq = std::sqrt(reff * delta);
+      kn = (4.0 / 3.0) * v[b_c1 * S + c] * sq;  // F = 4/3 E* sqrt(R*) d^1.5
+      kt = 8 * v[b_c2 * S + c] * sq;            // St
+      gn = v[b_c3 * S + c] * std::sqrt(sq * meff);
+      gt = gn * v[b_c4 * S + c];
+      u_n = 0.4 * kn * delta * delta;  // 8/15 E* sqrt(R*) d^2.5
+    } else {
+      kn = v[b_c1 * S + c];
+      kt = v[b_c2 * S + c];
+      gn = v[b_c3 * S + c] * std::sqrt(kn * meff);
+      gt = 0;
+      u_n = 0.5 * kn * delta * delta;
     }
-  }
-  // tangential dissipation = work done on the contact by the relative motion - change of stored energy
-  const double ut_new = 0.5 * kt * (sx * sx + sy * sy + sz * sz);
-  const double vfx = in.vfx - vnf * in.nx, vfy = in.vfy - vnf * in.ny, vfz = in.vfz - vnf * in.nz;
-  const double d_t = -(ftx * vfx + fty * vfy + ftz * vfz) * dt - (ut_new - ut);
-  ut = ut_new;
-  o.d_td = slip ? 0 : d_t;
-  o.d_sf = slip ? d_t : 0;
-  o.fx = o.fn * in.nx + ftx;
-  o.fy = o.fn * in.ny + fty;
-  o.fz = o.fn * in.nz + ftz;
-  o.ft2 = slip ? cap * cap : ft2;
-  o.mx = o.my = o.mz = 0;
-  o.d_rf = 0;
-  if constexpr (Roll) {
-    if (pc.mur > 0) {
+    const double vn = vrx * nx + vry * ny + vrz * nz;  // > 0 separating
+    const double fn_el = kn * delta;
+    const double fn = fn_el - gn * vn;
+    const double vnf = ufx * nx + ufy * ny + ufz * nz;
+    const double d_nd = gn * vn * vnf * dt;
+    const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
+    // keep the shear spring in the current tangent plane, preserving its length (LIGGGHTS tangential_history):
+    // factor sqrt(1 / (1 - x)), x = sn^2 / |s|^2 (the normal turns by a tiny angle per step, so x ~ 1e-6 and the
+    // series 1 + x/2 + 3x^2/8 is exact to round-off; the root only for large turns)
+    double sx = v[b_sx * S + c], sy = v[b_sy * S + c], sz = v[b_sz * S + c];
+    const double sn = sx * nx + sy * ny + sz * nz;
+    const double s2_old = sx * sx + sy * sy + sz * sz;
+    const double x_any = sn * sn / (s2_old > 0 ? s2_old : 1.0);
+    const double x = s2_old > 0 ? x_any : 0.0;
+    const double one_x = 1 - x;
+    const double root = std::sqrt(1 / (one_x > 0 ? one_x : 1.0));
+    const double f = x < 1e-3 ? 1 + x * (0.5 + 0.375 * x) : (x < 1 ? root : 0.0);
+    sx = (sx - sn * nx) * f + vtx * dt;
+    sy = (sy - sn * ny) * f + vty * dt;
+    sz = (sz - sn * nz) * f + vtz * dt;
+    double ftx = -kt * sx - gt * vtx, fty = -kt * sy - gt * vty, ftz = -kt * sz - gt * vtz;
+    const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+    const double cap = v[b_mu * S + c] * std::abs(fn);
+    const bool slip = ft2 > cap * cap;
+    const double scale_any = cap / std::sqrt(ft2 > 0 ? ft2 : 1.0);
+    const double scale = slip ? scale_any : 1.0;
+    ftx *= scale;
+    fty *= scale;
+    ftz *= scale;
+    // sliding: the spring is what gives the capped force
+    const double ik = 1 / (kt > 0 ? kt : 1.0);
+    const bool reset = slip && kt > 0;
+    const double rx = -(ftx + gt * vtx) * ik, ry = -(fty + gt * vty) * ik, rz = -(ftz + gt * vtz) * ik;
+    sx = reset ? rx : sx;
+    sy = reset ? ry : sy;
+    sz = reset ? rz : sz;
+    // tangential dissipation = work done on the contact by the relative motion - change of stored energy
+    const double ut_new = 0.5 * kt * (sx * sx + sy * sy + sz * sz);
+    const double vfx = ufx - vnf * nx, vfy = ufy - vnf * ny, vfz = ufz - vnf * nz;
+    const double d_t = -(ftx * vfx + fty * vfy + ftz * vfz) * dt - (ut_new - v[b_ut * S + c]);
+    v[b_sx * S + c] = sx, v[b_sy * S + c] = sy, v[b_sz * S + c] = sz, v[b_ut * S + c] = ut_new;
+    const double fx = fn * nx + ftx, fy = fn * ny + fty, fz = fn * nz + ftz;
+    double mx = 0, my = 0, mz = 0, d_rf = 0;
+    if constexpr (Roll) {
       // constant directional torque (LIGGGHTS rolling_friction cdt): M = -mu_r R* |Fn| w_rel / |w_rel|, w_rel
-      // projected on the tangent plane (spin about the normal is not rolling)
-      const double wn = in.wrx * in.nx + in.wry * in.ny + in.wrz * in.nz;
-      const double wx = in.wrx - wn * in.nx, wy = in.wry - wn * in.ny, wz = in.wrz - wn * in.nz;
+      // projected on the tangent plane (spin about the normal is not rolling); mu_r = 0 gives M = 0
+      const double wrx = wix - wjx, wry = wiy - wjy, wrz = wiz - wjz;
+      const double wn = wrx * nx + wry * ny + wrz * nz;
+      const double wx = wrx - wn * nx, wy = wry - wn * ny, wz = wrz - wn * nz;
       const double w2 = wx * wx + wy * wy + wz * wz;
-      if (w2 > 1e-300) {
-        const double wm = std::sqrt(w2);
-        const double m = pc.mur * in.reff * std::abs(o.fn_el);
-        const double f = m / wm;
-        o.mx = -f * wx;
-        o.my = -f * wy;
-        o.mz = -f * wz;
-        o.d_rf = f * (wx * in.wfx + wy * in.wfy + wz * in.wfz) * dt;
-      }
+      const bool rolling = w2 > 1e-300;
+      const double m = v[b_mur * S + c] * reff * std::abs(fn_el);
+      const double fr_any = m / std::sqrt(rolling ? w2 : 1.0);
+      const double fr = rolling ? fr_any : 0.0;
+      mx = -fr * wx, my = -fr * wy, mz = -fr * wz;
+      const double wfx = qix - qjx, wfy = qiy - qjy, wfz = qiz - qjz;
+      d_rf = fr * (wx * wfx + wy * wfy + wz * wfz) * dt;
     }
+    // torques: a_i x F = -ai n x F, and the same sign for j with its own arm
+    const double cx = ny * fz - nz * fy, cy = nz * fx - nx * fz, cz = nx * fy - ny * fx;
+    v[b_fx * S + c] = fx, v[b_fy * S + c] = fy, v[b_fz * S + c] = fz;
+    v[b_tix * S + c] = -ai * cx + mx, v[b_tiy * S + c] = -ai * cy + my, v[b_tiz * S + c] = -ai * cz + mz;
+    v[b_tjx * S + c] = -aj * cx - mx, v[b_tjy * S + c] = -aj * cy - my, v[b_tjz * S + c] = -aj * cz - mz;
+    v[b_mz * S + c] = mz;
+    v[b_fn * S + c] = fn;
+    v[b_ft2 * S + c] = slip ? cap * cap : ft2;
+    v[b_dnd * S + c] = d_nd;
+    v[b_dtd * S + c] = slip ? 0.0 : d_t;
+    v[b_dsf * S + c] = slip ? d_t : 0.0;
+    v[b_drf * S + c] = d_rf;
+    v[b_un * S + c] = u_n;
   }
+}
+
+// One function per model; AVX2 (without FMA, so every operation rounds as in the SSE2 version and the results do
+// not depend on which clone the CPU picks) where the CPU has it.
+[[gnu::target_clones("avx2", "default")]] void law_hertz_roll(double* v, int n, double dt) { contact_law_batch<true, true>(v, n, dt); }
+[[gnu::target_clones("avx2", "default")]] void law_hertz(double* v, int n, double dt) { contact_law_batch<true, false>(v, n, dt); }
+[[gnu::target_clones("avx2", "default")]] void law_linear_roll(double* v, int n, double dt) { contact_law_batch<false, true>(v, n, dt); }
+[[gnu::target_clones("avx2", "default")]] void law_linear(double* v, int n, double dt) { contact_law_batch<false, false>(v, n, dt); }
+
+template <bool Hertz, bool Roll>
+void contact_law(ContactBatch& b, int n, double dt) {
+  if (n == 0) return;
+  if constexpr (Hertz && Roll) law_hertz_roll(b.v, n, dt);
+  if constexpr (Hertz && !Roll) law_hertz(b.v, n, dt);
+  if constexpr (!Hertz && Roll) law_linear_roll(b.v, n, dt);
+  if constexpr (!Hertz && !Roll) law_linear(b.v, n, dt);
 }
 
 // Per-thread accumulators for one step.
@@ -259,6 +318,15 @@ struct Rng {
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
 };
 
+// A contact batch and what its scatter needs: pair index k and particles i, j (pairs), or particle i, its wall
+// slot, the contact point and the wall's spin (walls).
+struct ThreadBatch {
+  ContactBatch law;
+  int i[batch_size], j[batch_size], k[batch_size];
+  WallSlot* slot[batch_size];
+  double cpx[batch_size], cpy[batch_size], w[batch_size];
+};
+
 // ---------------------------------------------------------------- the engine
 class Engine {
  public:
@@ -272,14 +340,18 @@ class Engine {
   template <bool Hertz, bool Roll, bool Periodic>
   void pair_forces(int t, StepAcc& acc);
   template <bool Hertz, bool Roll>
-  void wall_forces(int i, StepAcc& acc);
+  void wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C);
+  template <bool Hertz, bool Roll>
+  void gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb);
   template <bool Hertz, bool Roll>
   void wall_contact(int i, int slot_kind, int index, double gap, double nx, double ny, double nz, const Pos& p,
-                    const Vel& v, StepAcc& acc, FT& f);
+                    const Vel& v, StepAcc& acc, ThreadBatch& tb, int& nb);
+  template <bool Hertz, bool Roll>
+  void flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, int* C);
   void end_wall_slot(int i, WallSlot& s, StepAcc& acc);
   void rebuild();
-  void reorder();
-  void build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>& old);
+  void sort_particles(const std::vector<int>& order, std::vector<std::pair<std::uint64_t, PairState>>& old);
+  void build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, bool sort);
   [[noreturn]] void fail(const std::string& cause, int particle, const std::string& fix) const;
   void check_step(const StepAcc& total);
   double mill_angle() const { return omega_ * dt_ * static_cast<double>(step_ - spin_start_step_); }
@@ -313,25 +385,31 @@ class Engine {
   std::vector<WallBudget> budget_;
   std::vector<int> mat_, id_;
   std::vector<Vec3> pos0_;  // at the last rebuild
-  std::vector<WallSlot> slots_;
-  std::vector<std::uint8_t> active_;  // wall slots in use per particle
+  std::vector<WallSlot> slots_;        // wall_slots per particle, by input index id_ (not moved by the sort)
+  std::vector<std::uint8_t> active_;  // wall slots in use per particle (the first active_[i], holes included)
   std::vector<std::vector<FT>> fbuf_;  // per thread
   std::vector<std::vector<int>> cbuf_;  // per thread contact counts
-  std::vector<FT> fwall_;
-  std::vector<int> cwall_;
   std::vector<PairConst> pc_;
   // neighbour list (half list, i < j, grouped by i)
   std::vector<int> pstart_, pj_;
   std::vector<PairState> pst_;
   std::vector<std::uint8_t> ptouch_;        // pst_[k].touching, compact for the branch-free first pass
   std::vector<std::vector<int>> act_;       // per thread: the active pairs of one particle
+  std::vector<std::unique_ptr<ThreadBatch>> tbatch_;  // per thread
   std::vector<int> thread_begin_;  // i ranges per thread, balanced by pair count
   int rebuilds_ = 0;
   struct Scratch {  // rebuild buffers, kept so a rebuild allocates nothing once warm
     std::vector<std::pair<std::uint64_t, PairState>> old;
-    std::vector<int> ob, oj, fill, cstart, cidx, cell_of, new_start, new_j;
+    std::vector<int> ob, oj, fill, cstart, cidx, cell_of, new_start, new_j, inv, cand;
     std::vector<const PairState*> os;
     std::vector<PairState> new_st;
+    // permutation buffers of sort_particles
+    std::vector<Pos> t_pos;
+    std::vector<Vel> t_vel;
+    std::vector<double> t_double;
+    std::vector<WallBudget> t_budget;
+    std::vector<int> t_int;
+    std::vector<std::uint8_t> t_u8;
   } scr_;
   // walls
   std::unique_ptr<geometry::WallQuery> wq_;
@@ -440,10 +518,9 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   velp_ = vel_;
   fbuf_.assign(threads_, std::vector<FT>(n_));
   cbuf_.assign(threads_, std::vector<int>(n_));
-  fwall_.resize(n_);
-  cwall_.resize(n_);
   acc_.resize(threads_);
   act_.resize(threads_);
+  for (int t = 0; t < threads_; ++t) tbatch_.push_back(std::make_unique<ThreadBatch>());
   lifter_mean_f_.assign(lifters_, 0.0);
   lifter_peak_f_.assign(lifters_, 0.0);
   lifter_diss_.assign(lifters_, 0.0);
@@ -486,14 +563,14 @@ void Engine::rebuild() {
   }
   if (periodic_)
     for (Pos& p : pos_) p.z -= period_len_ * std::floor((p.z - period_z0_) / period_len_);
-  if (settings_.reorder_every_rebuilds > 0 && rebuilds_ % settings_.reorder_every_rebuilds == 0) reorder();
   // keep the touching pairs' history, keyed by (i, j) slot indices
   std::vector<std::pair<std::uint64_t, PairState>>& old = scr_.old;
   old.clear();
   for (int i = 0; i + 1 < static_cast<int>(pstart_.size()); ++i)
     for (int k = pstart_[i]; k < pstart_[i + 1]; ++k)
       if (pst_[k].touching) old.emplace_back((static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint32_t>(pj_[k]), pst_[k]);
-  build_pairs(old);
+  const bool sort = settings_.reorder_every_rebuilds > 0 && rebuilds_ % settings_.reorder_every_rebuilds == 0;
+  build_pairs(old, sort);
   for (int i = 0; i < n_; ++i) pos0_[i] = Vec3(pos_[i].x, pos_[i].y, pos_[i].z);
   ++rebuilds_;
   need_rebuild_ = false;
@@ -501,14 +578,15 @@ void Engine::rebuild() {
 
 namespace cells {
 struct Grid {
-  double x0, y0, z0, inv;
+  double x0, y0, z0, inv, zinv;
   int nx, ny, nz;
-  int cell(double x, double y, double z) const {
+  std::array<int, 3> cell(double x, double y, double z) const {
     const int cx = std::clamp(static_cast<int>((x - x0) * inv), 0, nx - 1);
     const int cy = std::clamp(static_cast<int>((y - y0) * inv), 0, ny - 1);
-    const int cz = std::clamp(static_cast<int>((z - z0) * inv), 0, nz - 1);
-    return (cz * ny + cy) * nx + cx;
+    const int cz = std::clamp(static_cast<int>((z - z0) * zinv), 0, nz - 1);
+    return {cx, cy, cz};
   }
+  int index(const std::array<int, 3>& c) const { return (c[2] * ny + c[1]) * nx + c[0]; }
 };
 }  // namespace cells
 
@@ -535,78 +613,78 @@ static cells::Grid make_grid(const std::vector<Pos>& pos, double cell, bool peri
   g.nx = static_cast<int>(std::floor((hi[0] - lo[0]) / c)) + 1;
   g.ny = static_cast<int>(std::floor((hi[1] - lo[1]) / c)) + 1;
   if (periodic) {
+    // x, y use c; z uses lz / nz >= c, so that the cells tile the period exactly
     g.z0 = z0;
     g.nz = std::max(1, static_cast<int>(std::floor(lz / c)));
-    g.inv = 1 / c;  // x, y use c; z uses lz / nz >= c through the scaled index below
+    g.zinv = g.nz / lz;
   } else {
     g.z0 = lo[2];
     g.nz = static_cast<int>(std::floor((hi[2] - lo[2]) / c)) + 1;
+    g.zinv = g.inv;
   }
   return g;
 }
 
-void Engine::reorder() {
-  if (n_ < 2) return;
-  const cells::Grid g = make_grid(pos_, 2 * r_max_ + skin_, false, 0, 0);
-  std::vector<int> key(n_), order(n_);
-  for (int i = 0; i < n_; ++i) key[i] = g.cell(pos_[i].x, pos_[i].y, pos_[i].z);
-  for (int i = 0; i < n_; ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
-  std::vector<int> inv(n_);
+// Particles sorted by cell (counting sort, stable): slot s takes particle order[s]. The touching histories in old
+// are renumbered (a pair's shear is i's displacement relative to j, so swapping the pair flips it).
+void Engine::sort_particles(const std::vector<int>& order, std::vector<std::pair<std::uint64_t, PairState>>& old) {
+  std::vector<int>& inv = scr_.inv;
+  inv.resize(n_);
   for (int s = 0; s < n_; ++s) inv[order[s]] = s;
-  auto permute = [&](auto& v) {
-    auto w = v;
-    for (int s = 0; s < n_; ++s) w[s] = v[order[s]];
-    v.swap(w);
+  auto permute = [&](auto& v, auto& tmp) {
+    tmp.resize(v.size());
+    for (int s = 0; s < n_; ++s) tmp[s] = v[order[s]];
+    v.swap(tmp);
   };
-  permute(pos_);
-  permute(vel_);
-  permute(velp_);
-  permute(mass_);
-  permute(inv_mass_);
-  permute(inv_inertia_);
-  permute(budget_);
-  permute(last_contact_t_);
-  permute(mat_);
-  permute(id_);
-  permute(active_);
-  {
-    std::vector<WallSlot> w(slots_.size());
-    for (int s = 0; s < n_; ++s)
-      std::copy_n(slots_.begin() + static_cast<std::ptrdiff_t>(order[s]) * wall_slots, wall_slots,
-                  w.begin() + static_cast<std::ptrdiff_t>(s) * wall_slots);
-    slots_.swap(w);
-  }
-  // renumber the pair list so build_pairs can find the histories
-  std::vector<int> new_start(n_ + 1, 0);
-  if (!pstart_.empty()) {
-    std::vector<std::pair<std::uint64_t, PairState>> moved;
-    for (int i = 0; i < n_; ++i)
-      for (int k = pstart_[i]; k < pstart_[i + 1]; ++k) {
-        if (!pst_[k].touching) continue;
-        int a = inv[i], b = inv[pj_[k]];
-        PairState st = pst_[k];
-        if (a > b) {  // the shear is i's displacement relative to j: swapping the pair flips it
-          std::swap(a, b);
-          st.sx = -st.sx, st.sy = -st.sy, st.sz = -st.sz;
-        }
-        moved.emplace_back((static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b), st);
-      }
-    std::sort(moved.begin(), moved.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    pj_.clear();
-    pst_.clear();
-    for (const auto& [key2, st] : moved) {
-      const int a = static_cast<int>(key2 >> 32);
-      ++new_start[a + 1];
-      pj_.push_back(static_cast<int>(key2 & 0xffffffffu));
-      pst_.push_back(st);
+  permute(pos_, scr_.t_pos);
+  permute(vel_, scr_.t_vel);
+  permute(velp_, scr_.t_vel);
+  permute(mass_, scr_.t_double);
+  permute(inv_mass_, scr_.t_double);
+  permute(inv_inertia_, scr_.t_double);
+  permute(last_contact_t_, scr_.t_double);
+  permute(budget_, scr_.t_budget);
+  permute(mat_, scr_.t_int);
+  permute(id_, scr_.t_int);
+  permute(active_, scr_.t_u8);
+  for (auto& [key, st] : old) {
+    int a = inv[key >> 32], b = inv[key & 0xffffffffu];
+    if (a > b) {
+      std::swap(a, b);
+      st.sx = -st.sx, st.sy = -st.sy, st.sz = -st.sz;
     }
-    for (int i = 0; i < n_; ++i) new_start[i + 1] += new_start[i];
-    pstart_.swap(new_start);
+    key = (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
   }
 }
 
-void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>& old) {
+void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, bool sort) {
+  const double cut = 2 * r_max_ + skin_;
+  const cells::Grid g = make_grid(pos_, cut, periodic_, period_z0_, period_len_);
+  const int nc = g.nx * g.ny * g.nz;
+  std::vector<int>& cstart = scr_.cstart;
+  std::vector<int>& cidx = scr_.cidx;
+  std::vector<int>& cell_of = scr_.cell_of;
+  std::vector<int>& fill = scr_.fill;
+  auto bucket = [&] {
+    cstart.assign(nc + 1, 0);
+    cell_of.resize(n_);
+    cidx.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      cell_of[i] = g.index(g.cell(pos_[i].x, pos_[i].y, pos_[i].z));
+      ++cstart[cell_of[i] + 1];
+    }
+    for (int c = 0; c < nc; ++c) cstart[c + 1] += cstart[c];
+    fill.assign(cstart.begin(), cstart.end() - 1);
+    for (int i = 0; i < n_; ++i) cidx[fill[cell_of[i]]++] = i;
+  };
+  bucket();
+  if (sort) {
+    // afterwards the particles of cell c are the slots cstart[c] .. cstart[c + 1] - 1, and a row of cells along x
+    // is one contiguous range of slots
+    sort_particles(cidx, old);
+    for (int s = 0; s < n_; ++s) cidx[s] = s;
+    for (int s = 0; s < n_; ++s) cell_of[s] = g.index(g.cell(pos_[s].x, pos_[s].y, pos_[s].z));
+  }
   // old histories bucketed by i
   std::vector<int>& ob = scr_.ob;
   ob.assign(n_ + 1, 0);
@@ -616,41 +694,11 @@ void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>&
   oj.resize(old.size());
   std::vector<const PairState*>& os = scr_.os;
   os.resize(old.size());
-  {
-    std::vector<int>& fill = scr_.fill;
-    fill.assign(ob.begin(), ob.end() - 1);
-    for (const auto& o : old) {
-      const int i = static_cast<int>(o.first >> 32);
-      oj[fill[i]] = static_cast<int>(o.first & 0xffffffffu);
-      os[fill[i]++] = &o.second;
-    }
-  }
-  const double cut = 2 * r_max_ + skin_;
-  const cells::Grid g = make_grid(pos_, cut, periodic_, period_z0_, period_len_);
-  const int nc = g.nx * g.ny * g.nz;
-  std::vector<int>& cstart = scr_.cstart;
-  cstart.assign(nc + 1, 0);
-  std::vector<int>& cidx = scr_.cidx;
-  cidx.resize(n_);
-  std::vector<int>& cell_of = scr_.cell_of;
-  cell_of.resize(n_);
-  const double zinv = periodic_ ? g.nz / period_len_ : g.inv;
-  auto cell_of_pos = [&](const Pos& p) {
-    const int cx = std::clamp(static_cast<int>((p.x - g.x0) * g.inv), 0, g.nx - 1);
-    const int cy = std::clamp(static_cast<int>((p.y - g.y0) * g.inv), 0, g.ny - 1);
-    const int cz = std::clamp(static_cast<int>((p.z - g.z0) * zinv), 0, g.nz - 1);
-    return std::array<int, 3>{cx, cy, cz};
-  };
-  for (int i = 0; i < n_; ++i) {
-    const auto c = cell_of_pos(pos_[i]);
-    cell_of[i] = (c[2] * g.ny + c[1]) * g.nx + c[0];
-    ++cstart[cell_of[i] + 1];
-  }
-  for (int c = 0; c < nc; ++c) cstart[c + 1] += cstart[c];
-  {
-    std::vector<int>& fill = scr_.fill;
-    fill.assign(cstart.begin(), cstart.end() - 1);
-    for (int i = 0; i < n_; ++i) cidx[fill[cell_of[i]]++] = i;
+  fill.assign(ob.begin(), ob.end() - 1);
+  for (const auto& o : old) {
+    const int i = static_cast<int>(o.first >> 32);
+    oj[fill[i]] = static_cast<int>(o.first & 0xffffffffu);
+    os[fill[i]++] = &o.second;
   }
   std::vector<int>& new_start = scr_.new_start;
   new_start.assign(n_ + 1, 0);
@@ -658,50 +706,87 @@ void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>&
   new_j.clear();
   std::vector<PairState>& new_st = scr_.new_st;
   new_st.clear();
-  // z neighbours: -1, 0, +1; in a periodic slice of only 1 or 2 cells the wrapped neighbours coincide with the
-  // cell itself or with each other, so each cell is visited once (a pair must be found exactly once).
-  int dz_lo = -1, dz_hi = 1;
-  if (periodic_ && g.nz == 1) dz_lo = dz_hi = 0;
-  if (periodic_ && g.nz == 2) dz_lo = 0;
-  const double L = period_len_;
-  for (int i = 0; i < n_; ++i) {
-    const Pos& p = pos_[i];
-    const auto c = cell_of_pos(p);
-    for (int dz = dz_lo; dz <= dz_hi; ++dz) {
-      int cz = c[2] + dz;
-      if (periodic_) {
-        cz = (cz + g.nz) % g.nz;
-      } else if (cz < 0 || cz >= g.nz) {
-        continue;
+  std::vector<int>& cand = scr_.cand;
+  cand.resize(n_);
+  // the pair (i, j) goes into the list with its history, if it had one
+  auto add = [&](int i, int j) {
+    new_j.push_back(j);
+    PairState st{};
+    for (int o = ob[i]; o < ob[i + 1]; ++o)
+      if (oj[o] == j) {
+        st = *os[o];
+        break;
       }
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int cy = c[1] + dy;
-        if (cy < 0 || cy >= g.ny) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int cx = c[0] + dx;
-          if (cx < 0 || cx >= g.nx) continue;
-          const int cc = (cz * g.ny + cy) * g.nx + cx;
-          for (int k = cstart[cc]; k < cstart[cc + 1]; ++k) {
-            const int j = cidx[k];
-            if (j <= i) continue;
-            const Pos& q = pos_[j];
-            double ddz = p.z - q.z;
-            if (periodic_) ddz -= L * std::nearbyint(ddz / L);
-            const double ddx = p.x - q.x, ddy = p.y - q.y, rc = p.r + q.r + skin_;
-            if (ddx * ddx + ddy * ddy + ddz * ddz >= rc * rc) continue;
-            new_j.push_back(j);
-            PairState st{};
-            for (int o = ob[i]; o < ob[i + 1]; ++o)
-              if (oj[o] == j) {
-                st = *os[o];
-                break;
-              }
-            new_st.push_back(st);
+    new_st.push_back(st);
+  };
+  if (sort && !periodic_) {
+    // Half stencil over contiguous slot ranges: the rest of i's own row (its cell after i, and the cell at
+    // x + 1), then the rows at (dy, dz) = (+1, 0), (-1, +1), (0, +1), (+1, +1), each three cells wide. Every
+    // slot in them is above i, so each pair is met once, from its lower slot.
+    constexpr int rows[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+    for (int i = 0; i < n_; ++i) {
+      const Pos p = pos_[i];
+      const int c = cell_of[i];
+      const int cx = c % g.nx, cy = (c / g.nx) % g.ny, cz = c / (g.nx * g.ny);
+      const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, g.nx - 1);
+      int lo[5], hi[5], nr = 0;
+      lo[nr] = i + 1, hi[nr] = cstart[(cz * g.ny + cy) * g.nx + x_hi + 1], ++nr;
+      for (const auto& r : rows) {
+        const int yy = cy + r[0], zz = cz + r[1];
+        if (yy < 0 || yy >= g.ny || zz >= g.nz) continue;
+        const int base = (zz * g.ny + yy) * g.nx;
+        lo[nr] = cstart[base + x_lo], hi[nr] = cstart[base + x_hi + 1], ++nr;
+      }
+      int m = 0;
+      for (int q = 0; q < nr; ++q)
+        for (int j = lo[q]; j < hi[q]; ++j) {  // branch-free: most candidates are out of range
+          const Pos& o = pos_[j];
+          const double dx = p.x - o.x, dy = p.y - o.y, dz = p.z - o.z, rc = p.r + o.r + skin_;
+          cand[m] = j;
+          m += dx * dx + dy * dy + dz * dz < rc * rc;
+        }
+      for (int a = 0; a < m; ++a) add(i, cand[a]);
+      new_start[i + 1] = static_cast<int>(new_j.size());
+    }
+  } else {
+    // z neighbours: -1, 0, +1; in a periodic slice of only 1 or 2 cells the wrapped neighbours coincide with the
+    // cell itself or with each other, so each cell is visited once (a pair must be found exactly once).
+    int dz_lo = -1, dz_hi = 1;
+    if (periodic_ && g.nz == 1) dz_lo = dz_hi = 0;
+    if (periodic_ && g.nz == 2) dz_lo = 0;
+    const double L = period_len_;
+    for (int i = 0; i < n_; ++i) {
+      const Pos& p = pos_[i];
+      const auto c = g.cell(p.x, p.y, p.z);
+      for (int dz = dz_lo; dz <= dz_hi; ++dz) {
+        int cz = c[2] + dz;
+        if (periodic_) {
+          cz = (cz + g.nz) % g.nz;
+        } else if (cz < 0 || cz >= g.nz) {
+          continue;
+        }
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int cy = c[1] + dy;
+          if (cy < 0 || cy >= g.ny) continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int cx = c[0] + dx;
+            if (cx < 0 || cx >= g.nx) continue;
+            const int cc = (cz * g.ny + cy) * g.nx + cx;
+            for (int k = cstart[cc]; k < cstart[cc + 1]; ++k) {
+              const int j = cidx[k];
+              if (j <= i) continue;
+              const Pos& q = pos_[j];
+              double ddz = p.z - q.z;
+              if (periodic_) ddz -= L * std::nearbyint(ddz / L);
+              const double ddx = p.x - q.x, ddy = p.y - q.y, rc = p.r + q.r + skin_;
+              if (ddx * ddx + ddy * ddy + ddz * ddz >= rc * rc) continue;
+              add(i, j);
+            }
           }
         }
       }
+      new_start[i + 1] = static_cast<int>(new_j.size());
     }
-    new_start[i + 1] = static_cast<int>(new_j.size());
   }
   // a touching pair always stays within the cutoff, so every history has found its place
   pstart_.swap(new_start);
@@ -726,8 +811,10 @@ void Engine::build_pairs(const std::vector<std::pair<std::uint64_t, PairState>>&
 // ---------------------------------------------------------------- forces
 template <bool Hertz, bool Roll, bool Periodic>
 void Engine::pair_forces(int t, StepAcc& acc) {
-  std::vector<FT>& F = fbuf_[t];
-  std::vector<int>& C = cbuf_[t];
+  FT* F = fbuf_[t].data();
+  int* C = cbuf_[t].data();
+  ThreadBatch& tb = *tbatch_[t];
+  ContactBatch& B = tb.law;
   const double dt = dt_, L = period_len_, invL = Periodic ? 1 / period_len_ : 0;
   const double lim = settings_.overlap_limit_fraction;
   const double now = abs_time(), t0 = window_start_time();
@@ -736,22 +823,51 @@ void Engine::pair_forces(int t, StepAcc& acc) {
   const Pos* P = pos_.data();
   const Vel* V = vel_.data();
   const Vel* U = velp_.data();
+  const int* PJ = pj_.data();
   std::uint8_t* ptouch = ptouch_.data();
   int* act = act_[t].data();
+  int nb = 0;
+  // the law over the batch, then its forces and histories back to the particles and pairs (in contact order)
+  auto flush = [&] {
+    contact_law<Hertz, Roll>(B, nb, dt);
+    constexpr int S = batch_size;
+    const double* v = B.v;
+    for (int c = 0; c < nb; ++c) {
+      const int i = tb.i[c], j = tb.j[c];
+      FT& fi = F[i];
+      FT& fj = F[j];
+      const double fx = v[b_fx * S + c], fy = v[b_fy * S + c], fz = v[b_fz * S + c];
+      fi.fx += fx, fi.fy += fy, fi.fz += fz;
+      fi.tx += v[b_tix * S + c], fi.ty += v[b_tiy * S + c], fi.tz += v[b_tiz * S + c];
+      fj.fx -= fx, fj.fy -= fy, fj.fz -= fz;
+      fj.tx += v[b_tjx * S + c], fj.ty += v[b_tjy * S + c], fj.tz += v[b_tjz * S + c];
+      ++C[i];
+      ++C[j];
+      PairState& st = pst_[tb.k[c]];
+      st.sx = v[b_sx * S + c], st.sy = v[b_sy * S + c], st.sz = v[b_sz * S + c], st.ut = v[b_ut * S + c];
+      const double c_nd = v[b_dnd * S + c], c_td = v[b_dtd * S + c], c_sf = v[b_dsf * S + c], c_rf = v[b_drf * S + c];
+      d_nd += c_nd, d_td += c_td, d_sf += c_sf, d_rf += c_rf;
+      elastic += v[b_un * S + c] + st.ut;
+      st.diss += c_nd + c_td + c_sf + c_rf;
+      st.fn = static_cast<float>(v[b_fn * S + c]);
+      st.ft = static_cast<float>(v[b_ft2 * S + c]);
+      st.fmax = std::max(st.fmax, st.fn);
+    }
+    contacts += nb;
+    nb = 0;
+  };
   for (int i = thread_begin_[t]; i < thread_begin_[t + 1]; ++i) {
     const Pos pi = P[i];
     const Vel vi = V[i];
     const Vel ui = U[i];
     const double mi = mass_[i];
     const int mati = mat_[i] * nm_;
-    FT fi = F[i];
-    int ci = 0;
     // pass 1, branch-free: the pairs that touch now or touched last step (whether a neighbour touches is a coin
     // toss the branch predictor loses; the compacted list is then processed with predictable branches)
     int na = 0;
     const int k0 = pstart_[i], k1 = pstart_[i + 1];
     for (int k = k0; k < k1; ++k) {
-      const Pos& pj = P[pj_[k]];
+      const Pos& pj = P[PJ[k]];
       const double dx = pi.x - pj.x, dy = pi.y - pj.y;
       double dz = pi.z - pj.z;
       if constexpr (Periodic) dz -= L * std::nearbyint(dz * invL);
@@ -759,9 +875,10 @@ void Engine::pair_forces(int t, StepAcc& acc) {
       act[na] = k;
       na += (dx * dx + dy * dy + dz * dz < rs * rs) | ptouch[k];
     }
+    // pass 2: gather the touching pairs into the batch; end the contacts that have just come apart
     for (int a = 0; a < na; ++a) {
       const int k = act[a];
-      const int j = pj_[k];
+      const int j = PJ[k];
       const Pos& pj = P[j];
       const double dx = pi.x - pj.x, dy = pi.y - pj.y;
       double dz = pi.z - pj.z;
@@ -785,10 +902,8 @@ void Engine::pair_forces(int t, StepAcc& acc) {
         continue;
       }
       const double d = std::sqrt(d2), invd = 1 / d;
-      LawIn in;
-      in.nx = dx * invd, in.ny = dy * invd, in.nz = dz * invd;
-      in.delta = rs - d;
-      if (in.delta > lim * std::min(pi.r, pj.r)) acc.error(1, std::min(i, j), in.delta / std::min(pi.r, pj.r));
+      const double delta = rs - d;
+      if (delta > lim * std::min(pi.r, pj.r)) acc.error(1, std::min(i, j), delta / std::min(pi.r, pj.r));
       if (!st.touching) {
         st = PairState{};
         st.touching = 1;
@@ -797,50 +912,31 @@ void Engine::pair_forces(int t, StepAcc& acc) {
         ++begun;
       }
       const Vel& vj = V[j];
+      const Vel& uj = U[j];
       const double mj = mass_[j];
+      const int c = nb;
+      B.at(b_nx, c) = dx * invd, B.at(b_ny, c) = dy * invd, B.at(b_nz, c) = dz * invd;
+      B.at(b_delta, c) = delta;
       {  // R* = ri rj / (ri + rj), m* = mi mj / (mi + mj) with one division
         const double ms = mi + mj, inv = 1 / (rs * ms);
-        in.reff = pi.r * pj.r * ms * inv;
-        in.meff = mi * mj * rs * inv;
+        B.at(b_reff, c) = pi.r * pj.r * ms * inv;
+        B.at(b_meff, c) = mi * mj * rs * inv;
       }
       // contact point at the middle of the overlap: arms a_i = -(r_i - d/2) n, a_j = (r_j - d/2) n
-      const double ai = pi.r - 0.5 * in.delta, aj = pj.r - 0.5 * in.delta;
-      const double wx = ai * vi.wx + aj * vj.wx, wy = ai * vi.wy + aj * vj.wy, wz = ai * vi.wz + aj * vj.wz;
-      in.vrx = vi.vx - vj.vx - (wy * in.nz - wz * in.ny);
-      in.vry = vi.vy - vj.vy - (wz * in.nx - wx * in.nz);
-      in.vrz = vi.vz - vj.vz - (wx * in.ny - wy * in.nx);
-      in.wrx = vi.wx - vj.wx, in.wry = vi.wy - vj.wy, in.wrz = vi.wz - vj.wz;
-      {
-        const Vel& uj = U[j];
-        const double qx = ai * ui.wx + aj * uj.wx, qy = ai * ui.wy + aj * uj.wy, qz = ai * ui.wz + aj * uj.wz;
-        in.vfx = ui.vx - uj.vx - (qy * in.nz - qz * in.ny);
-        in.vfy = ui.vy - uj.vy - (qz * in.nx - qx * in.nz);
-        in.vfz = ui.vz - uj.vz - (qx * in.ny - qy * in.nx);
-        in.wfx = ui.wx - uj.wx, in.wfy = ui.wy - uj.wy, in.wfz = ui.wz - uj.wz;
-      }
-      LawOut o;
-      contact_law<Hertz, Roll>(pc_[mati + mat_[j]], in, st.sx, st.sy, st.sz, st.ut, dt, o);
-      // torques: a_i x F = -(r_i - d/2) n x F (the same sign for j, with its own arm)
-      const double cx = in.ny * o.fz - in.nz * o.fy, cy = in.nz * o.fx - in.nx * o.fz, cz = in.nx * o.fy - in.ny * o.fx;
-      fi.fx += o.fx, fi.fy += o.fy, fi.fz += o.fz;
-      fi.tx += -ai * cx + o.mx, fi.ty += -ai * cy + o.my, fi.tz += -ai * cz + o.mz;
-      FT& fj = F[j];
-      fj.fx -= o.fx, fj.fy -= o.fy, fj.fz -= o.fz;
-      fj.tx += -aj * cx - o.mx, fj.ty += -aj * cy - o.my, fj.tz += -aj * cz - o.mz;
-      ++ci;
-      ++C[j];
-      const double dsum = o.d_nd + o.d_td + o.d_sf + o.d_rf;
-      d_nd += o.d_nd, d_td += o.d_td, d_sf += o.d_sf, d_rf += o.d_rf;
-      elastic += o.u_n + st.ut;
-      st.diss += dsum;
-      st.fn = static_cast<float>(o.fn);
-      st.ft = static_cast<float>(o.ft2);
-      st.fmax = std::max(st.fmax, st.fn);
+      B.at(b_ai, c) = pi.r - 0.5 * delta, B.at(b_aj, c) = pj.r - 0.5 * delta;
+      B.at(b_dvx, c) = vi.vx - vj.vx, B.at(b_dvy, c) = vi.vy - vj.vy, B.at(b_dvz, c) = vi.vz - vj.vz;
+      B.at(b_wix, c) = vi.wx, B.at(b_wiy, c) = vi.wy, B.at(b_wiz, c) = vi.wz;
+      B.at(b_wjx, c) = vj.wx, B.at(b_wjy, c) = vj.wy, B.at(b_wjz, c) = vj.wz;
+      B.at(b_dux, c) = ui.vx - uj.vx, B.at(b_duy, c) = ui.vy - uj.vy, B.at(b_duz, c) = ui.vz - uj.vz;
+      B.at(b_qix, c) = ui.wx, B.at(b_qiy, c) = ui.wy, B.at(b_qiz, c) = ui.wz;
+      B.at(b_qjx, c) = uj.wx, B.at(b_qjy, c) = uj.wy, B.at(b_qjz, c) = uj.wz;
+      B.at(b_sx, c) = st.sx, B.at(b_sy, c) = st.sy, B.at(b_sz, c) = st.sz, B.at(b_ut, c) = st.ut;
+      B.set_const(c, pc_[mati + mat_[j]], Hertz);
+      tb.i[c] = i, tb.j[c] = j, tb.k[c] = k;
+      if (++nb == batch_size) flush();
     }
-    F[i] = fi;
-    C[i] += ci;
-    contacts += ci;
   }
+  flush();
   constexpr int bb = static_cast<int>(PairKind::ball_ball);
   acc.diss[0][bb] += d_nd, acc.diss[1][bb] += d_td, acc.diss[2][bb] += d_sf, acc.diss[3][bb] += d_rf;
   acc.elastic += elastic;
@@ -864,129 +960,160 @@ void Engine::end_wall_slot(int i, WallSlot& s, StepAcc& acc) {
 
 template <bool Hertz, bool Roll>
 void Engine::wall_contact(int i, int kind, int index, double gap, double nx, double ny, double nz, const Pos& p,
-                          const Vel& v, StepAcc& acc, FT& f) {
-  WallSlot* sl = &slots_[static_cast<std::size_t>(i) * wall_slots];
-  // the history of this wall feature: same wall and index, the most similar normal
-  int best = -1, free_k = -1;
+                          const Vel& v, StepAcc& acc, ThreadBatch& tb, int& nb) {
+  WallSlot* sl = &slots_[static_cast<std::size_t>(id_[i]) * wall_slots];
+  // the history of this wall feature: same wall and index, the most similar normal (the slots in use are the
+  // first active_[i], see gather_walls)
+  const int na = active_[i];
+  int best = -1;
   double best_dot = 0.3;
-  for (int k = 0; k < wall_slots; ++k) {
-    if (sl[k].kind == slot_free) {
-      if (free_k < 0) free_k = k;
-      continue;
-    }
+  for (int k = 0; k < na; ++k) {
     if (sl[k].seen || sl[k].kind != kind || sl[k].index != index) continue;
     const double dot = sl[k].nx * nx + sl[k].ny * ny + sl[k].nz * nz;
     if (dot > best_dot) best_dot = dot, best = k;
   }
-  const int pk = kind + 1;
   if (best < 0) {
-    if (free_k < 0) {
+    if (na >= wall_slots) {
       acc.error(2, i, wall_slots + 1);
       return;
     }
-    best = free_k;
+    best = na;
+    active_[i] = static_cast<std::uint8_t>(na + 1);
     WallSlot& s = sl[best];
     s = WallSlot{};
     s.kind = static_cast<std::int8_t>(kind);
     s.index = static_cast<std::int16_t>(index);
     s.t_begin = abs_time();
-    ++acc.begun[pk];
+    ++acc.begun[kind + 1];
   }
   WallSlot& s = sl[best];
   s.seen = true;
   s.nx = nx, s.ny = ny, s.nz = nz;
-  LawIn in;
-  in.nx = nx, in.ny = ny, in.nz = nz;
-  in.delta = p.r - gap;
-  if (in.delta > settings_.overlap_limit_fraction * p.r) acc.error(1, i, in.delta / p.r);
-  in.reff = p.r;
-  in.meff = mass_[i];
-  const double a = p.r - 0.5 * in.delta;
+  const double delta = p.r - gap;
+  if (delta > settings_.overlap_limit_fraction * p.r) acc.error(1, i, delta / p.r);
+  const double a = p.r - 0.5 * delta;
   const double cpx = p.x - a * nx, cpy = p.y - a * ny;  // contact point (its z does not enter)
-  const bool moving = kind != slot_plane;
-  const double w = moving ? omega_ : 0;
+  const double w = kind != slot_plane ? omega_ : 0;
   // wall surface velocity omega ez x r_c (core/frame.hpp)
   const double vwx = -w * cpy, vwy = w * cpx;
-  in.vrx = v.vx - a * (v.wy * nz - v.wz * ny) - vwx;
-  in.vry = v.vy - a * (v.wz * nx - v.wx * nz) - vwy;
-  in.vrz = v.vz - a * (v.wx * ny - v.wy * nx);
-  in.wrx = v.wx, in.wry = v.wy, in.wrz = v.wz - w;
   const Vel& u = velp_[i];
-  in.vfx = u.vx - a * (u.wy * nz - u.wz * ny) - vwx;
-  in.vfy = u.vy - a * (u.wz * nx - u.wx * nz) - vwy;
-  in.vfz = u.vz - a * (u.wx * ny - u.wy * nx);
-  in.wfx = u.wx, in.wfy = u.wy, in.wfz = u.wz - w;
+  ContactBatch& B = tb.law;
+  const int c = nb++;
+  B.at(b_nx, c) = nx, B.at(b_ny, c) = ny, B.at(b_nz, c) = nz;
+  B.at(b_delta, c) = delta, B.at(b_reff, c) = p.r, B.at(b_meff, c) = mass_[i];
+  B.at(b_ai, c) = a, B.at(b_aj, c) = 0;
+  B.at(b_dvx, c) = v.vx - vwx, B.at(b_dvy, c) = v.vy - vwy, B.at(b_dvz, c) = v.vz;
+  B.at(b_wix, c) = v.wx, B.at(b_wiy, c) = v.wy, B.at(b_wiz, c) = v.wz;
+  B.at(b_wjx, c) = 0, B.at(b_wjy, c) = 0, B.at(b_wjz, c) = w;
+  B.at(b_dux, c) = u.vx - vwx, B.at(b_duy, c) = u.vy - vwy, B.at(b_duz, c) = u.vz;
+  B.at(b_qix, c) = u.wx, B.at(b_qiy, c) = u.wy, B.at(b_qiz, c) = u.wz;
+  B.at(b_qjx, c) = 0, B.at(b_qjy, c) = 0, B.at(b_qjz, c) = w;
+  B.at(b_sx, c) = s.sx, B.at(b_sy, c) = s.sy, B.at(b_sz, c) = s.sz, B.at(b_ut, c) = s.ut;
   const int mat = kind == slot_plane ? scene_.planes[index].material : mill_mat_[kind];
-  LawOut o;
-  contact_law<Hertz, Roll>(pc_[mat_[i] * nm_ + mat], in, s.sx, s.sy, s.sz, s.ut, dt_, o);
-  const double cx = ny * o.fz - nz * o.fy, cy = nz * o.fx - nx * o.fz, cz = nx * o.fy - ny * o.fx;
-  f.fx += o.fx, f.fy += o.fy, f.fz += o.fz;
-  f.tx += -a * cx + o.mx, f.ty += -a * cy + o.my, f.tz += -a * cz + o.mz;
-  // torque of the wall on the charge about +z (seed 003 eq 5) and the wall's work over the step by its actual
-  // displacement R(w dt) r_c - r_c (seed 000 eq 1)
-  const double tz = cpx * o.fy - cpy * o.fx + o.mz;
-  acc.torque[kind] += tz;
-  if (moving) {
-    const double ux = cos_d_ * cpx - sin_d_ * cpy, uy = sin_d_ * cpx + cos_d_ * cpy;
-    acc.power_work += (o.fx * ux + o.fy * uy) / dt_ + o.mz * w;
-  }
-  acc.diss[0][pk] += o.d_nd, acc.diss[1][pk] += o.d_td, acc.diss[2][pk] += o.d_sf, acc.diss[3][pk] += o.d_rf;
-  acc.elastic += o.u_n + s.ut;
-  ++acc.contacts_bw;
-  if (kind == slot_lifter && index >= 0 && index < lifters_) {
-    acc.lifter_f[3 * index] += o.fx, acc.lifter_f[3 * index + 1] += o.fy, acc.lifter_f[3 * index + 2] += o.fz;
-    acc.lifter_diss[index] += o.d_nd + o.d_sf;
-  }
-  s.diss += o.d_nd + o.d_td + o.d_sf + o.d_rf;
-  s.fn = static_cast<float>(o.fn);
-  s.ft = static_cast<float>(o.ft2);
-  s.fmax = std::max(s.fmax, s.fn);
-  ++cwall_[i];
+  B.set_const(c, pc_[mat_[i] * nm_ + mat], Hertz);
+  tb.i[c] = i, tb.slot[c] = &s, tb.cpx[c] = cpx, tb.cpy[c] = cpy, tb.w[c] = w;
 }
 
 template <bool Hertz, bool Roll>
-void Engine::wall_forces(int i, StepAcc& acc) {
-  FT f{0, 0, 0, 0, 0, 0};
-  cwall_[i] = 0;
-  WallSlot* sl = &slots_[static_cast<std::size_t>(i) * wall_slots];
+void Engine::flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, int* C) {
+  contact_law<Hertz, Roll>(tb.law, nb, dt_);
+  constexpr int S = batch_size;
+  const double* v = tb.law.v;
+  for (int c = 0; c < nb; ++c) {
+    const int i = tb.i[c];
+    WallSlot& s = *tb.slot[c];
+    const int kind = s.kind, index = s.index, pk = kind + 1;
+    const double fx = v[b_fx * S + c], fy = v[b_fy * S + c], fz = v[b_fz * S + c], mz = v[b_mz * S + c];
+    FT& f = F[i];
+    f.fx += fx, f.fy += fy, f.fz += fz;
+    f.tx += v[b_tix * S + c], f.ty += v[b_tiy * S + c], f.tz += v[b_tiz * S + c];
+    // torque of the wall on the charge about +z (seed 003 eq 5) and the wall's work over the step by its actual
+    // displacement R(w dt) r_c - r_c (seed 000 eq 1)
+    const double cpx = tb.cpx[c], cpy = tb.cpy[c], w = tb.w[c];
+    acc.torque[kind] += cpx * fy - cpy * fx + mz;
+    if (kind != slot_plane) {
+      const double ux = cos_d_ * cpx - sin_d_ * cpy, uy = sin_d_ * cpx + cos_d_ * cpy;
+      acc.power_work += (fx * ux + fy * uy) / dt_ + mz * w;
+    }
+    const double c_nd = v[b_dnd * S + c], c_td = v[b_dtd * S + c], c_sf = v[b_dsf * S + c], c_rf = v[b_drf * S + c];
+    acc.diss[0][pk] += c_nd, acc.diss[1][pk] += c_td, acc.diss[2][pk] += c_sf, acc.diss[3][pk] += c_rf;
+    s.sx = v[b_sx * S + c], s.sy = v[b_sy * S + c], s.sz = v[b_sz * S + c], s.ut = v[b_ut * S + c];
+    acc.elastic += v[b_un * S + c] + s.ut;
+    ++acc.contacts_bw;
+    if (kind == slot_lifter && index >= 0 && index < lifters_) {
+      acc.lifter_f[3 * index] += fx, acc.lifter_f[3 * index + 1] += fy, acc.lifter_f[3 * index + 2] += fz;
+      acc.lifter_diss[index] += c_nd + c_sf;
+    }
+    s.diss += c_nd + c_td + c_sf + c_rf;
+    s.fn = static_cast<float>(v[b_fn * S + c]);
+    s.ft = static_cast<float>(v[b_ft2 * S + c]);
+    s.fmax = std::max(s.fmax, s.fn);
+    ++C[i];
+  }
+  nb = 0;
+}
+
+template <bool Hertz, bool Roll>
+void Engine::wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C) {
+  int nb = 0;
+  for (int i = lo; i < hi; ++i) {
+    gather_walls<Hertz, Roll>(i, acc, tb, nb);
+    if (nb > batch_size - wall_slots) flush_walls<Hertz, Roll>(tb, nb, acc, F, C);
+  }
+  flush_walls<Hertz, Roll>(tb, nb, acc, F, C);
+}
+
+template <bool Hertz, bool Roll>
+void Engine::gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb) {
+  WallSlot* sl = &slots_[static_cast<std::size_t>(id_[i]) * wall_slots];
   const bool any = active_[i] != 0;
-  if (any)
-    for (int k = 0; k < wall_slots; ++k) sl[k].seen = false;
-  // re-query the walls only when the particle may have come within reach since the last query: it has moved at
-  // most |x - x_q| in the lab and the walls at most omega R per second (gap budget b0 = gap - r at the query)
-  bool query = false;
+  if (any) {
+    // the slots in use are kept at the front: close the holes the contacts that ended last step left (no batch
+    // entry points into this particle's slots now)
+    int live = 0;
+    for (int k = 0; k < active_[i]; ++k)
+      if (sl[k].kind != slot_free) {
+        if (live != k) {
+          sl[live] = sl[k];
+          sl[k].kind = slot_free;
+        }
+        sl[live++].seen = false;
+      }
+    active_[i] = static_cast<std::uint8_t>(live);
+  }
+  // re-query the walls only when the particle may have come within reach since the last query. Shell and lids
+  // are rotation-invariant, so for them only the particle's own displacement |x - x_q| counts against the gap
+  // budget b0 = gap - r at the query; the lifters also move, by at most omega R per second, which their own
+  // budget lb0 (from the last full query) pays for.
+  bool query = false, full = false;
   if (wq_) {
     const WallBudget& wb = budget_[i];
-    const double b = wb.b0 - omega_ * shell_r_ * dt_ * static_cast<double>(step_ - wb.step);
-    if (b <= 0) {
+    const Pos& q = pos_[i];
+    if (wb.b0 <= 0 || any) {
       query = true;
     } else {
-      const Pos& q = pos_[i];
       const double ex = q.x - wb.x, ey = q.y - wb.y, ez = q.z - wb.z;
-      query = ex * ex + ey * ey + ez * ez >= b * b;
+      query = ex * ex + ey * ey + ez * ez >= wb.b0 * wb.b0;
     }
+    if (lifters_ > 0) {
+      const double b = wb.lb0 - omega_ * shell_r_ * dt_ * static_cast<double>(step_ - wb.lstep);
+      if (b <= 0) {
+        full = true;
+      } else {
+        const double ex = q.x - wb.lx, ey = q.y - wb.ly, ez = q.z - wb.lz;
+        full = ex * ex + ey * ey + ez * ez >= b * b;
+      }
+    }
+    query = query || full;
   }
-  if (!any && !query && scene_.planes.empty()) {
-    fwall_[i] = f;
-    return;
-  }
+  if (!any && !query && scene_.planes.empty()) return;
   const Pos p = pos_[i];
   const Vel v = vel_[i];
   for (int k = 0; k < static_cast<int>(scene_.planes.size()); ++k) {
     const Plane& pl = scene_.planes[k];
     const Vec3& nn = pl.normal;
     const double gap = (p.x - pl.point_m.x()) * nn.x() + (p.y - pl.point_m.y()) * nn.y() + (p.z - pl.point_m.z()) * nn.z();
-    if (gap < p.r) wall_contact<Hertz, Roll>(i, slot_plane, k, gap, nn.x(), nn.y(), nn.z(), p, v, acc, f);
-  }
-  bool full = query && lifters_ > 0;
-  if (full) {
-    // lifters out of reach since the last full query (same bound as above): shell and lids suffice
-    const WallBudget& wb = budget_[i];
-    const double b = wb.lb0 - omega_ * shell_r_ * dt_ * static_cast<double>(step_ - wb.lstep);
-    if (b > 0) {
-      const double ex = p.x - wb.lx, ey = p.y - wb.ly, ez = p.z - wb.lz;
-      full = ex * ex + ey * ey + ez * ez >= b * b;
-    }
+    if (gap < p.r) wall_contact<Hertz, Roll>(i, slot_plane, k, gap, nn.x(), nn.y(), nn.z(), p, v, acc, tb, nb);
   }
   if (query && !full) {
     // no lifter within reach: the shell is the cylinder rho = R and the lids the planes z = 0, L
@@ -996,12 +1123,12 @@ void Engine::wall_forces(int i, StepAcc& acc) {
     double min_gap = range;
     const double rho = std::sqrt(p.x * p.x + p.y * p.y), gs = shell_r_ - rho;
     min_gap = std::min(min_gap, gs);
-    if (gs < p.r) wall_contact<Hertz, Roll>(i, slot_shell, 0, gs, -p.x / rho, -p.y / rho, 0, p, v, acc, f);
+    if (gs < p.r) wall_contact<Hertz, Roll>(i, slot_shell, 0, gs, -p.x / rho, -p.y / rho, 0, p, v, acc, tb, nb);
     if (!periodic_) {
       const double g0 = p.z, g1 = mill_len_ - p.z;
       min_gap = std::min({min_gap, g0, g1});
-      if (g0 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 0, g0, 0, 0, 1, p, v, acc, f);
-      if (g1 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 1, g1, 0, 0, -1, p, v, acc, f);
+      if (g0 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 0, g0, 0, 0, 1, p, v, acc, tb, nb);
+      if (g1 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 1, g1, 0, 0, -1, p, v, acc, tb, nb);
     }
     WallBudget& wb = budget_[i];
     wb.x = p.x, wb.y = p.y, wb.z = p.z, wb.b0 = min_gap - p.r, wb.step = step_;
@@ -1015,25 +1142,21 @@ void Engine::wall_forces(int i, StepAcc& acc) {
     wq_->query(pm, range, wc);
     double min_gap = range, min_lifter = range;
     for (const geometry::WallContact& c : wc) {
-      min_gap = std::min(min_gap, c.gap_m);
-      if (c.kind == geometry::WallKind::lifter) min_lifter = std::min(min_lifter, c.gap_m);
+      if (c.kind == geometry::WallKind::lifter) {
+        min_lifter = std::min(min_lifter, c.gap_m);
+      } else {
+        min_gap = std::min(min_gap, c.gap_m);
+      }
       if (c.gap_m >= p.r) continue;
       const double nx = cos_t_ * c.normal.x() - sin_t_ * c.normal.y(), ny = sin_t_ * c.normal.x() + cos_t_ * c.normal.y();
-      wall_contact<Hertz, Roll>(i, static_cast<int>(c.kind), c.index, c.gap_m, nx, ny, c.normal.z(), p, v, acc, f);
+      wall_contact<Hertz, Roll>(i, static_cast<int>(c.kind), c.index, c.gap_m, nx, ny, c.normal.z(), p, v, acc, tb, nb);
     }
     budget_[i] = WallBudget{p.x, p.y, p.z, min_gap - p.r, step_, p.x, p.y, p.z, min_lifter - p.r, step_};
   }
-  int active = 0;
-  for (int k = 0; k < wall_slots; ++k)
-    if (sl[k].kind != slot_free) {
-      if (!sl[k].seen) {
-        end_wall_slot(i, sl[k], acc);
-      } else {
-        ++active;
-      }
-    }
-  active_[i] = static_cast<std::uint8_t>(active);
-  fwall_[i] = f;
+  // contacts not met this step have ended; their slots become holes until the next step (a batch entry may
+  // point at the slots that are still in use)
+  for (int k = 0; k < active_[i]; ++k)
+    if (sl[k].kind != slot_free && !sl[k].seen) end_wall_slot(i, sl[k], acc);
 }
 
 // ---------------------------------------------------------------- one step
@@ -1066,18 +1189,26 @@ void Engine::step() {
         periodic_ ? pair_forces<false, false, true>(t, acc) : pair_forces<false, false, false>(t, acc);
       }
     }
+    // the walls of particle i touch only particle i: each thread takes a fixed range, into its own buffers
+    {
+      const int lo = static_cast<int>(static_cast<std::int64_t>(n_) * t / T);
+      const int hi = static_cast<int>(static_cast<std::int64_t>(n_) * (t + 1) / T);
+      ThreadBatch& tb = *tbatch_[t];
+      FT* F = fbuf_[t].data();
+      int* C = cbuf_[t].data();
+      if (hertz_) {
+        roll_ ? wall_forces<true, true>(lo, hi, acc, tb, F, C) : wall_forces<true, false>(lo, hi, acc, tb, F, C);
+      } else {
+        roll_ ? wall_forces<false, true>(lo, hi, acc, tb, F, C) : wall_forces<false, false>(lo, hi, acc, tb, F, C);
+      }
+    }
 #pragma omp barrier
-    // every pair force buffer is complete; walls and the update of particle i touch only particle i
+    // every force buffer is complete; the update of particle i touches only particle i
     double ke_t = 0, ke_r = 0, pe = 0, mx = 0, my = 0, md2 = 0;
 #pragma omp for schedule(static) nowait
     for (int i = 0; i < n_; ++i) {
-      if (hertz_) {
-        roll_ ? wall_forces<true, true>(i, acc) : wall_forces<true, false>(i, acc);
-      } else {
-        roll_ ? wall_forces<false, true>(i, acc) : wall_forces<false, false>(i, acc);
-      }
-      FT f = fwall_[i];
-      int c = cwall_[i];
+      FT f{0, 0, 0, 0, 0, 0};
+      int c = 0;
       for (int b = 0; b < T; ++b) {
         const FT& q = fbuf_[b][i];
         f.fx += q.fx, f.fy += q.fy, f.fz += q.fz, f.tx += q.tx, f.ty += q.ty, f.tz += q.tz;
@@ -1417,7 +1548,7 @@ RunRecord Engine::run(const Progress* progress) {
     rec_.lifter_loads[l].impact_power_W = T > 0 ? lifter_diss_[l] / T : 0;
   }
   rec_.bytes_per_particle = sizeof(Pos) + 2 * sizeof(Vel) + 4 * sizeof(double) + sizeof(WallBudget) + 2 * sizeof(int) + sizeof(Vec3) +
-                            wall_slots * sizeof(WallSlot) + threads_ * (sizeof(FT) + sizeof(int)) + sizeof(FT) + sizeof(int);
+                            wall_slots * sizeof(WallSlot) + threads_ * (sizeof(FT) + sizeof(int));
   rec_.contact_bytes = pj_.capacity() * sizeof(int) + pst_.capacity() * sizeof(PairState) + pstart_.capacity() * sizeof(int);
   rec_.final_particles.resize(n_);
   for (int s = 0; s < n_; ++s) {
