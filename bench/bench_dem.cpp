@@ -163,8 +163,44 @@ void timestep_check() {
               100 * (p[0] - p[1]) / p[1], 100 * std::hypot(e[0], e[1]) / p[1]);
 }
 
+// The centrifuging ring of tests/objectives/trend_test.cpp (150 mm mill, 8 lifters, 200 balls, 150 % of critical):
+// its residual net power, for checking kernel changes against that test's 3 % limit.
+void ring_check(int threads) {
+  dem::Material gl = glass();
+  gl.youngs_modulus_Pa = 1e8;
+  gl.friction = 0.5;
+  dem::Material g2 = gl;
+  g2.friction = 0.7;
+  dem::Scene s;
+  s.materials = {gl, g2};
+  s.contact = dem::HertzMindlin{};
+  geometry::MillGeometry m;
+  m.diameter_m = 0.15;
+  m.length_m = 0.05;
+  m.lifters.count = 8;
+  m.lifters.profile = geometry::Rectangular{0.008, 0.010};
+  s.mill = dem::MillWalls{m, 1, 1, 1};
+  s.media = {{0.010, 0, 200, 0}};
+  s.mill_speed_rad_s = core::rpm_to_rad_s(1.5 * core::critical_speed_rpm(0.15, 0.010));
+  dem::Settings st;
+  st.spinup_revolutions = 8;
+  st.measured_revolutions = 2;
+  st.snapshot_every_samples = 1;
+  st.threads = threads;
+  if (const char* v = std::getenv("LIFTOPT_BENCH_REORDER")) st.reorder_every_rebuilds = std::atoi(v);  // tuning aid
+  const int seed = std::getenv("LIFTOPT_BENCH_SEED") ? std::atoi(std::getenv("LIFTOPT_BENCH_SEED")) : 7;
+  const dem::RunRecord r = dem::simulate(s, st, static_cast<std::uint64_t>(seed));
+  std::printf("ring threads %d: net power %.4f +- %.4f W, M g R omega %.4f W, %.2f %%, wall %.1f s\n", threads,
+              r.net_power_W.mean, r.net_power_W.stderr_, r.charge_mass_kg * 9.81 * 0.075 * r.mill_speed_rad_s,
+              100 * r.net_power_W.mean / (r.charge_mass_kg * 9.81 * 0.075 * r.mill_speed_rad_s), r.wall_seconds);
+}
+
 int main(int argc, char** argv) {
   const std::string which = argc > 1 ? argv[1] : "all";
+  if (which == "ring") {
+    ring_check(argc > 2 ? std::atoi(argv[2]) : 1);
+    return 0;
+  }
   if (which == "dtcheck") {
     timestep_check();
     return 0;

@@ -13,7 +13,7 @@ struct Settings {
   double timestep_s = 0;            ///< 0 = automatic: timestep_fraction x (Rayleigh time | sqrt(m_min/k_max))
   double timestep_fraction = 0.2;   ///< seed 003 uses 20 % of the Rayleigh time
   // --- neighbour search
-  double skin_fraction = 0.3;       ///< Verlet skin as a fraction of the smallest radius
+  double skin_fraction = 0.5;       ///< Verlet skin as a fraction of the smallest radius (bench_dem: 0.5 beats 0.3, 0.75)
   int reorder_every_rebuilds = 1;   ///< sort particles along the cells every this many list rebuilds (0 = never)
   int threads = 1;                  ///< OpenMP threads (results independent of this beyond round-off)
   // --- settling (mill at rest) when media are filled or settle_given_particles is true

@@ -1169,9 +1169,9 @@ void Engine::step() {
   const double dt = dt_;
   const Vec3 g = scene_.gravity_m_s2;
   const double now = abs_time();
-#pragma omp parallel num_threads(T) if (T > 1)
-  {
-    const int t = omp_get_thread_num();
+  // the step's work for thread t of T; on one thread it is called directly (no parallel region, whose set-up
+  // costs about a microsecond a step), and the barrier and worksharing loop inside then act on a team of one
+  auto work = [&](int t) {
     StepAcc& acc = acc_[t];
     acc.clear(lifters_);
     std::fill(fbuf_[t].begin(), fbuf_[t].end(), FT{0, 0, 0, 0, 0, 0});
@@ -1240,6 +1240,12 @@ void Engine::step() {
       md2 = d2 > md2 ? d2 : md2;  // a NaN shows up in the energies, checked after the step
     }
     acc.ke_t = ke_t, acc.ke_r = ke_r, acc.pe = pe, acc.mx = mx, acc.my = my, acc.max_disp2 = md2;
+  };
+  if (T == 1) {
+    work(0);
+  } else {
+#pragma omp parallel num_threads(T)
+    work(omp_get_thread_num());
   }
   // fixed-order reduction over threads
   StepAcc& s = total_;
