@@ -391,7 +391,7 @@ class Engine {
   std::vector<std::vector<int>> cbuf_;  // per thread contact counts
   std::vector<PairConst> pc_;
   // neighbour list (half list, i < j, grouped by i)
-  std::vector<int> pstart_, pj_;
+  std::vector<int> pstart_, pj_, pi_;  // pi_[k]: the i of pair k
   std::vector<PairState> pst_;
   std::vector<std::uint8_t> ptouch_;        // pst_[k].touching, compact for the branch-free first pass
   std::vector<std::vector<int>> act_;       // per thread: the active pairs of one particle
@@ -793,12 +793,13 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
   pj_.swap(new_j);
   pst_.swap(new_st);
   ptouch_.resize(pst_.size());
-  int most = 0;
-  for (int i = 0; i < n_; ++i) most = std::max(most, pstart_[i + 1] - pstart_[i]);
+  pi_.resize(pj_.size());
+  for (int i = 0; i < n_; ++i)
+    for (int k = pstart_[i]; k < pstart_[i + 1]; ++k) pi_[k] = i;
   for (std::size_t k = 0; k < pst_.size(); ++k) ptouch_[k] = pst_[k].touching ? 1 : 0;
   act_.resize(threads_);
   for (auto& a : act_)
-    if (static_cast<int>(a.size()) < most) a.resize(most);
+    if (a.size() < pj_.size()) a.resize(pj_.size());
   // balance the threads by pair count
   thread_begin_.assign(threads_ + 1, n_);
   thread_begin_[0] = 0;
@@ -856,30 +857,30 @@ void Engine::pair_forces(int t, StepAcc& acc) {
     contacts += nb;
     nb = 0;
   };
-  for (int i = thread_begin_[t]; i < thread_begin_[t + 1]; ++i) {
-    const Pos pi = P[i];
-    const Vel vi = V[i];
-    const Vel ui = U[i];
-    const double mi = mass_[i];
-    const int mati = mat_[i] * nm_;
-    // pass 1, branch-free: the pairs that touch now or touched last step (whether a neighbour touches is a coin
-    // toss the branch predictor loses; the compacted list is then processed with predictable branches)
-    int na = 0;
-    const int k0 = pstart_[i], k1 = pstart_[i + 1];
-    for (int k = k0; k < k1; ++k) {
-      const Pos& pj = P[PJ[k]];
-      const double dx = pi.x - pj.x, dy = pi.y - pj.y;
-      double dz = pi.z - pj.z;
-      if constexpr (Periodic) dz -= L * std::nearbyint(dz * invL);
-      const double rs = pi.r + pj.r;
-      act[na] = k;
-      na += (dx * dx + dy * dy + dz * dz < rs * rs) | ptouch[k];
-    }
-    // pass 2: gather the touching pairs into the batch; end the contacts that have just come apart
-    for (int a = 0; a < na; ++a) {
-      const int k = act[a];
-      const int j = PJ[k];
-      const Pos& pj = P[j];
+  // pass 1, branch-free and over the thread's whole pair range at once (a loop per particle would end in a
+  // mispredicted exit every few pairs): the pairs that touch now or touched last step (whether a neighbour
+  // touches is a coin toss the branch predictor loses; the compacted list is then processed with predictable
+  // branches)
+  const int* PI = pi_.data();
+  int na = 0;
+  const int k0 = pstart_[thread_begin_[t]], k1 = pstart_[thread_begin_[t + 1]];
+  for (int k = k0; k < k1; ++k) {
+    const Pos& pi = P[PI[k]];
+    const Pos& pj = P[PJ[k]];
+    const double dx = pi.x - pj.x, dy = pi.y - pj.y;
+    double dz = pi.z - pj.z;
+    if constexpr (Periodic) dz -= L * std::nearbyint(dz * invL);
+    const double rs = pi.r + pj.r;
+    act[na] = k;
+    na += (dx * dx + dy * dy + dz * dz < rs * rs) | ptouch[k];
+  }
+  // pass 2: gather the touching pairs into the batch; end the contacts that have just come apart
+  for (int a = 0; a < na; ++a) {
+    const int k = act[a];
+    const int i = PI[k], j = PJ[k];
+    const Pos& pi = P[i];
+    const Pos& pj = P[j];
+    {
       const double dx = pi.x - pj.x, dy = pi.y - pj.y;
       double dz = pi.z - pj.z;
       if constexpr (Periodic) dz -= L * std::nearbyint(dz * invL);
@@ -911,9 +912,11 @@ void Engine::pair_forces(int t, StepAcc& acc) {
         st.t_begin = now;
         ++begun;
       }
+      const Vel& vi = V[i];
+      const Vel& ui = U[i];
       const Vel& vj = V[j];
       const Vel& uj = U[j];
-      const double mj = mass_[j];
+      const double mi = mass_[i], mj = mass_[j];
       const int c = nb;
       B.at(b_nx, c) = dx * invd, B.at(b_ny, c) = dy * invd, B.at(b_nz, c) = dz * invd;
       B.at(b_delta, c) = delta;
@@ -931,7 +934,7 @@ void Engine::pair_forces(int t, StepAcc& acc) {
       B.at(b_qix, c) = ui.wx, B.at(b_qiy, c) = ui.wy, B.at(b_qiz, c) = ui.wz;
       B.at(b_qjx, c) = uj.wx, B.at(b_qjy, c) = uj.wy, B.at(b_qjz, c) = uj.wz;
       B.at(b_sx, c) = st.sx, B.at(b_sy, c) = st.sy, B.at(b_sz, c) = st.sz, B.at(b_ut, c) = st.ut;
-      B.set_const(c, pc_[mati + mat_[j]], Hertz);
+      B.set_const(c, pc_[mat_[i] * nm_ + mat_[j]], Hertz);
       tb.i[c] = i, tb.j[c] = j, tb.k[c] = k;
       if (++nb == batch_size) flush();
     }
