@@ -23,7 +23,7 @@ struct Settings {
   double settle_max_s = 8.0;        ///< RunError if not settled by then
   // --- rotating mill: phases in revolutions
   double spinup_revolutions = 1;    ///< discarded
-  double measured_revolutions = 3;  ///< measured window; one batch per revolution
+  double measured_revolutions = 3;  ///< measured window; one batch per whole revolution (under 1: one batch)
   int samples_per_revolution = 72;
   // --- mill at rest: phases in seconds
   double spinup_s = 0;

@@ -84,7 +84,7 @@ struct WallSlot {
   double nx, ny, nz;
   double diss, t_begin;
   float fmax, fn, ft;
-  std::int16_t index;
+  std::int16_t index, feature;  // wall index and face / corner (geometry::WallContact::feature)
   std::int8_t kind;
   bool seen;
 };
@@ -344,8 +344,8 @@ class Engine {
   template <bool Hertz, bool Roll>
   void gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb);
   template <bool Hertz, bool Roll>
-  void wall_contact(int i, int slot_kind, int index, double gap, double nx, double ny, double nz, const Pos& p,
-                    const Vel& v, StepAcc& acc, ThreadBatch& tb, int& nb);
+  void wall_contact(int i, int slot_kind, int index, int feature, double gap, double nx, double ny, double nz,
+                    const Pos& p, const Vel& v, StepAcc& acc, ThreadBatch& tb, int& nb);
   template <bool Hertz, bool Roll>
   void flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, int* C);
   void end_wall_slot(int i, WallSlot& s, StepAcc& acc);
@@ -962,16 +962,21 @@ void Engine::end_wall_slot(int i, WallSlot& s, StepAcc& acc) {
 }
 
 template <bool Hertz, bool Roll>
-void Engine::wall_contact(int i, int kind, int index, double gap, double nx, double ny, double nz, const Pos& p,
-                          const Vel& v, StepAcc& acc, ThreadBatch& tb, int& nb) {
+void Engine::wall_contact(int i, int kind, int index, int feature, double gap, double nx, double ny, double nz,
+                          const Pos& p, const Vel& v, StepAcc& acc, ThreadBatch& tb, int& nb) {
   WallSlot* sl = &slots_[static_cast<std::size_t>(id_[i]) * wall_slots];
-  // the history of this wall feature: same wall and index, the most similar normal (the slots in use are the
-  // first active_[i], see gather_walls)
+  // the history of this wall feature: same wall, index and feature (face or corner); failing that, a contact with
+  // the same wall and index whose normal is within 73 degrees, which carries the history over an edge as the
+  // ball rolls from a face onto the corner (the slots in use are the first active_[i], see gather_walls)
   const int na = active_[i];
   int best = -1;
   double best_dot = 0.3;
   for (int k = 0; k < na; ++k) {
     if (sl[k].seen || sl[k].kind != kind || sl[k].index != index) continue;
+    if (sl[k].feature == feature) {
+      best = k;
+      break;
+    }
     const double dot = sl[k].nx * nx + sl[k].ny * ny + sl[k].nz * nz;
     if (dot > best_dot) best_dot = dot, best = k;
   }
@@ -991,6 +996,7 @@ void Engine::wall_contact(int i, int kind, int index, double gap, double nx, dou
   }
   WallSlot& s = sl[best];
   s.seen = true;
+  s.feature = static_cast<std::int16_t>(feature);
   s.nx = nx, s.ny = ny, s.nz = nz;
   const double delta = p.r - gap;
   if (delta > settings_.overlap_limit_fraction * p.r) acc.error(1, i, delta / p.r);
@@ -1116,7 +1122,7 @@ void Engine::gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb) {
     const Plane& pl = scene_.planes[k];
     const Vec3& nn = pl.normal;
     const double gap = (p.x - pl.point_m.x()) * nn.x() + (p.y - pl.point_m.y()) * nn.y() + (p.z - pl.point_m.z()) * nn.z();
-    if (gap < p.r) wall_contact<Hertz, Roll>(i, slot_plane, k, gap, nn.x(), nn.y(), nn.z(), p, v, acc, tb, nb);
+    if (gap < p.r) wall_contact<Hertz, Roll>(i, slot_plane, k, 0, gap, nn.x(), nn.y(), nn.z(), p, v, acc, tb, nb);
   }
   if (query && !full) {
     // no lifter within reach: the shell is the cylinder rho = R and the lids the planes z = 0, L
@@ -1126,12 +1132,12 @@ void Engine::gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb) {
     double min_gap = range;
     const double rho = std::sqrt(p.x * p.x + p.y * p.y), gs = shell_r_ - rho;
     min_gap = std::min(min_gap, gs);
-    if (gs < p.r) wall_contact<Hertz, Roll>(i, slot_shell, 0, gs, -p.x / rho, -p.y / rho, 0, p, v, acc, tb, nb);
+    if (gs < p.r) wall_contact<Hertz, Roll>(i, slot_shell, 0, 0, gs, -p.x / rho, -p.y / rho, 0, p, v, acc, tb, nb);
     if (!periodic_) {
       const double g0 = p.z, g1 = mill_len_ - p.z;
       min_gap = std::min({min_gap, g0, g1});
-      if (g0 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 0, g0, 0, 0, 1, p, v, acc, tb, nb);
-      if (g1 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 1, g1, 0, 0, -1, p, v, acc, tb, nb);
+      if (g0 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 0, 0, g0, 0, 0, 1, p, v, acc, tb, nb);
+      if (g1 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 1, 0, g1, 0, 0, -1, p, v, acc, tb, nb);
     }
     WallBudget& wb = budget_[i];
     wb.x = p.x, wb.y = p.y, wb.z = p.z, wb.b0 = min_gap - p.r, wb.step = step_;
@@ -1152,7 +1158,7 @@ void Engine::gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb) {
       }
       if (c.gap_m >= p.r) continue;
       const double nx = cos_t_ * c.normal.x() - sin_t_ * c.normal.y(), ny = sin_t_ * c.normal.x() + cos_t_ * c.normal.y();
-      wall_contact<Hertz, Roll>(i, static_cast<int>(c.kind), c.index, c.gap_m, nx, ny, c.normal.z(), p, v, acc, tb, nb);
+      wall_contact<Hertz, Roll>(i, static_cast<int>(c.kind), c.index, c.feature, c.gap_m, nx, ny, c.normal.z(), p, v, acc, tb, nb);
     }
     budget_[i] = WallBudget{p.x, p.y, p.z, min_gap - p.r, step_, p.x, p.y, p.z, min_lifter - p.r, step_};
   }
@@ -1395,7 +1401,16 @@ RunRecord Engine::run(const Progress* progress) {
   const double window_len = rotating ? settings_.measured_revolutions * period : settings_.measured_s;
   const std::int64_t spin_steps = static_cast<std::int64_t>(std::llround(spin_len / dt_));
   const std::int64_t window_steps = static_cast<std::int64_t>(std::llround(window_len / dt_));
-  const int nb = rotating ? std::max(1, static_cast<int>(std::llround(settings_.measured_revolutions))) : settings_.batches;
+  // batches: one per whole revolution when at least one is measured (a batch of a fraction of a revolution would
+  // see the lifters in other positions than its neighbours; a fractional remainder of the window is simulated and
+  // counted in the window totals, not in the batch means); otherwise Settings::batches equal parts
+  const bool whole_revs = rotating && settings_.measured_revolutions >= 1;
+  const int nb = whole_revs ? static_cast<int>(std::floor(settings_.measured_revolutions))
+                            : (rotating ? 1 : settings_.batches);
+  auto batch_end_of = [&](int b) -> std::int64_t {  // end (exclusive, steps into the window) of batch b
+    if (whole_revs) return std::min(window_steps, static_cast<std::int64_t>(std::llround((b + 1) * period / dt_)));
+    return b + 1 == nb ? window_steps : window_steps * (b + 1) / nb;
+  };
   const std::int64_t sample_every =
       rotating ? std::max<std::int64_t>(1, std::llround(period / settings_.samples_per_revolution / dt_))
                : (settings_.sample_interval_s > 0 ? std::max<std::int64_t>(1, std::llround(settings_.sample_interval_s / dt_)) : 1);
@@ -1457,7 +1472,7 @@ RunRecord Engine::run(const Progress* progress) {
   DissipationTable diss{};
   double work = 0;
   bool first = true;
-  std::int64_t batch_end = window_steps / nb;
+  std::int64_t batch_end = batch_end_of(0);
   int batch_k = 0;
   std::array<std::uint64_t, pair_kind_count> begun{};
   for (std::int64_t k = 0; k < window_steps; ++k) {
@@ -1495,11 +1510,11 @@ RunRecord Engine::run(const Progress* progress) {
       lifter_diss_[l] += s.lifter_diss[l];
     }
     if ((k + 1) % sample_every == 0) take_sample(s);
-    if (k + 1 == batch_end || k + 1 == window_steps) {
+    if (batch_k < nb && k + 1 == batch_end) {
       batches_.push_back(batch_);
       batch_ = Integrals{};
       ++batch_k;
-      batch_end = (batch_k + 1 == nb) ? window_steps : window_steps * (batch_k + 1) / nb;
+      if (batch_k < nb) batch_end = batch_end_of(batch_k);
     }
     if ((k & 255) == 0)
       report("measure", rotating ? static_cast<double>(k) * dt_ / period : static_cast<double>(k) * dt_,

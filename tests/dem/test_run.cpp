@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "core/error.hpp"
 #include "geometry/wall_query.hpp"
@@ -115,6 +116,19 @@ TEST(Run, SettlingThatNeverEndsIsARunError) {
   Settings st;
   st.settle_max_s = 0.2;
   expect_run_error(s, st, "did not settle");
+}
+
+// Batch means over whole revolutions only: a batch of part of a revolution sees the lifters in other positions
+// than the others. 2.5 measured revolutions give 2 batches of one revolution (the half is in the window totals
+// only), 3 give 3, and under one revolution the window is one batch. The empty mill makes the runs instant.
+TEST(Run, BatchesAreWholeRevolutions) {
+  const Scene s = testing::small_mill(0, 4, 0.75);
+  Settings st;
+  st.spinup_revolutions = 0;
+  for (const auto& [revs, batches] : {std::pair{2.5, 2}, std::pair{3.0, 3}, std::pair{0.4, 1}}) {
+    st.measured_revolutions = revs;
+    EXPECT_EQ(simulate(s, st, 1).net_power_W.batches, batches) << revs << " revolutions";
+  }
 }
 
 // Invalid input is an InputError listing every problem, not a RunError.
