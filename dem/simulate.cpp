@@ -1573,7 +1573,8 @@ RunRecord Engine::run(const Progress* progress) {
   }
   rec_.bytes_per_particle = sizeof(Pos) + 2 * sizeof(Vel) + 4 * sizeof(double) + sizeof(WallBudget) + 2 * sizeof(int) + sizeof(Vec3) +
                             wall_slots * sizeof(WallSlot) + threads_ * (sizeof(FT) + sizeof(int));
-  rec_.contact_bytes = pj_.capacity() * sizeof(int) + pst_.capacity() * sizeof(PairState) + pstart_.capacity() * sizeof(int);
+  rec_.contact_bytes = (pj_.capacity() + pi_.capacity() + pstart_.capacity()) * sizeof(int) +
+                       pst_.capacity() * sizeof(PairState) + ptouch_.capacity();
   rec_.final_particles.resize(n_);
   for (int s = 0; s < n_; ++s) {
     Particle& q = rec_.final_particles[id_[s]];
