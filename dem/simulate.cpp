@@ -1,7 +1,9 @@
 // The DEM kernel: leapfrog (central-difference, seed 001 eqs 4-5) integration of polydisperse spheres with a
 // Verlet neighbour list over a cell grid, linear or Hertz-Mindlin contacts, and walls from the geometry layer's
-// rotating-frame query. Layout: small AoS bundles (position+radius, velocity+spin) that the pair loop gathers by
-// index, flat per-pair history next to the neighbour list, per-thread force buffers summed in a fixed order.
+// rotating-frame query. Layout: small AoS bundles (position+radius, velocity+spin) sorted by cell at every list
+// rebuild, a half neighbour list in CSR form with the per-pair history beside it, the contact law run on
+// structure-of-arrays batches of contacts (gathered and scattered by index), per-thread force buffers summed in
+// a fixed order.
 #include "dem/simulate.hpp"
 
 #include <omp.h>
