@@ -99,10 +99,12 @@ const Outcome& lab_run(double lifter_height_m) {
 
 // Power rises with speed while the charge is lifted further (seed 003 Fig. 6, 60-100 % of critical), and collapses
 // once the charge centrifuges: a ring turning with the shell has its centre of mass near the axis, so the gravity
-// torque M g x_cm is small. "Near zero" is measured against the torque scale of the charge, M g R omega: the
-// ring's power must be under 3 % of it, i.e. its centre of mass within 3 % of R of the axis. (Measured: 0.060 W
-// against 3.2 W, 1.9 %; the residual is the balls rattling in the lifter pockets as gravity turns round them,
-// about 11 % of the 0.54 W drawn at 75 %.)
+// torque M g x_cm is small. "Near zero" is measured against the torque scale of the charge, M g R omega = 3.4 W:
+// the ring's power must be under 5 % of it (its centre of mass within 5 % of R of the axis), and under a third
+// of the 0.54 W drawn at 75 %. The residual is the balls rattling in the lifter pockets as gravity turns round
+// them, and it scatters with the seed: 0.053-0.132 W (1.6-3.9 %, mean 2.4 %) over seeds 7-13 and three kernel
+// builds. A 3 % limit, set from one run (1.9 %), failed for seed 11 on the old kernel; 5 % is above that scatter
+// and still far below what a charge that does not centrifuge draws.
 // ctest runs every TEST in a process of its own, so the assertions on one set of runs share one TEST.
 TEST(SpeedTrend, PowerCataractingAndRegimeAcrossSpeeds) {
   const double p50 = speed_run(0.50).o.net_power_W.mean;
@@ -111,8 +113,8 @@ TEST(SpeedTrend, PowerCataractingAndRegimeAcrossSpeeds) {
   const double p150 = ring.o.net_power_W.mean;
   const double scale_W = ring.run.charge_mass_kg * 9.81 * 0.075 * ring.run.mill_speed_rad_s;
   EXPECT_GT(p75, p50) << "P(50 %) = " << p50 << " W, P(75 %) = " << p75 << " W";
-  EXPECT_LT(p150, p75);
-  EXPECT_LT(std::abs(p150), 0.03 * scale_W) << "P(150 %) = " << p150 << " W, M g R omega = " << scale_W << " W";
+  EXPECT_LT(p150, p75 / 3) << "P(150 %) = " << p150 << " W, P(75 %) = " << p75 << " W";
+  EXPECT_LT(std::abs(p150), 0.05 * scale_W) << "P(150 %) = " << p150 << " W, M g R omega = " << scale_W << " W";
   EXPECT_EQ(ring.o.regime, objectives::Regime::centrifuging) << ring.o.regime_reason;
 
   // At 30 % of critical the charge only slides and cascades: hardly any mass is in free flight. At 85 % the
