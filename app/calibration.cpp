@@ -132,23 +132,31 @@ SetupPrediction prediction_from_json(const std::string& text) {
   SetupPrediction p;
   const auto j = nlohmann::json::parse(text, nullptr, false);
   if (!j.is_object() || !j.contains("power_W")) return p;
-  p.loss = j.value("loss", 0.0);
-  p.loss_stderr = j.value("loss_stderr", 0.0);
-  p.wall_s = j.value("wall_s", 0.0);
+  // NaN (e.g. the standard error of a window of one batch) is stored by JSON as null: read it back as NaN.
+  const auto number = [](const nlohmann::json& v) { return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN(); };
+  p.loss = j.contains("loss") ? number(j["loss"]) : 0.0;
+  p.loss_stderr = j.contains("loss_stderr") ? number(j["loss_stderr"]) : 0.0;
+  p.wall_s = j.contains("wall_s") ? number(j["wall_s"]) : 0.0;
   for (const auto& e : j["power_W"]) {
     dem::Estimate x;
-    x.mean = e[0].get<double>();
-    x.stderr_ = e[1].get<double>();
+    x.mean = number(e[0]);
+    x.stderr_ = number(e[1]);
     p.power_W.push_back(x);
   }
   return p;
 }
 
 /// Text identifying a calibration (what is fitted, against what): a resumed archive must hold the same.
-std::string calibration_definition(const CalibrationProblem& p) {
+std::string calibration_definition(const CalibrationProblem& p, std::uint64_t seed) {
   std::ostringstream os;
   os.precision(17);
-  os << "calibrate " << std::filesystem::path(p.config_path).filename().string() << "\n";
+  std::ifstream in(p.config_path, std::ios::binary);
+  const std::string contents((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // FNV-1a of the config text: an edited config is another fit
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : contents) h = (h ^ c) * 1099511628211ULL;
+  os << "calibrate " << std::filesystem::absolute(p.config_path).lexically_normal().string() << " (contents " << std::hex << h
+     << std::dec << "), seed " << seed << "\n";
   for (const auto& o : p.base_overrides) os << "set " << o << "\n";
   for (const auto& f : p.parameters) os << "fit " << f.name() << " [" << f.lower << ", " << f.upper << "]" << (f.log_scale ? " log" : "") << "\n";
   for (const auto& s : p.setups) {
@@ -160,72 +168,99 @@ std::string calibration_definition(const CalibrationProblem& p) {
 }
 
 
-/// The loss minimum of emulated powers: one GP per setup on its simulated net power over the (unit-scaled)
-/// parameter space, the loss of their posterior means minimised with NLopt from the best evaluated points and the
-/// centre. Emulating the powers, which vary smoothly and nearly linearly with a material parameter, and not the
-/// loss, whose square makes a narrow valley a GP of a few points misplaces, is the usual way of calibrating
-/// expensive simulators (Kennedy & O'Hagan 2001).
-std::vector<double> emulated_optimum(const CalibrationProblem& problem, const std::vector<opt::Variable>& variables,
-                                     const std::vector<opt::EvaluationRecord>& stored, std::uint64_t seed) {
+/// One GP per setup on its simulated net power over the (unit-scaled) parameter space. Emulating the powers, which
+/// vary smoothly and nearly linearly with a material parameter, and not the loss, whose square makes a narrow
+/// valley a GP of a few points misplaces, is the usual way of calibrating expensive simulators (Kennedy &
+/// O'Hagan 2001).
+struct PowerEmulators {
+  std::vector<std::vector<double>> unit;     ///< the simulated parameter sets, scaled to [0, 1]
+  std::vector<SetupPrediction> simulated;    ///< what the DEM gave there
+  std::vector<opt::GaussianProcess> gp;      ///< per setup
+  const CalibrationProblem* problem = nullptr;
+
+  /// The loss of the emulators' posterior-mean powers at unit point u.
+  double loss(const std::vector<double>& u) const {
+    const Eigen::Map<const Eigen::VectorXd> q(u.data(), static_cast<Eigen::Index>(u.size()));
+    double l = 0;
+    for (std::size_t s = 0; s < gp.size(); ++s) {
+      const double m = problem->setups[s].measured_W;
+      const double r = (gp[s].predict(q).mean - m) / m;
+      l += r * r / static_cast<double>(gp.size());
+    }
+    return l;
+  }
+};
+
+std::vector<double> to_unit(const std::vector<opt::Variable>& variables, const std::vector<double>& coords) {
+  std::vector<double> u(coords.size());
+  for (std::size_t k = 0; k < coords.size(); ++k) {
+    const auto& c = std::get<opt::Continuous>(variables[k].domain);
+    u[k] = (coords[k] - c.lower) / (c.upper - c.lower);
+  }
+  return u;
+}
+
+std::vector<double> from_unit(const std::vector<opt::Variable>& variables, const std::vector<double>& u) {
+  std::vector<double> coords(u.size());
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    const auto& c = std::get<opt::Continuous>(variables[k].domain);
+    coords[k] = c.lower + u[k] * (c.upper - c.lower);
+  }
+  return coords;
+}
+
+PowerEmulators fit_emulators(const CalibrationProblem& problem, const std::vector<opt::Variable>& variables,
+                             const std::vector<opt::EvaluationRecord>& records, std::uint64_t seed) {
+  PowerEmulators e;
+  e.problem = &problem;
   const std::size_t d = variables.size(), n_setups = problem.setups.size();
-  std::vector<std::vector<double>> unit;
-  std::vector<SetupPrediction> preds;
-  for (const auto& r : stored) {
+  for (const auto& r : records) {
     if (r.status != opt::Status::ok) continue;
     SetupPrediction p = prediction_from_json(r.extra_json);
     if (p.power_W.size() != n_setups) continue;
-    std::vector<double> u(d);
-    for (std::size_t k = 0; k < d; ++k) {
-      const auto& c = std::get<opt::Continuous>(variables[k].domain);
-      u[k] = (r.design.values[k] - c.lower) / (c.upper - c.lower);
-    }
-    unit.push_back(u);
-    preds.push_back(p);
+    bool finite = true;
+    for (const auto& x : p.power_W) finite = finite && std::isfinite(x.mean);
+    if (!finite) continue;
+    e.unit.push_back(to_unit(variables, r.design.values));
+    e.simulated.push_back(p);
   }
-  if (unit.size() < 2) throw core::RunError("calibrate: fewer than 2 parameter sets simulated successfully; see the errors above");
-  const auto n = static_cast<Eigen::Index>(unit.size());
+  if (e.unit.size() < 2) throw core::RunError("calibrate: fewer than 2 parameter sets simulated successfully; see the errors above");
+  const auto n = static_cast<Eigen::Index>(e.unit.size());
   Eigen::MatrixXd x(n, static_cast<Eigen::Index>(d));
   for (Eigen::Index i = 0; i < n; ++i)
-    for (std::size_t k = 0; k < d; ++k) x(i, static_cast<Eigen::Index>(k)) = unit[static_cast<std::size_t>(i)][k];
-  std::vector<opt::GaussianProcess> emulators;
+    for (std::size_t k = 0; k < d; ++k) x(i, static_cast<Eigen::Index>(k)) = e.unit[static_cast<std::size_t>(i)][k];
   for (std::size_t s = 0; s < n_setups; ++s) {
     Eigen::VectorXd y(n), noise(n);
     for (Eigen::Index i = 0; i < n; ++i) {
-      const dem::Estimate& e = preds[static_cast<std::size_t>(i)].power_W[s];
-      y[i] = e.mean;
-      noise[i] = std::isfinite(e.stderr_) ? e.stderr_ * e.stderr_ : 0.0;
+      const dem::Estimate& est = e.simulated[static_cast<std::size_t>(i)].power_W[s];
+      y[i] = est.mean;
+      noise[i] = std::isfinite(est.stderr_) ? est.stderr_ * est.stderr_ : 0.0;
     }
     opt::GpFitOptions g;
     g.seed = seed + s;
-    emulators.push_back(opt::GaussianProcess::fit(x, y, noise, g));
+    e.gp.push_back(opt::GaussianProcess::fit(x, y, noise, g));
   }
-  const auto emulated_loss = [&](const std::vector<double>& u) {
-    const Eigen::Map<const Eigen::VectorXd> q(u.data(), static_cast<Eigen::Index>(u.size()));
-    double loss = 0;
-    for (std::size_t s = 0; s < n_setups; ++s) {
-      const double m = problem.setups[s].measured_W;
-      const double r = (emulators[s].predict(q).mean - m) / m;
-      loss += r * r / static_cast<double>(n_setups);
-    }
-    return loss;
-  };
-  std::vector<std::size_t> order(unit.size());
+  return e;
+}
+
+/// The loss minimum of the emulated powers, minimised with NLopt from the best evaluated points and the centre.
+std::vector<double> emulated_optimum(const CalibrationProblem& problem, const std::vector<opt::Variable>& variables,
+                                     const std::vector<opt::EvaluationRecord>& stored, std::uint64_t seed) {
+  const PowerEmulators e = fit_emulators(problem, variables, stored, seed);
+  const std::size_t d = variables.size();
+  std::vector<std::size_t> order(e.unit.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return preds[a].loss < preds[b].loss; });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return e.simulated[a].loss < e.simulated[b].loss; });
   std::vector<std::vector<double>> starts = {std::vector<double>(d, 0.5)};
-  for (std::size_t i = 0; i < std::min<std::size_t>(3, order.size()); ++i) starts.push_back(unit[order[i]]);
+  for (std::size_t i = 0; i < std::min<std::size_t>(3, order.size()); ++i) starts.push_back(e.unit[order[i]]);
   opt::LocalMinimum best;
   best.value = std::numeric_limits<double>::infinity();
+  const std::function<double(const std::vector<double>&)> f = [&](const std::vector<double>& u) { return e.loss(u); };
   for (const auto& s : starts) {
-    const opt::LocalMinimum m = opt::minimise_bounded(emulated_loss, std::vector<double>(d, 0.0), std::vector<double>(d, 1.0), s, 200);
+    const opt::LocalMinimum m = opt::minimise_bounded(f, std::vector<double>(d, 0.0), std::vector<double>(d, 1.0), s, 200);
     if (m.value < best.value) best = m;
   }
-  std::vector<double> coords(d);
-  for (std::size_t k = 0; k < d; ++k) {
-    const auto& c = std::get<opt::Continuous>(variables[k].domain);
-    coords[k] = c.lower + best.x[k] * (c.upper - c.lower);
-  }
-  return coords;
+  return from_unit(variables, best.x);
 }
 
 }  // namespace
@@ -253,6 +288,12 @@ std::vector<MeasuredSetup> read_measured_csv(const std::string& path) {
     }
     if (header.empty()) {
       header = fields;
+      if (!header.empty() && header[0].rfind("\xEF\xBB\xBF", 0) == 0) header[0] = header[0].substr(3);  // a spreadsheet's UTF-8 mark
+      for (std::size_t c = 0; c < header.size(); ++c)
+        for (std::size_t k = 0; k < c; ++k)
+          if (header[c] == header[k])
+            problems.push_back(path + ":" + std::to_string(line_no) + ": column " + std::to_string(c + 1) + " '" + header[c] +
+                               "' repeats column " + std::to_string(k + 1));
       for (int c = 0; c < static_cast<int>(header.size()); ++c) {
         const std::string& h = header[static_cast<std::size_t>(c)];
         if (h == "measured_net_power_W") measured_col = c;
@@ -469,7 +510,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
   // The archive's definition is the search's (variables, objective); what the fit is against (base config, its
   // overrides, the setups and their measurements) is kept beside it and must match on --resume.
   const std::string definition = spec.definition();
-  const std::string against = calibration_definition(problem);
+  const std::string against = calibration_definition(problem, options.seed);
   const bool on_disk = !options.archive_path.empty() && options.archive_path != ":memory:";
   if (on_disk && !options.resume && std::filesystem::exists(options.archive_path))
     throw core::InputError(options.archive_path + ": an archive of that name exists; continue it with --resume, or choose another with --archive");
@@ -535,7 +576,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
     result.values = values_of(problem.parameters, m.x);
     result.prediction = evaluate_here(m.x, -1);  // stored: no new run
   } else {
-    result.method = "surrogate (GP on the loss with expected improvement, then 2 steps to the loss minimum of per-setup GP power emulators)";
+    result.method = "surrogate (GP on the loss with expected improvement, then 2 steps to the loss minimum of per-setup GP power emulators; the answer is the simulated set they rank best)";
     archive.reset();  // run_search opens the archive itself
     opt::SearchOptions so;
     so.budget = budget - 2;
@@ -585,9 +626,18 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
         if (!j.is_object() || j.value("emulator_step", -1) < step) training.push_back(r);
       }
       coords = emulated_optimum(problem, variables, training, options.seed);
-      result.prediction = evaluate_here(coords, step);
+      evaluate_here(coords, step);
     }
+    // The answer: of every simulated set, the one the emulators (trained on all of them) put lowest. The last step
+    // usually, but a noisy last run must not hide a better set already simulated, nor a lucky one win by noise.
+    const PowerEmulators all = fit_emulators(problem, variables, stored, options.seed);
+    std::size_t pick = 0;
+    for (std::size_t i = 1; i < all.unit.size(); ++i)
+      if (all.loss(all.unit[i]) < all.loss(all.unit[pick])) pick = i;
+    coords = from_unit(variables, all.unit[pick]);
     result.values = values_of(problem.parameters, coords);
+    result.prediction = all.simulated[pick];
+    result.emulated_loss = all.loss(all.unit[pick]);
   }
   double best = std::numeric_limits<double>::infinity();
   for (const auto& r : stored)
@@ -595,6 +645,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
       best = r.means[0];
       result.best_evaluated_values = values_of(problem.parameters, r.design.values);
     }
+  if (result.best_evaluated_values.empty()) throw core::RunError("calibrate: no parameter set gave a finite loss; see the errors above");
   result.best_evaluated_loss = best;
   result.evaluations = static_cast<int>(stored.size());
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -93,6 +93,7 @@ struct CalibrationResult {
   SetupPrediction prediction;      ///< the setups simulated at the fitted values
   std::string method;              ///< how it was fitted, in words
   int evaluations = 0;             ///< parameter sets simulated (this session and a resumed archive)
+  double emulated_loss = std::numeric_limits<double>::quiet_NaN();  ///< surrogate: the emulators' loss at the answer
   std::vector<double> best_evaluated_values;   ///< the evaluated parameter set of lowest observed loss
   double best_evaluated_loss = 0;
   double wall_s = 0;
@@ -100,7 +101,8 @@ struct CalibrationResult {
 
 /// Fits the parameters (seed 000 section 3, automated). With a small budget (under 10 evaluations per parameter):
 /// the optimizer's search on the loss (Latin hypercube, GP, expected improvement) for all but 2 evaluations, then
-/// 2 steps to the loss minimum of per-setup GP emulators of net power, each simulated; the last is the answer.
+/// 2 steps to the loss minimum of per-setup GP emulators of net power, each simulated; the answer is the simulated
+/// set the emulators, trained on every set, rank lowest (so its table is real DEM output).
 /// With a large budget: NLopt directly on the simulated loss. Every evaluation is committed to the archive as it
 /// finishes, and a resumed fit reuses the stored ones.
 CalibrationResult calibrate(const CalibrationProblem& problem, const CalibrationOptions& options);

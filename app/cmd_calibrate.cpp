@@ -77,6 +77,13 @@ std::string setup_table(const std::vector<MeasuredSetup>& setups, const SetupPre
   return os.str();
 }
 
+/// A CSV field in double quotes, inner quotes doubled.
+std::string quoted(const std::string& field) {
+  std::string q = "\"";
+  for (char c : field) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
 std::string setups_csv(const std::vector<MeasuredSetup>& setups, const SetupPrediction& p) {
   std::ostringstream csv;
   csv.precision(9);
@@ -84,7 +91,7 @@ std::string setups_csv(const std::vector<MeasuredSetup>& setups, const SetupPred
   for (std::size_t i = 0; i < setups.size(); ++i) {
     std::string ov;
     for (const auto& o : setups[i].overrides) ov += (ov.empty() ? "" : " ") + o;
-    csv << '"' << setups[i].label << "\",\"" << ov << "\"," << setups[i].measured_W << ',' << p.power_W[i].mean << ','
+    csv << quoted(setups[i].label) << ',' << quoted(ov) << ',' << setups[i].measured_W << ',' << p.power_W[i].mean << ','
         << p.power_W[i].stderr_ << ',' << (p.power_W[i].mean - setups[i].measured_W) / setups[i].measured_W << ',';
     if (std::isfinite(setups[i].reference_predicted_W)) csv << setups[i].reference_predicted_W;
     csv << "\n";
@@ -104,18 +111,41 @@ int run_calibrate(const CalibrateOptions& o) {
   if (o.coefficient_only && !o.fit.empty())
     throw core::InputError("calibrate: --coefficient-only simulates the setups as configured; it cannot be combined with --fit");
   if (!o.coefficient_only) problem.parameters = parse_fit_parameters(o.fit, o.config, o.overrides);
+  check_output_file("--json", o.json_path);
+  check_output_file("--csv", o.csv_path);
 
-  // Every setup must load and have a valid layout before any DEM time is spent (at the config's parameter values).
+  // Every setup must load and have a valid layout before any DEM time is spent (at the config's parameter values),
+  // and load at both ends of every fitted range (a range the config refuses would fail only mid-fit). A column
+  // that the fit or --seed sets would be silently overridden: refuse it.
   std::vector<std::string> problems;
+  std::vector<double> lower, upper;
+  for (const auto& p : problem.parameters) lower.push_back(p.lower), upper.push_back(p.upper);
   for (std::size_t i = 0; i < problem.setups.size(); ++i) {
     const auto& s = problem.setups[i];
+    const std::string where = o.measured_path + ":" + std::to_string(s.line) + ": setup '" + s.label + "': ";
+    for (const auto& ov : s.overrides) {
+      const std::string key = ov.substr(0, ov.find('='));
+      if (key == "run.seed") problems.push_back(where + "column run.seed: the fit sets every run's seed (use --seed)");
+      for (const auto& p : problem.parameters)
+        if (std::find(p.keys.begin(), p.keys.end(), key) != p.keys.end())
+          problems.push_back(where + "column " + key + " is fitted (--fit " + p.name() + "); drop the column or the --fit");
+    }
     std::vector<std::string> ov = o.overrides;
     ov.insert(ov.end(), s.overrides.begin(), s.overrides.end());
     try {
       const Config c = load_config(o.config, ov);
-      for (const auto& p : layout_problems(c)) problems.push_back(o.measured_path + ":" + std::to_string(s.line) + ": setup '" + s.label + "': " + p);
+      for (const auto& p : layout_problems(c)) problems.push_back(where + p);
     } catch (const core::InputError& e) {
-      for (const auto& p : e.problems()) problems.push_back(o.measured_path + ":" + std::to_string(s.line) + ": setup '" + s.label + "': " + p);
+      for (const auto& p : e.problems()) problems.push_back(where + p);
+    }
+    for (const auto* bound : {&lower, &upper}) {
+      if (problem.parameters.empty()) break;
+      try {
+        load_config(o.config, setup_overrides(problem, i, *bound, o.seed));
+      } catch (const core::InputError& e) {
+        for (const auto& p : e.problems())
+          problems.push_back(where + "at the " + (bound == &lower ? "lower" : "upper") + " end of the --fit ranges: " + p);
+      }
     }
   }
   if (!problems.empty()) throw core::InputError(problems);
@@ -167,7 +197,9 @@ int run_calibrate(const CalibrateOptions& o) {
       fitted.push_back({{"keys", params[i].keys}, {"value", r.values[i]}, {"lower", params[i].lower}, {"upper", params[i].upper},
                         {"log_scale", params[i].log_scale}, {"best_evaluated_value", r.best_evaluated_values[i]}});
     }
-    std::cout << "    best simulated loss " << format_number(r.best_evaluated_loss, 3) << "\n";
+    std::cout << "    best simulated loss " << format_number(r.best_evaluated_loss, 3);
+    if (std::isfinite(r.emulated_loss)) std::cout << "; the emulators' loss at the answer " << format_number(r.emulated_loss, 3);
+    std::cout << "\n";
     out["fitted"] = fitted;
     out["method"] = r.method;
     out["evaluations"] = r.evaluations;

@@ -77,9 +77,7 @@ void write_pictures(const EvaluateOptions& o, const Config& c, const Evaluation&
               << (paths.size() > 1 ? " ... " + paths.back() : "") << "\n";
   }
   if (!o.plots_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(o.plots_dir, ec);
-    const std::filesystem::path dir(o.plots_dir);
+    const std::filesystem::path dir(o.plots_dir);  // created before the run
     const std::string what = format_number(c.mill.diameter_m * 1e3, 4) + " mm mill, " + speed;
     write_time_series_plot((dir / "power_energy.png").string(), r, "Net power and kinetic energy, " + what);
     write_collision_spectrum_plot((dir / "collision_spectrum.png").string(), r, "Collision-energy spectrum, " + what);
@@ -104,6 +102,11 @@ int run_evaluate(const EvaluateOptions& o) {
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   // Output paths are checked before the run, so a typo costs no DEM time.
   if (!o.snapshot_path.empty()) check_picture_path(o.snapshot_path);
+  prepare_output_folder("--plots", o.plots_dir);
+  prepare_output_folder("--vtk", o.vtk_dir);
+  check_output_file("--snapshot", o.snapshot_path);
+  check_output_file("--json", o.json_path);
+  check_output_file("--csv", o.csv_path);
   const bool frames = !o.snapshot_path.empty() || !o.vtk_dir.empty();
   if (o.snapshots > 1 && !frames)
     throw core::InputError("--snapshots " + std::to_string(o.snapshots) + ": no frames are drawn without --snapshot FILE or --vtk DIR");

@@ -82,6 +82,8 @@ int run_sweep(const SweepOptions& o) {
   }
   if (!problems.empty()) throw core::InputError(problems);
 
+  check_output_file("--csv", o.csv_path);
+  check_output_file("--json", o.json_path);
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(points.size())));
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   for (Point& p : points)

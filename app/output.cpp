@@ -54,6 +54,26 @@ std::string format_estimate(double mean, double stderr_value, int digits) {
   return format_number(mean, digits) + " ± " + format_number(stderr_value, 2);
 }
 
+void check_output_file(const std::string& option, const std::string& path) {
+  namespace fs = std::filesystem;
+  if (path.empty()) return;
+  const fs::path target(path);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir)) throw core::InputError(option + " " + path + ": folder " + dir.string() + " does not exist");
+  if (::access(dir.c_str(), W_OK) != 0) throw core::InputError(option + " " + path + ": folder " + dir.string() + " is not writable");
+  if (fs::is_directory(target)) throw core::InputError(option + " " + path + ": is a folder; give a file name");
+}
+
+void prepare_output_folder(const std::string& option, const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) return;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw core::InputError(option + " " + dir + ": cannot create the folder" + (ec ? " (" + ec.message() + ")" : ""));
+  if (::access(dir.c_str(), W_OK) != 0) throw core::InputError(option + " " + dir + ": folder is not writable");
+}
+
 std::string number_literal(double value) {
   std::ostringstream os;
   os.precision(17);

@@ -29,7 +29,11 @@ std::string particles_vtp(const dem::Snapshot& s, const std::vector<std::string>
   os << "<?xml version=\"1.0\"?>\n";
   os << "<!-- liftopt particle frame: t = " << s.time_s << " s into the measured window, mill angle " << s.mill_angle_rad
      << " rad; lab frame (x horizontal, y up, z mill axis), SI units.";
-  for (std::size_t k = 0; k < material_names.size(); ++k) os << " material " << k << " = " << material_names[k] << ";";
+  for (std::size_t k = 0; k < material_names.size(); ++k) {
+    std::string name = material_names[k];  // "--" may not appear inside an XML comment
+    for (std::size_t at; (at = name.find("--")) != std::string::npos;) name.replace(at, 2, "- -");
+    os << " material " << k << " = " << name << ";";
+  }
   os << " -->\n";
   os << "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <PolyData>\n";
   os << "    <Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"" << n

@@ -27,7 +27,7 @@ struct ProportionalFit {
 /// Fits y = k x. Needs at least one x != 0 (throws core::InputError otherwise); x and y of equal length.
 ProportionalFit fit_proportional(const std::vector<double>& x, const std::vector<double>& y);
 
-/// The same fit without point `skip` (seed 000 Fig. 3 "without the off-the-curve point"); needs 2+ points.
+/// The same fit without point `skip` (seed 000 Fig. 3 "without the off-the-curve point"); needs 3+ points.
 ProportionalFit fit_proportional_without(const std::vector<double>& x, const std::vector<double>& y, std::size_t skip);
 
 }  // namespace liftopt::optimizer

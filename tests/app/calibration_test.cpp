@@ -116,8 +116,10 @@ TEST(Calibrate, RecoversAKnownDensityWithin5Percent) {
   const app::CalibrationResult r = app::calibrate(p, o);
   std::cout << "fitted density " << r.values[0] << " kg/m3 (true " << true_density << "), loss " << r.prediction.loss
             << ", best simulated " << r.best_evaluated_values[0] << "\n";
-  EXPECT_EQ(r.evaluations, 7);  // within its budget: 6 searched, 1 confirming run
-  EXPECT_EQ(reported, 7);
+  // within its budget: 5 searched, then 2 emulator steps (one fewer if a step lands on a set already simulated)
+  EXPECT_LE(r.evaluations, 7);
+  EXPECT_GE(r.evaluations, 6);
+  EXPECT_EQ(reported, r.evaluations);
   EXPECT_NEAR(r.values[0], true_density, 0.05 * true_density) << "fitted " << r.values[0];
   EXPECT_LT(r.prediction.loss, 0.05 * 0.05);  // the fitted setups within about 5 % of the measurements
 }

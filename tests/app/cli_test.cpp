@@ -85,7 +85,8 @@ TEST(Cli, CalibrateChecksEverySetupBeforeAnyRun) {
 }
 
 // A tiny fit (40 balls, 2 setups, 4 parameter sets) on disk, then the same command with --resume: every finished
-// evaluation is reused from the archive, none is simulated again, and the answer is the same.
+// evaluation is reused from the archive, none is simulated again, and the answer is the same. One measured
+// revolution is one batch, so every power's standard error is undefined (NaN): the archive must carry that too.
 TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
   const auto csv = scratch() / "tiny_measured.csv";
   std::ofstream(csv) << "setup,mill.speed_rpm,measured_net_power_W\nslow,60,0.95\nfast,80,1.25\n";
@@ -93,7 +94,7 @@ TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
   std::filesystem::remove(db);
   const std::string cmd = "calibrate " + config("tehran_lab_mill.toml") +
                           " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
-                          " --set run.measured_revolutions=2 --set run.spinup_revolutions=0.5 --set run.threads=1"
+                          " --set run.measured_revolutions=1 --set run.spinup_revolutions=0.5 --set run.threads=1"
                           " --measured " + csv.string() + " --fit materials.glass_small.density_kg_m3 --budget 4 --jobs 2 --archive " + db.string();
   const Result first = liftopt(cmd);
   ASSERT_EQ(first.status, 0) << first.output;
@@ -106,4 +107,23 @@ TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
   EXPECT_EQ(resumed.output.find("[1/4]"), std::string::npos) << resumed.output;  // nothing simulated again
   const auto fitted = [](const std::string& out) { return out.substr(out.find("fitted values"), 120); };
   EXPECT_EQ(fitted(first.output), fitted(resumed.output));
+}
+
+TEST(Cli, CalibrateRefusesFittedColumnsAndRangesTheConfigRefuses) {
+  const auto csv = scratch() / "fitted_column.csv";
+  std::ofstream(csv) << "setup,materials.glass_big.restitution,measured_net_power_W\nA,0.5,12\n";
+  const Result r = liftopt("calibrate " + config("tehran_lab_mill.toml") + " --measured " + csv.string() +
+                           " --fit materials.glass_big.restitution=0.1:1.2");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("column materials.glass_big.restitution is fitted (--fit materials.glass_big.restitution)"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("at the upper end of the --fit ranges: --set materials.glass_big.restitution=1.2"), std::string::npos) << r.output;
+}
+
+// Output paths are checked before the DEM runs, so a typo in a folder name costs no simulation time.
+TEST(Cli, EvaluateChecksOutputFoldersBeforeTheRun) {
+  const Result r = liftopt("evaluate " + config("tehran_lab_mill.toml") + " --json /nonexistent-folder/lab.json");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--json /nonexistent-folder/lab.json: folder /nonexistent-folder does not exist"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("net power"), std::string::npos) << r.output;  // nothing was simulated
 }
