@@ -104,7 +104,7 @@ TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
   EXPECT_NE(again.output.find("continue it with --resume"), std::string::npos) << again.output;
   const Result resumed = liftopt(cmd + " --resume");
   ASSERT_EQ(resumed.status, 0) << resumed.output;
-  EXPECT_EQ(resumed.output.find("[1/4]"), std::string::npos) << resumed.output;  // nothing simulated again
+  EXPECT_EQ(resumed.output.find("/4] "), std::string::npos) << resumed.output;  // no progress line: nothing simulated again
   const auto fitted = [](const std::string& out) { return out.substr(out.find("fitted values"), 120); };
   EXPECT_EQ(fitted(first.output), fitted(resumed.output));
 }
