@@ -21,7 +21,7 @@ add_library(liftopt_app STATIC
 )
 target_link_libraries(liftopt_app
   PUBLIC liftopt::optimizer liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX PkgConfig::CAIRO)
+  PRIVATE tomlplusplus::tomlplusplus PkgConfig::CAIRO)
 
 add_executable(liftopt main.cpp)
 target_link_libraries(liftopt PRIVATE liftopt_app CLI11::CLI11)

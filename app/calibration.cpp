@@ -469,7 +469,7 @@ SetupPrediction predict_setups(const CalibrationProblem& problem, const std::vec
     for (std::size_t i; (i = next++) < n;) {
       try {
         Config c = load_config(problem.config_path, setup_overrides(problem, i, values, seed));
-        if (c.run.threads == 0) c.run.threads = std::max(1, threads_per_run);
+        if (c.run.threads == 0) c.run.threads = threads_per_run;
         p.power_W[i] = evaluate_config(c, false).objectives.net_power_W;
       } catch (const std::exception& e) {
         errors[i] = e.what();
@@ -497,7 +497,6 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
     method = budget < 10 * static_cast<int>(d) ? CalibrationOptions::Method::surrogate : CalibrationOptions::Method::direct;
   if (method == CalibrationOptions::Method::surrogate && budget < 4)
     throw core::InputError("calibrate: --budget " + std::to_string(budget) + " is too small for the surrogate fit (4 or more: 2 space-filling points, then 2 emulator steps)");
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int jobs = std::max(1, options.jobs);
 
   // The search's variables: one coordinate per parameter (log10 for stiffnesses and moduli).
@@ -553,7 +552,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
     if (auto p = stored_prediction(coords)) return *p;
     const std::vector<double> values = values_of(problem.parameters, coords);
     const int setup_jobs = std::min<int>(jobs, static_cast<int>(problem.setups.size()));
-    SetupPrediction p = predict_setups(problem, values, setup_jobs, std::max(1, cores / setup_jobs), options.seed);
+    SetupPrediction p = predict_setups(problem, values, setup_jobs, threads_per_job(setup_jobs), options.seed);
     opt::EvaluationRecord r = record_of(values, p, emulator_step);
     archive->append(r);
     stored.push_back(r);
@@ -587,12 +586,12 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
     so.archive_path = on_disk ? options.archive_path : ":memory:";
     so.resume = true;
     so.executor = on_disk ? opt::ExecutorKind::processes : opt::ExecutorKind::threads;
-    const int threads_per_job = std::max(1, cores / jobs);
+    const int threads_each = threads_per_job(jobs);
     const CalibrationProblem prob = problem;
     const std::uint64_t seed = options.seed;
-    const opt::Evaluator evaluator = [prob, threads_per_job, seed](const opt::Design& x, std::uint64_t) {
+    const opt::Evaluator evaluator = [prob, threads_each, seed](const opt::Design& x, std::uint64_t) {
       // the fit's own seed, not the search's per-design one: common random numbers across parameter sets
-      const SetupPrediction p = predict_setups(prob, values_of(prob.parameters, x.values), 1, threads_per_job, seed);
+      const SetupPrediction p = predict_setups(prob, values_of(prob.parameters, x.values), 1, threads_each, seed);
       return opt::Evaluation{{p.loss}, {p.loss_stderr}, prediction_json(p).dump()};
     };
     so.progress = [&](const opt::Progress& pr) {

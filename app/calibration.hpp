@@ -70,7 +70,7 @@ std::vector<std::string> setup_overrides(const CalibrationProblem& problem, std:
                                          const std::vector<double>& values, std::uint64_t seed);
 
 /// Simulates every setup at `values` (one per parameter), `jobs` setups at a time (threads), each DEM run with
-/// `threads_per_run` threads and the same seed (common random numbers, so the loss surface is not re-drawn at
+/// `threads_per_run` threads (0: the engine chooses) and the same seed (common random numbers, so the loss surface is not re-drawn at
 /// every point). Throws core::RunError when a setup's run fails.
 SetupPrediction predict_setups(const CalibrationProblem& problem, const std::vector<double>& values, int jobs,
                                int threads_per_run, std::uint64_t seed);

@@ -4,7 +4,6 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <thread>
 
 #include "app/calibration.hpp"
 #include "app/commands.hpp"
@@ -155,11 +154,10 @@ int run_calibrate(const CalibrateOptions& o) {
   std::cout << "liftopt calibrate " << o.config << ": " << problem.setups.size() << " measured setups from " << o.measured_path << "\n";
   nlohmann::json out = {{"config", o.config}, {"measured", o.measured_path}};
   SetupPrediction prediction;
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (o.coefficient_only) {
     const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(problem.setups.size())));
     std::cout << "  simulating every setup at the config's parameter values, " << jobs << " at a time\n" << std::flush;
-    prediction = predict_setups(problem, {}, jobs, std::max(1, cores / jobs), o.seed);
+    prediction = predict_setups(problem, {}, jobs, threads_per_job(jobs), o.seed);
     std::cout << "  " << format_number(prediction.wall_s, 3) << " s\n";
   } else {
     CalibrationOptions co;

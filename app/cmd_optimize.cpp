@@ -6,7 +6,6 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <thread>
 #include <unordered_map>
 
 #include "app/commands.hpp"
@@ -317,17 +316,16 @@ int run_optimize(const OptimizeOptions& o) {
   if (!o.resume && std::filesystem::exists(so.archive_path))
     throw core::InputError(so.archive_path + ": an archive of that name exists; continue it with --resume, or choose another with --archive");
 
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int threads_per_job = std::max(1, cores / std::max(1, o.jobs));
+  const int threads_each = threads_per_job(o.jobs);
   const std::vector<std::string> base_overrides = o.overrides;
   const std::string config_path = o.config;
-  opt::Evaluator evaluator = [space_ptr, objectives, base_overrides, config_path, threads_per_job](const opt::Design& d, std::uint64_t seed) {
+  opt::Evaluator evaluator = [space_ptr, objectives, base_overrides, config_path, threads_each](const opt::Design& d, std::uint64_t seed) {
     std::vector<std::string> ov = base_overrides;
     const auto dov = design_overrides(*space_ptr, d);
     ov.insert(ov.end(), dov.begin(), dov.end());
     ov.push_back("run.seed=" + std::to_string(seed % 2'000'000'000ULL));
     Config c = load_config(config_path, ov);
-    if (c.run.threads == 0) c.run.threads = threads_per_job;
+    if (c.run.threads == 0) c.run.threads = threads_each;
     const Evaluation e = evaluate_config(c, false);
     opt::Evaluation out;
     for (const auto& ob : objectives) {

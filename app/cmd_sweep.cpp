@@ -85,9 +85,8 @@ int run_sweep(const SweepOptions& o) {
   check_output_file("--csv", o.csv_path);
   check_output_file("--json", o.json_path);
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(points.size())));
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   for (Point& p : points)
-    if (p.config.run.threads == 0) p.config.run.threads = std::max(1, cores / jobs);
+    if (p.config.run.threads == 0) p.config.run.threads = threads_per_job(jobs);
   std::cerr << "liftopt sweep: " << points.size() << " designs, " << jobs << " at a time\n";
   std::atomic<std::size_t> next{0};
   std::mutex print;

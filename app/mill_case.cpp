@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <omp.h>
+#include <thread>
 
 #include "core/units.hpp"
 
@@ -52,7 +52,7 @@ MillCase build_mill_case(const Config& c) {
   st.spinup_revolutions = c.run.spinup_revolutions;
   st.measured_revolutions = c.run.measured_revolutions;
   st.samples_per_revolution = c.run.samples_per_revolution;
-  st.threads = c.run.threads > 0 ? c.run.threads : omp_get_max_threads();
+  st.threads = c.run.threads;  // 0: the engine chooses once the mill is filled (dem/settings.hpp)
   st.overlap_limit_fraction = c.run.overlap_limit_fraction;
   st.settle_max_s = c.run.settle_max_s;
   // Snapshots feed the free-flight and shoulder/toe analyses: every second sample, thinned so that they stay
@@ -65,6 +65,12 @@ MillCase build_mill_case(const Config& c) {
   st.snapshot_every_samples = std::max(2, static_cast<int>(std::ceil(samples / std::max(budget, 1.0))));
   mc.seed = static_cast<std::uint64_t>(c.run.seed);
   return mc;
+}
+
+int threads_per_job(int jobs) {
+  if (jobs <= 1) return 0;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return std::max(1, cores / jobs);
 }
 
 }  // namespace liftopt::app

@@ -20,4 +20,9 @@ struct MillCase {
 /// Builds the scene (materials, media classes, mill walls, speed, contact model) and the run settings.
 MillCase build_mill_case(const Config& config);
 
+/// The DEM threads each of `jobs` simultaneous runs gets when its config says run.threads = 0: 0 (the engine
+/// chooses, dem::Settings::threads) for a single job, else the cores shared out, at least one each, so that
+/// parallel runs never ask for more threads than there are cores.
+int threads_per_job(int jobs);
+
 }  // namespace liftopt::app

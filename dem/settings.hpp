@@ -15,7 +15,14 @@ struct Settings {
   // --- neighbour search
   double skin_fraction = 0.5;       ///< Verlet skin as a fraction of the smallest radius (bench_dem: 0.5 beats 0.3, 0.75)
   int reorder_every_rebuilds = 1;   ///< sort particles along the cells every this many list rebuilds (0 = never)
-  int threads = 1;                  ///< OpenMP threads (results independent of this beyond round-off)
+  /// OpenMP threads (results independent of this beyond round-off). 0 = automatic: one thread below
+  /// auto_threads_min_particles, all cores from there on.
+  int threads = 1;
+  /// Below this many particles a step is so short (~35 us at 590 balls) that the two barriers of a 2-thread
+  /// step cost about what the second core saves, and when another process holds that core each barrier waits
+  /// out its time slice: ctest running two 2-thread DEM tests side by side made them 8x slower here and 60x
+  /// slower on CI (bench_dem, README "How fast it is").
+  int auto_threads_min_particles = 2000;
   // --- settling (mill at rest) when media are filled or settle_given_particles is true
   bool settle_given_particles = false;
   double settle_kinetic_energy_per_particle_J = 1e-6;  ///< settled when mean KE per particle falls below this

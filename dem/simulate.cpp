@@ -446,7 +446,8 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
     : scene_(scene), settings_(settings), dt_(dt), rng_{seed ^ 0x5DEECE66Dull} {
   n_ = static_cast<int>(parts.size());
   nm_ = static_cast<int>(scene.materials.size());
-  threads_ = std::max(1, settings.threads);
+  threads_ = settings.threads > 0 ? settings.threads
+                                  : (n_ < settings.auto_threads_min_particles ? 1 : std::max(1, omp_get_max_threads()));
   // Each thread owns a fixed range of pairs: OpenMP must not hand out fewer threads than asked for, or the
   // ranges of the missing ones would be skipped.
   omp_set_dynamic(0);

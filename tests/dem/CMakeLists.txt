@@ -1,5 +1,5 @@
 # tests for the dem layer (see tests/CMakeLists.txt for liftopt_test)
-liftopt_test(dem_tests LIBS liftopt::dem SOURCES
+liftopt_test(dem_tests LIBS liftopt::dem OpenMP::OpenMP_CXX SOURCES
   test_impact.cpp
   test_energy.cpp
   test_mill.cpp

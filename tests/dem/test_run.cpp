@@ -1,7 +1,9 @@
 // Reproducibility, thread independence, and the errors a run that goes wrong must raise.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <omp.h>
 #include <string>
 #include <utility>
 
@@ -62,6 +64,20 @@ TEST(Run, OneAndTwoThreadsAgreeToRoundOff) {
     max_dx = std::max(max_dx, (one.final_particles[i].position_m - two.final_particles[i].position_m).norm());
   EXPECT_LT(max_dx, 1e-9);
   EXPECT_NEAR(one.net_power_W.mean, two.net_power_W.mean, 1e-6 * std::abs(one.net_power_W.mean));
+}
+
+// threads = 0 lets the engine choose from the filled particle count: one thread for a small charge (where a
+// second thread's barriers cost what it saves), every OpenMP thread once the charge reaches the threshold.
+TEST(Run, AutomaticThreadCountFollowsTheParticleCount) {
+  const Scene s = testing::small_mill(60, 4, 0.75);
+  Settings st = short_run(0);
+  st.spinup_revolutions = 0;
+  st.measured_revolutions = 0.001;
+  EXPECT_EQ(simulate(s, st, 3).threads, 1);
+  st.auto_threads_min_particles = 60;
+  EXPECT_EQ(simulate(s, st, 3).threads, std::max(1, omp_get_max_threads()));
+  st.threads = -1;
+  EXPECT_THROW(simulate(s, st, 3), core::InputError);
 }
 
 void expect_run_error(const Scene& s, const Settings& st, const std::string& cause) {

@@ -40,7 +40,7 @@ Outcome run(const dem::Scene& scene, double spinup_rev, double measured_rev) {
   s.measured_revolutions = measured_rev;
   s.samples_per_revolution = 72;
   s.snapshot_every_samples = 1;
-  s.threads = 2;
+  s.threads = 1;
   Outcome out;
   out.run = dem::simulate(scene, s, /*seed=*/7);
   out.o = objectives::compute_objectives(out.run, scene);
