@@ -342,7 +342,7 @@ class Engine {
   template <bool Hertz, bool Roll, bool Periodic>
   void pair_forces(int t, StepAcc& acc);
   template <bool Hertz, bool Roll>
-  void wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C);
+  void wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C, int* todo);
   template <bool Hertz, bool Roll>
   void gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb);
   template <bool Hertz, bool Roll>
@@ -397,6 +397,7 @@ class Engine {
   std::vector<PairState> pst_;
   std::vector<std::uint8_t> ptouch_;        // pst_[k].touching, compact for the branch-free first pass
   std::vector<std::vector<int>> act_;       // per thread: the active pairs of one particle
+  std::vector<std::vector<int>> wall_act_;  // per thread: the particles whose walls need work this step
   std::vector<std::unique_ptr<ThreadBatch>> tbatch_;  // per thread
   std::vector<int> thread_begin_;  // i ranges per thread, balanced by pair count
   int rebuilds_ = 0;
@@ -523,6 +524,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   cbuf_.assign(threads_, std::vector<int>(n_));
   acc_.resize(threads_);
   act_.resize(threads_);
+  wall_act_.assign(threads_, std::vector<int>(n_));
   for (int t = 0; t < threads_; ++t) tbatch_.push_back(std::make_unique<ThreadBatch>());
   lifter_mean_f_.assign(lifters_, 0.0);
   lifter_peak_f_.assign(lifters_, 0.0);
@@ -1066,10 +1068,31 @@ void Engine::flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, int* C) 
 }
 
 template <bool Hertz, bool Roll>
-void Engine::wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C) {
+void Engine::wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C, int* todo) {
+  // pass 1, branch-free: the particles that touch a wall or may have come within reach of one since their last
+  // query (the budget tests of gather_walls, repeated there); in a charge most particles are neither, and a
+  // per-particle branch on it is mispredicted as often as a neighbour test
+  int nt = 0;
+  if (!wq_ || !scene_.planes.empty()) {
+    for (int i = lo; i < hi; ++i) todo[nt++] = i;
+  } else {
+    const double lifter_travel = lifters_ > 0 ? omega_ * shell_r_ * dt_ : 0;
+    const bool lifters = lifters_ > 0;
+    for (int i = lo; i < hi; ++i) {
+      const WallBudget& wb = budget_[i];
+      const Pos& q = pos_[i];
+      const double ex = q.x - wb.x, ey = q.y - wb.y, ez = q.z - wb.z;
+      const double lb = wb.lb0 - lifter_travel * static_cast<double>(step_ - wb.lstep);
+      const double fx = q.x - wb.lx, fy = q.y - wb.ly, fz = q.z - wb.lz;
+      const bool shell = !(ex * ex + ey * ey + ez * ez < wb.b0 * wb.b0) | (wb.b0 <= 0);
+      const bool lifter = lifters & (!(fx * fx + fy * fy + fz * fz < lb * lb) | (lb <= 0));
+      todo[nt] = i;
+      nt += (active_[i] != 0) | shell | lifter;
+    }
+  }
   int nb = 0;
-  for (int i = lo; i < hi; ++i) {
-    gather_walls<Hertz, Roll>(i, acc, tb, nb);
+  for (int a = 0; a < nt; ++a) {
+    gather_walls<Hertz, Roll>(todo[a], acc, tb, nb);
     if (nb > batch_size - wall_slots) flush_walls<Hertz, Roll>(tb, nb, acc, F, C);
   }
   flush_walls<Hertz, Roll>(tb, nb, acc, F, C);
@@ -1208,10 +1231,11 @@ void Engine::step() {
       ThreadBatch& tb = *tbatch_[t];
       FT* F = fbuf_[t].data();
       int* C = cbuf_[t].data();
+      int* W = wall_act_[t].data();
       if (hertz_) {
-        roll_ ? wall_forces<true, true>(lo, hi, acc, tb, F, C) : wall_forces<true, false>(lo, hi, acc, tb, F, C);
+        roll_ ? wall_forces<true, true>(lo, hi, acc, tb, F, C, W) : wall_forces<true, false>(lo, hi, acc, tb, F, C, W);
       } else {
-        roll_ ? wall_forces<false, true>(lo, hi, acc, tb, F, C) : wall_forces<false, false>(lo, hi, acc, tb, F, C);
+        roll_ ? wall_forces<false, true>(lo, hi, acc, tb, F, C, W) : wall_forces<false, false>(lo, hi, acc, tb, F, C, W);
       }
     }
 #pragma omp barrier
