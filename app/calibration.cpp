@@ -224,7 +224,7 @@ PowerEmulators fit_emulators(const CalibrationProblem& problem, const std::vecto
     e.unit.push_back(to_unit(variables, r.design.values));
     e.simulated.push_back(p);
   }
-  if (e.unit.size() < 2) throw core::RunError("calibrate: fewer than 2 parameter sets simulated successfully; see the errors above");
+  if (e.unit.size() < 2) throw core::RunError("calibrate: fewer than 2 parameter sets simulated successfully; each failed set's error is on its progress line");
   const auto n = static_cast<Eigen::Index>(e.unit.size());
   Eigen::MatrixXd x(n, static_cast<Eigen::Index>(d));
   for (Eigen::Index i = 0; i < n; ++i)
@@ -511,8 +511,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
   const std::string definition = spec.definition();
   const std::string against = calibration_definition(problem, options.seed);
   const bool on_disk = !options.archive_path.empty() && options.archive_path != ":memory:";
-  if (on_disk && !options.resume && std::filesystem::exists(options.archive_path))
-    throw core::InputError(options.archive_path + ": an archive of that name exists; continue it with --resume, or choose another with --archive");
+  if (on_disk) check_new_archive(options.archive_path, options.resume);
   std::unique_ptr<opt::Archive> archive = std::make_unique<opt::Archive>(on_disk ? options.archive_path : ":memory:", definition, options.resume);
   if (const std::string held = archive->meta("calibration"); held.empty()) {
     archive->set_meta("calibration", against);
@@ -557,7 +556,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
     archive->append(r);
     stored.push_back(r);
     ++index;
-    if (options.progress) options.progress(index, budget, values, p.loss, p.loss_stderr, p.wall_s);
+    if (options.progress) options.progress(index, budget, values, p.loss, p.loss_stderr, p.wall_s, "");
     return p;
   };
 
@@ -598,7 +597,7 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
       if (!pr.record || !options.progress) return;
       const auto& r = *pr.record;
       options.progress(pr.finished, budget, values_of(problem.parameters, r.design.values), r.means.empty() ? NAN : r.means[0],
-                       r.stderrs.empty() ? NAN : r.stderrs[0], r.wall_s);
+                       r.stderrs.empty() ? NAN : r.stderrs[0], r.wall_s, r.status == opt::Status::ok ? "" : r.error);
     };
     std::vector<opt::EvaluationRecord> searched;
     if (!on_disk) {

@@ -82,9 +82,10 @@ struct CalibrationOptions {
   std::uint64_t seed = 1;
   std::string archive_path;        ///< SQLite archive of every evaluation ("" or ":memory:" for none)
   bool resume = false;
-  /// One line per finished evaluation: index, parameter values, loss, its stderr, wall seconds.
+  /// One line per finished evaluation: index, parameter values, loss, its stderr, wall seconds, and the error
+  /// when a setup's DEM run failed ("" otherwise; the loss is then NaN).
   std::function<void(int index, int budget, const std::vector<double>& values, double loss, double loss_stderr,
-                     double wall_s)> progress;
+                     double wall_s, const std::string& error)> progress;
 };
 
 /// The result of a fit.

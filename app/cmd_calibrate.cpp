@@ -176,12 +176,17 @@ int run_calibrate(const CalibrateOptions& o) {
     std::cout << "  budget " << (co.budget > 0 ? co.budget : 4 + 4 * static_cast<int>(params.size())) << " parameter sets x "
               << problem.setups.size() << " DEM runs, archive " << co.archive_path << (o.resume ? " (resumed)" : "") << "\n"
               << std::flush;
-    co.progress = [&](int index, int budget, const std::vector<double>& v, double loss, double se, double wall_s) {
+    co.progress = [&](int index, int budget, const std::vector<double>& v, double loss, double se, double wall_s,
+                      const std::string& error) {
       std::ostringstream line;
       line << "  [" << index << "/" << budget << "]";
       for (std::size_t i = 0; i < params.size(); ++i) line << " " << params[i].name() << "=" << format_number(v[i], 4);
-      line << " -> loss " << format_estimate(loss, se, 3) << " (rms relative error " << percent(std::sqrt(std::max(0.0, loss)))
-           << "), " << format_number(wall_s, 3) << " s";
+      if (!error.empty()) {
+        line << " -> failed: " << error;
+      } else {
+        line << " -> loss " << format_estimate(loss, se, 3) << " (rms relative error " << percent(std::sqrt(std::max(0.0, loss)))
+             << "), " << format_number(wall_s, 3) << " s";
+      }
       std::cout << line.str() << std::endl;
     };
     const CalibrationResult r = calibrate(problem, co);

@@ -313,8 +313,7 @@ int run_optimize(const OptimizeOptions& o) {
   so.resume = o.resume;
   so.executor = opt::ExecutorKind::processes;
   if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
-  if (!o.resume && std::filesystem::exists(so.archive_path))
-    throw core::InputError(so.archive_path + ": an archive of that name exists; continue it with --resume, or choose another with --archive");
+  check_new_archive(so.archive_path, o.resume);
 
   const int threads_each = threads_per_job(o.jobs);
   const std::vector<std::string> base_overrides = o.overrides;

@@ -112,7 +112,10 @@ TEST(Calibrate, RecoversAKnownDensityWithin5Percent) {
   o.jobs = 2;
   o.archive_path = ":memory:";
   int reported = 0;
-  o.progress = [&](int, int, const std::vector<double>&, double, double, double) { ++reported; };
+  o.progress = [&](int, int, const std::vector<double>&, double, double, double, const std::string& error) {
+    EXPECT_EQ(error, "");
+    ++reported;
+  };
   const app::CalibrationResult r = app::calibrate(p, o);
   std::cout << "fitted density " << r.values[0] << " kg/m3 (true " << true_density << "), loss " << r.prediction.loss
             << ", best simulated " << r.best_evaluated_values[0] << "\n";

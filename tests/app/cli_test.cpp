@@ -109,6 +109,33 @@ TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
   EXPECT_EQ(fitted(first.output), fitted(resumed.output));
 }
 
+// A fit whose every DEM run fails: the surrogate path names each failure on its progress line, and a direct fit
+// that fails before any evaluation finished leaves no archive in the way of the next run (no --resume needed).
+TEST(Cli, FailedCalibrationRunsNameTheErrorAndAnEmptyArchiveIsNoObstacle) {
+  const auto csv = scratch() / "failing_measured.csv";
+  std::ofstream(csv) << "setup,mill.speed_rpm,measured_net_power_W\nslow,60,0.95\nfast,80,1.25\n";
+  const auto db = scratch() / "failing.calibrate.db";
+  std::filesystem::remove(db);
+  // 10 ms is far too short for 40 dropped balls to come to rest: every run is a RunError
+  const std::string cmd = "calibrate " + config("tehran_lab_mill.toml") +
+                          " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
+                          " --set run.settle_max_s=0.01 --set run.threads=1 --measured " + csv.string() +
+                          " --fit materials.glass_small.density_kg_m3 --budget 4 --archive " + db.string();
+  const Result surrogate = liftopt(cmd);
+  EXPECT_EQ(surrogate.status, 3) << surrogate.output;
+  EXPECT_NE(surrogate.output.find("[1/4] materials.glass_small.density_kg_m3=3381 -> failed: setup 'slow' (line 2): DEM run failed: "
+                                  "the charge did not settle within settle_max_s = 0.01 s"), std::string::npos) << surrogate.output;
+  EXPECT_EQ(surrogate.output.find("rms relative error"), std::string::npos) << surrogate.output;
+  std::filesystem::remove(db);
+  const Result direct = liftopt(cmd + " --method direct");
+  EXPECT_EQ(direct.status, 3) << direct.output;
+  ASSERT_TRUE(std::filesystem::exists(db));  // opened before the first run, empty
+  const Result again = liftopt(cmd + " --method direct");
+  EXPECT_EQ(again.status, 3) << again.output;  // the same run error, not "an archive of that name exists"
+  EXPECT_NE(again.output.find("did not settle within settle_max_s"), std::string::npos) << again.output;
+  EXPECT_EQ(again.output.find("continue it with --resume"), std::string::npos) << again.output;
+}
+
 TEST(Cli, CalibrateRefusesFittedColumnsAndRangesTheConfigRefuses) {
   const auto csv = scratch() / "fitted_column.csv";
   std::ofstream(csv) << "setup,materials.glass_big.restitution,measured_net_power_W\nA,0.5,12\n";
