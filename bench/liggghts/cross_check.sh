@@ -7,8 +7,10 @@
 #       --set overrides (contact.model=hertz_mindlin and contact.rolling_friction=true come first), e.g.
 #       --set lifters.count=0.
 #       --stl FILE      the mill mesh (metres, axis z, lids z = 0 and L); default: `liftopt geometry --stl`
-#       --chord-tolerance M  passed to `liftopt geometry` (STL facet accuracy, default liftopt's 0.2 mm;
-#                       LIGGGHTS' speed depends on it)
+#       --chord-tolerance M  passed to `liftopt geometry` (STL facet accuracy; default 1.25e-5 m, at which
+#                       LIGGGHTS' plain-shell kinetic energy has converged to the exact cylinder liftopt
+#                       simulates (0.3346 J against liftopt's 0.3352 J; 0.3552 J with liftopt's 0.2 mm
+#                       default, a 112-gon). LIGGGHTS' speed depends on it: give 2e-4 for the coarse mesh)
 #       --liftopt       also run `liftopt evaluate --json` first (1 thread), give LIGGGHTS its timestep_s
 #                       (unless --dt) and print both codes side by side
 #       --case NAME --workdir DIR (default /tmp/liftopt_liggghts/NAME)
@@ -48,7 +50,7 @@ esac
 
 stl="" config="$repo/configs/tehran_lab_mill.toml" with_liftopt=0 workdir="${WORKDIR:-}" case_name="${CASE:-}"
 dt_given=0
-chord="${CHORD_TOLERANCE:-}"  # empty: liftopt's default (0.2 mm)
+chord="${CHORD_TOLERANCE:-1.25e-5}"  # see --chord-tolerance
 # both codes run Hertz-Mindlin with CDT rolling friction and the same overrides (later ones win);
 # CROSS_SET='k=v k=v' adds overrides from the environment
 sets=(--set contact.model=hertz_mindlin --set contact.rolling_friction=true)
