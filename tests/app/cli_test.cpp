@@ -136,6 +136,19 @@ TEST(Cli, FailedCalibrationRunsNameTheErrorAndAnEmptyArchiveIsNoObstacle) {
   EXPECT_EQ(again.output.find("continue it with --resume"), std::string::npos) << again.output;
 }
 
+// A file in the archive's place that is not a liftopt archive is named as such and left as it was.
+TEST(Cli, OptimizeLeavesAFileThatIsNoArchiveAlone) {
+  const auto path = scratch() / "not_an_archive.db";
+  std::ofstream(path) << "field notes\n";
+  const Result r = liftopt("optimize " + config("tehran_lab_mill.toml") + " --budget 2 --archive " + path.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(path.string() + ": a file of that name exists and is not a liftopt archive"), std::string::npos) << r.output;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "field notes");
+}
+
 TEST(Cli, CalibrateRefusesFittedColumnsAndRangesTheConfigRefuses) {
   const auto csv = scratch() / "fitted_column.csv";
   std::ofstream(csv) << "setup,materials.glass_big.restitution,measured_net_power_W\nA,0.5,12\n";
