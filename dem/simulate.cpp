@@ -345,6 +345,10 @@ class Engine {
   void wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C, int* todo);
   template <bool Hertz, bool Roll>
   void gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb);
+  struct WallsDue {
+    bool shell, lifter;
+  };
+  WallsDue walls_due(int i) const;
   template <bool Hertz, bool Roll>
   void wall_contact(int i, int slot_kind, int index, int feature, double gap, double nx, double ny, double nz,
                     const Pos& p, const Vel& v, StepAcc& acc, ThreadBatch& tb, int& nb);
@@ -1070,24 +1074,16 @@ void Engine::flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, int* C) 
 template <bool Hertz, bool Roll>
 void Engine::wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C, int* todo) {
   // pass 1, branch-free: the particles that touch a wall or may have come within reach of one since their last
-  // query (the budget tests of gather_walls, repeated there); in a charge most particles are neither, and a
+  // query (walls_due, which gather_walls asks again); in a charge most particles are neither, and a
   // per-particle branch on it is mispredicted as often as a neighbour test
   int nt = 0;
   if (!wq_ || !scene_.planes.empty()) {
     for (int i = lo; i < hi; ++i) todo[nt++] = i;
   } else {
-    const double lifter_travel = lifters_ > 0 ? omega_ * shell_r_ * dt_ : 0;
-    const bool lifters = lifters_ > 0;
     for (int i = lo; i < hi; ++i) {
-      const WallBudget& wb = budget_[i];
-      const Pos& q = pos_[i];
-      const double ex = q.x - wb.x, ey = q.y - wb.y, ez = q.z - wb.z;
-      const double lb = wb.lb0 - lifter_travel * static_cast<double>(step_ - wb.lstep);
-      const double fx = q.x - wb.lx, fy = q.y - wb.ly, fz = q.z - wb.lz;
-      const bool shell = !(ex * ex + ey * ey + ez * ez < wb.b0 * wb.b0) | (wb.b0 <= 0);
-      const bool lifter = lifters & (!(fx * fx + fy * fy + fz * fz < lb * lb) | (lb <= 0));
+      const WallsDue due = walls_due(i);
       todo[nt] = i;
-      nt += (active_[i] != 0) | shell | lifter;
+      nt += (active_[i] != 0) | due.shell | due.lifter;
     }
   }
   int nb = 0;
@@ -1096,6 +1092,21 @@ void Engine::wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, i
     if (nb > batch_size - wall_slots) flush_walls<Hertz, Roll>(tb, nb, acc, F, C);
   }
   flush_walls<Hertz, Roll>(tb, nb, acc, F, C);
+}
+
+// Re-query the walls only when the particle may have come within reach since the last query. Shell and lids
+// are rotation-invariant, so for them only the particle's own displacement |x - x_q| counts against the gap
+// budget b0 = gap - r at the query; the lifters also move, by at most omega R per second, which their own
+// budget lb0 (from the last full query) pays for. Branch-free (a NaN position counts as due).
+inline Engine::WallsDue Engine::walls_due(int i) const {
+  const WallBudget& wb = budget_[i];
+  const Pos& q = pos_[i];
+  const double ex = q.x - wb.x, ey = q.y - wb.y, ez = q.z - wb.z;
+  const double lb = wb.lb0 - omega_ * shell_r_ * dt_ * static_cast<double>(step_ - wb.lstep);
+  const double fx = q.x - wb.lx, fy = q.y - wb.ly, fz = q.z - wb.lz;
+  const bool shell = !(ex * ex + ey * ey + ez * ez < wb.b0 * wb.b0) | (wb.b0 <= 0);
+  const bool lifter = (lifters_ > 0) & (!(fx * fx + fy * fy + fz * fz < lb * lb) | (lb <= 0));
+  return {shell, lifter};
 }
 
 template <bool Hertz, bool Roll>
@@ -1116,30 +1127,12 @@ void Engine::gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb) {
       }
     active_[i] = static_cast<std::uint8_t>(live);
   }
-  // re-query the walls only when the particle may have come within reach since the last query. Shell and lids
-  // are rotation-invariant, so for them only the particle's own displacement |x - x_q| counts against the gap
-  // budget b0 = gap - r at the query; the lifters also move, by at most omega R per second, which their own
-  // budget lb0 (from the last full query) pays for.
+  // a particle touching a wall is queried every step (its contacts must be met again or ended)
   bool query = false, full = false;
   if (wq_) {
-    const WallBudget& wb = budget_[i];
-    const Pos& q = pos_[i];
-    if (wb.b0 <= 0 || any) {
-      query = true;
-    } else {
-      const double ex = q.x - wb.x, ey = q.y - wb.y, ez = q.z - wb.z;
-      query = ex * ex + ey * ey + ez * ez >= wb.b0 * wb.b0;
-    }
-    if (lifters_ > 0) {
-      const double b = wb.lb0 - omega_ * shell_r_ * dt_ * static_cast<double>(step_ - wb.lstep);
-      if (b <= 0) {
-        full = true;
-      } else {
-        const double ex = q.x - wb.lx, ey = q.y - wb.ly, ez = q.z - wb.lz;
-        full = ex * ex + ey * ey + ez * ez >= b * b;
-      }
-    }
-    query = query || full;
+    const WallsDue due = walls_due(i);
+    full = due.lifter;
+    query = any || due.shell || full;
   }
   if (!any && !query && scene_.planes.empty()) return;
   const Pos p = pos_[i];

@@ -22,6 +22,18 @@ std::filesystem::path scratch() {
   return d;
 }
 
+/// A tiny density fit: 40 small balls in a 40 mm slice without lifters, 2 setups (60 and 80 rpm), budget 4, on
+/// disk in `name`.calibrate.db (removed first), with `run_sets` for the run; returns the command line.
+std::string tiny_fit(const std::string& name, const std::string& run_sets) {
+  const auto csv = scratch() / (name + "_measured.csv");
+  std::ofstream(csv) << "setup,mill.speed_rpm,measured_net_power_W\nslow,60,0.95\nfast,80,1.25\n";
+  const auto db = scratch() / (name + ".calibrate.db");
+  std::filesystem::remove(db);
+  return "calibrate " + config("tehran_lab_mill.toml") +
+         " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0 " +
+         run_sets + " --measured " + csv.string() + " --fit materials.glass_small.density_kg_m3 --budget 4 --archive " + db.string();
+}
+
 }  // namespace
 
 TEST(Cli, NoCommandIsAnInputError) {
@@ -88,14 +100,8 @@ TEST(Cli, CalibrateChecksEverySetupBeforeAnyRun) {
 // evaluation is reused from the archive, none is simulated again, and the answer is the same. One measured
 // revolution is one batch, so every power's standard error is undefined (NaN): the archive must carry that too.
 TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
-  const auto csv = scratch() / "tiny_measured.csv";
-  std::ofstream(csv) << "setup,mill.speed_rpm,measured_net_power_W\nslow,60,0.95\nfast,80,1.25\n";
-  const auto db = scratch() / "tiny.calibrate.db";
-  std::filesystem::remove(db);
-  const std::string cmd = "calibrate " + config("tehran_lab_mill.toml") +
-                          " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
-                          " --set run.measured_revolutions=1 --set run.spinup_revolutions=0.5 --set run.threads=1"
-                          " --measured " + csv.string() + " --fit materials.glass_small.density_kg_m3 --budget 4 --jobs 2 --archive " + db.string();
+  const std::string cmd =
+      tiny_fit("tiny", "--set run.measured_revolutions=1 --set run.spinup_revolutions=0.5 --set run.threads=1") + " --jobs 2";
   const Result first = liftopt(cmd);
   ASSERT_EQ(first.status, 0) << first.output;
   EXPECT_NE(first.output.find("[4/4]"), std::string::npos) << first.output;
@@ -112,15 +118,9 @@ TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
 // A fit whose every DEM run fails: the surrogate path names each failure on its progress line, and a direct fit
 // that fails before any evaluation finished leaves no archive in the way of the next run (no --resume needed).
 TEST(Cli, FailedCalibrationRunsNameTheErrorAndAnEmptyArchiveIsNoObstacle) {
-  const auto csv = scratch() / "failing_measured.csv";
-  std::ofstream(csv) << "setup,mill.speed_rpm,measured_net_power_W\nslow,60,0.95\nfast,80,1.25\n";
-  const auto db = scratch() / "failing.calibrate.db";
-  std::filesystem::remove(db);
   // 10 ms is far too short for 40 dropped balls to come to rest: every run is a RunError
-  const std::string cmd = "calibrate " + config("tehran_lab_mill.toml") +
-                          " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
-                          " --set run.settle_max_s=0.01 --set run.threads=1 --measured " + csv.string() +
-                          " --fit materials.glass_small.density_kg_m3 --budget 4 --archive " + db.string();
+  const std::string cmd = tiny_fit("failing", "--set run.settle_max_s=0.01 --set run.threads=1");
+  const auto db = scratch() / "failing.calibrate.db";
   const Result surrogate = liftopt(cmd);
   EXPECT_EQ(surrogate.status, 3) << surrogate.output;
   EXPECT_NE(surrogate.output.find("[1/4] materials.glass_small.density_kg_m3=3381 -> failed: setup 'slow' (line 2): DEM run failed: "
