@@ -96,7 +96,12 @@ struct WallSlot {
 // branch-free loop the compiler vectorises (selects instead of branches, no calls but sqrt), and the results
 // are scattered back (scalar). Field f of contact c is v[f * batch_size + c]; all in the lab frame, "i" the
 // particle, "j" the neighbour or the wall (arm aj = 0, its surface velocity in dv and du, its spin in wj, qj).
-constexpr int batch_size = 128;
+// 40 contacts: the batch (b_fields x 40 doubles, 17 KB) stays in the 32 KB L1 cache beside the particles it is
+// gathered from, and a field stride of 5 cache lines (coprime to the 64 sets) spreads one contact's fields over
+// all sets. With 128 (a 1 KB stride, 54 KB) a contact's fields fell into 4 sets and evicted each other while
+// being written: 1.17e7 against 1.45e7 particle-steps per CPU second for `bench_dem cross` (32 to 64 did as
+// well as 40).
+constexpr int batch_size = 40;
 enum BatchField : int {
   // inputs
   b_nx, b_ny, b_nz,        // unit normal from j towards i
@@ -261,6 +266,85 @@ void contact_law(ContactBatch& b, int n, double dt) {
   if constexpr (!Hertz && !Roll) law_linear(b.v, n, dt);
 }
 
+// ---------------------------------------------------------------- the particle update
+struct UpdateArrays {
+  Pos* pos;
+  Vel* vel;
+  Vel* velp;
+  const Pos* pos0;
+  const double *mass, *inv_mass, *inv_inertia;
+  double* last_contact_t;
+  const FT* const* force;  // per thread buffer
+  const int* const* count;
+  int threads;
+};
+struct UpdateSums {
+  double ke_t = 0, ke_r = 0, pe = 0, mx = 0, my = 0, max_disp2 = 0;
+};
+
+// Central difference (seed 001 eqs 4-5) for particles [lo, hi), with the energies at the full step v_n =
+// v_{n-1/2} + a dt/2 (seed 000 eq 3). Each 6-vector (v, w) and (F, T) is handled as two overlapping 4-vectors,
+// (x, y, z, wx) and (z, wx, wy, wz): the two lanes they share are computed twice by the same operations, so the
+// results are those of the scalar formulas, bit for bit. Only the energy and centre-of-mass sums (diagnostics,
+// never fed back into the motion) are summed lane-wise, in another order than particle by particle.
+typedef double v4d __attribute__((vector_size(32)));
+// load4 and store4 pass v4d by value: GCC warns that the default (SSE2) clone passes it differently from an AVX
+// build, which does not matter for functions inlined into this file only
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+[[gnu::always_inline]] inline v4d load4(const double* p) {
+  v4d x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
+[[gnu::always_inline]] inline void store4(double* p, v4d x) { std::memcpy(p, &x, sizeof x); }
+
+[[gnu::target_clones("avx2", "default")]] void update_particles(const UpdateArrays& a, int lo, int hi, double dt,
+                                                                const double g[3], double now, UpdateSums& out) {
+  const v4d glo = {g[0], g[1], g[2], 0}, ghi = {g[2], 0, 0, 0};
+  const v4d xyz = {1, 1, 1, 0};
+  v4d kt = {0, 0, 0, 0}, kr = {0, 0, 0, 0}, mp = {0, 0, 0, 0};
+  double md2 = 0;
+  const double hdt = 0.5 * dt;
+  for (int i = lo; i < hi; ++i) {
+    v4d flo = {0, 0, 0, 0}, fhi = {0, 0, 0, 0};
+    int c = 0;
+    for (int b = 0; b < a.threads; ++b) {
+      const double* q = &a.force[b][i].fx;
+      flo += load4(q), fhi += load4(q + 2);
+      c += a.count[b][i];
+    }
+    if (c > 0) a.last_contact_t[i] = now;
+    const double im = a.inv_mass[i], ii = a.inv_inertia[i], m = a.mass[i];
+    double* vp = &a.vel[i].vx;
+    double* pp = &a.pos[i].x;
+    const v4d slo = {im, im, im, ii}, shi = {im, ii, ii, ii};
+    const v4d alo = flo * slo + glo, ahi = fhi * shi + ghi;  // (ax, ay, az, bx), (az, bx, by, bz)
+    v4d vlo = load4(vp), vhi = load4(vp + 2);
+    v4d p = load4(pp);
+    const v4d ulo = vlo + hdt * alo, uhi = vhi + hdt * ahi;
+    kt += m * (ulo * ulo);             // lanes 0-2: m u^2
+    kr += (m * p[3] * p[3]) * (uhi * uhi);  // lanes 1-3: m r^2 w^2 (I/2 = m r^2 / 5, solid sphere)
+    mp += m * p;                       // lanes 0-2: m x
+    vlo += dt * alo, vhi += dt * ahi;
+    p += dt * (vlo * xyz);             // r + dt 0 = r
+    store4(vp, vlo), store4(vp + 2, vhi);
+    store4(pp, p);
+    double* up = &a.velp[i].vx;
+    store4(up, vlo + hdt * alo), store4(up + 2, vhi + hdt * ahi);
+    const v4d e = p - load4(&a.pos0[i].x);  // lane 3: r - r = 0
+    const v4d e2 = e * e;
+    const double d2 = e2[0] + e2[1] + e2[2];
+    md2 = d2 > md2 ? d2 : md2;  // a NaN shows up in the energies, checked after the step
+  }
+  out.ke_t = 0.5 * (kt[0] + kt[1] + kt[2]);
+  out.ke_r = 0.2 * (kr[1] + kr[2] + kr[3]);
+  out.pe = -(g[0] * mp[0] + g[1] * mp[1] + g[2] * mp[2]);
+  out.mx = mp[0], out.my = mp[1];
+  out.max_disp2 = md2;
+}
+#pragma GCC diagnostic pop
+
 // Per-thread accumulators for one step.
 struct StepAcc {
   DissipationTable diss{};
@@ -390,11 +474,13 @@ class Engine {
   };
   std::vector<WallBudget> budget_;
   std::vector<int> mat_, id_;
-  std::vector<Vec3> pos0_;  // at the last rebuild
+  std::vector<Pos> pos0_;  // at the last rebuild (r too, so the update can treat it as a 4-vector)
   std::vector<WallSlot> slots_;        // wall_slots per particle, by input index id_ (not moved by the sort)
   std::vector<std::uint8_t> active_;  // wall slots in use per particle (the first active_[i], holes included)
   std::vector<std::vector<FT>> fbuf_;  // per thread
   std::vector<std::vector<int>> cbuf_;  // per thread contact counts
+  std::vector<const FT*> fptr_;         // fbuf_[t].data(), cbuf_[t].data() (the buffers never reallocate)
+  std::vector<const int*> cptr_;
   std::vector<PairConst> pc_;
   // neighbour list (half list, i < j, grouped by i)
   std::vector<int> pstart_, pj_, pi_;  // pi_[k]: the i of pair k
@@ -526,6 +612,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   velp_ = vel_;
   fbuf_.assign(threads_, std::vector<FT>(n_));
   cbuf_.assign(threads_, std::vector<int>(n_));
+  for (int t = 0; t < threads_; ++t) fptr_.push_back(fbuf_[t].data()), cptr_.push_back(cbuf_[t].data());
   acc_.resize(threads_);
   act_.resize(threads_);
   wall_act_.assign(threads_, std::vector<int>(n_));
@@ -580,7 +667,7 @@ void Engine::rebuild() {
       if (pst_[k].touching) old.emplace_back((static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint32_t>(pj_[k]), pst_[k]);
   const bool sort = settings_.reorder_every_rebuilds > 0 && rebuilds_ % settings_.reorder_every_rebuilds == 0;
   build_pairs(old, sort);
-  for (int i = 0; i < n_; ++i) pos0_[i] = Vec3(pos_[i].x, pos_[i].y, pos_[i].z);
+  pos0_ = pos_;
   ++rebuilds_;
   need_rebuild_ = false;
 }
@@ -1233,42 +1320,17 @@ void Engine::step() {
     }
 #pragma omp barrier
     // every force buffer is complete; the update of particle i touches only particle i
-    double ke_t = 0, ke_r = 0, pe = 0, mx = 0, my = 0, md2 = 0;
-#pragma omp for schedule(static) nowait
-    for (int i = 0; i < n_; ++i) {
-      FT f{0, 0, 0, 0, 0, 0};
-      int c = 0;
-      for (int b = 0; b < T; ++b) {
-        const FT& q = fbuf_[b][i];
-        f.fx += q.fx, f.fy += q.fy, f.fz += q.fz, f.tx += q.tx, f.ty += q.ty, f.tz += q.tz;
-        c += cbuf_[b][i];
-      }
-      if (c > 0) last_contact_t_[i] = now;
-      const double im = inv_mass_[i], ii = inv_inertia_[i], m = mass_[i];
-      Pos& p = pos_[i];
-      Vel& v = vel_[i];
-      const double ax = f.fx * im + g.x(), ay = f.fy * im + g.y(), az = f.fz * im + g.z();
-      const double bx = f.tx * ii, by = f.ty * ii, bz = f.tz * ii;
-      // energies at the full step: v_n = v_{n-1/2} + a dt/2 (seed 000 eq 3)
-      const double ux = v.vx + 0.5 * dt * ax, uy = v.vy + 0.5 * dt * ay, uz = v.vz + 0.5 * dt * az;
-      const double wx = v.wx + 0.5 * dt * bx, wy = v.wy + 0.5 * dt * by, wz = v.wz + 0.5 * dt * bz;
-      ke_t += 0.5 * m * (ux * ux + uy * uy + uz * uz);
-      ke_r += 0.2 * m * p.r * p.r * (wx * wx + wy * wy + wz * wz);  // I/2 = m r^2 / 5 (solid sphere)
-      pe -= m * (g.x() * p.x + g.y() * p.y + g.z() * p.z);
-      mx += m * p.x, my += m * p.y;
-      // central difference (seed 001 eqs 4-5)
-      v.vx += dt * ax, v.vy += dt * ay, v.vz += dt * az;
-      v.wx += dt * bx, v.wy += dt * by, v.wz += dt * bz;
-      p.x += dt * v.vx, p.y += dt * v.vy, p.z += dt * v.vz;
-      Vel& u = velp_[i];
-      u = {v.vx + 0.5 * dt * ax, v.vy + 0.5 * dt * ay, v.vz + 0.5 * dt * az,
-           v.wx + 0.5 * dt * bx, v.wy + 0.5 * dt * by, v.wz + 0.5 * dt * bz};
-      const Vec3& q0 = pos0_[i];
-      const double ex = p.x - q0.x(), ey = p.y - q0.y(), ez = p.z - q0.z();
-      const double d2 = ex * ex + ey * ey + ez * ez;
-      md2 = d2 > md2 ? d2 : md2;  // a NaN shows up in the energies, checked after the step
+    UpdateSums sums;
+    {
+      const int lo = static_cast<int>(static_cast<std::int64_t>(n_) * t / T);
+      const int hi = static_cast<int>(static_cast<std::int64_t>(n_) * (t + 1) / T);
+      const UpdateArrays arr{pos_.data(), vel_.data(), velp_.data(), pos0_.data(), mass_.data(), inv_mass_.data(),
+                             inv_inertia_.data(), last_contact_t_.data(), fptr_.data(), cptr_.data(), T};
+      const double gv[3] = {g.x(), g.y(), g.z()};
+      update_particles(arr, lo, hi, dt, gv, now, sums);
     }
-    acc.ke_t = ke_t, acc.ke_r = ke_r, acc.pe = pe, acc.mx = mx, acc.my = my, acc.max_disp2 = md2;
+    acc.ke_t = sums.ke_t, acc.ke_r = sums.ke_r, acc.pe = sums.pe, acc.mx = sums.mx, acc.my = sums.my;
+    acc.max_disp2 = sums.max_disp2;
   };
   if (T == 1) {
     work(0);
@@ -1600,7 +1662,7 @@ RunRecord Engine::run(const Progress* progress) {
     rec_.lifter_loads[l].impact_energy_J = lifter_diss_[l];
     rec_.lifter_loads[l].impact_power_W = T > 0 ? lifter_diss_[l] / T : 0;
   }
-  rec_.bytes_per_particle = sizeof(Pos) + 2 * sizeof(Vel) + 4 * sizeof(double) + sizeof(WallBudget) + 2 * sizeof(int) + sizeof(Vec3) +
+  rec_.bytes_per_particle = sizeof(Pos) + 2 * sizeof(Vel) + 4 * sizeof(double) + sizeof(WallBudget) + 2 * sizeof(int) + sizeof(Pos) +
                             wall_slots * sizeof(WallSlot) + threads_ * (sizeof(FT) + sizeof(int));
   rec_.contact_bytes = (pj_.capacity() + pi_.capacity() + pstart_.capacity()) * sizeof(int) +
                        pst_.capacity() * sizeof(PairState) + ptouch_.capacity();
