@@ -595,6 +595,9 @@ def cmd_analyse(a):
         "particle_steps_per_second": atoms * meas_run["steps"] / meas_run["loop_s"],
         "particle_steps_per_second_best_chunk": meas_run["best"], "measure_chunks": meas_run["runs"],
         "particle_steps_per_second_rotating": atoms * rot_steps / rot_loop,
+        # every run of the deck (settling, spin-up, measured window), as liftopt's particle_steps_per_second
+        "particle_steps_per_second_whole_run": (atoms * sum(r["steps"] for r in runs if r["phase"] != "probe")
+                                                / max(1e-12, sum(r["loop_s"] for r in runs if r["phase"] != "probe"))),
         "loop_seconds_rotating": rot_loop, "wall_seconds": wall_s, "cpu_seconds": cpu_s,
         "cpu_per_wall": cpu_s / wall_s if cpu_s and wall_s else None,
         # under contention the loop (wall) time overstates the cost: per CPU-second of the measured phase
@@ -669,7 +672,8 @@ def cmd_compare(a):
             ("torque N m", "torque_Nm", "torque_Nm", ""),
             ("time step s", "timestep_s", "timestep_s", "equal"),
             ("particles", "particles", "particles", "equal"),
-            ("particle-steps/s (1 core)", "particle_steps_per_second", "particle_steps_per_second", ""),
+            ("particle-steps/s, measured", "measured_particle_steps_per_second", "particle_steps_per_second", ""),
+            ("particle-steps/s, whole run", "particle_steps_per_second", "particle_steps_per_second_whole_run", ""),
             ("wall seconds", "wall_seconds", "wall_seconds", "")]
     bad = []
     for name, klo, klg, lim in rows:
@@ -681,8 +685,12 @@ def cmd_compare(a):
     for name, k in (("time step", "timestep_s"), ("particle count", "particles")):
         if not abs(rel(g(lo, k), g(lg, k))) <= 0.1:
             bad.append(name + " differs")
-    sp = g(lo, "particle_steps_per_second") / g(lg, "particle_steps_per_second")
-    print(f"speed ratio liftopt / LIGGGHTS (particle-steps per second, 1 core): {sp:.2f}x  (target >= 12x)")
+    # the same phase in both codes: the measured window (LIGGGHTS' loop time of its measuring runs, liftopt's wall
+    # time of its window); the whole runs (settling and spin-up included) beside it
+    sp = g(lo, "measured_particle_steps_per_second") / g(lg, "particle_steps_per_second")
+    sp_all = g(lo, "particle_steps_per_second") / g(lg, "particle_steps_per_second_whole_run")
+    print(f"speed ratio liftopt / LIGGGHTS (particle-steps per second, 1 core, measured window): {sp:.2f}x  "
+          f"(target >= 12x); whole runs: {sp_all:.2f}x")
     # each process' CPU/wall ratio (from `lg_cross.py exec`): below ~0.9 the machine was busy during that run
     lo_times = os.path.join(os.path.dirname(os.path.abspath(a.liftopt)), "liftopt.times.json")
     cpw_lg = lg.get("cpu_per_wall")
@@ -692,14 +700,14 @@ def cmd_compare(a):
         cpw_lo = t["cpu_seconds"] / t["wall_seconds"] if t["wall_seconds"] else None
     if cpw_lg and cpw_lo:
         lg_cpu_rate = g(lg, "particle_steps_per_cpu_second")
-        lo_cpu_rate = g(lo, "particle_steps_per_second") / cpw_lo
+        lo_cpu_rate = g(lo, "measured_particle_steps_per_second") / cpw_lo
         print(f"  CPU-s per wall-s: liftopt {cpw_lo:.2f} (whole process), LIGGGHTS {cpw_lg:.2f}; per CPU-second "
-              f"liftopt ~{lo_cpu_rate:.4g}, LIGGGHTS {lg_cpu_rate:.4g} (measured phase): ratio "
+              f"liftopt ~{lo_cpu_rate:.4g}, LIGGGHTS {lg_cpu_rate:.4g} (measured window): ratio "
               f"{lo_cpu_rate / lg_cpu_rate:.2f}x" + ("  (machine busy: trust this one)" if min(cpw_lg, cpw_lo) < 0.9
                                                     else ""))
     if g(lg, "particle_steps_per_second_best_chunk") > 0:
         print(f"  against LIGGGHTS' fastest 1/4 revolution ({g(lg, 'particle_steps_per_second_best_chunk'):.4g} "
-              f"particle-steps/s): {g(lo, 'particle_steps_per_second') / g(lg, 'particle_steps_per_second_best_chunk'):.2f}x")
+              f"particle-steps/s): {g(lo, 'measured_particle_steps_per_second') / g(lg, 'particle_steps_per_second_best_chunk'):.2f}x")
     if not cpw_lo and cpw_lg and cpw_lg < 0.9:
         print(f"  note: LIGGGHTS got only {cpw_lg:.2f} CPU-s per wall-s (machine busy)")
     gt = g(lg, "gravity_torque_Nm")
