@@ -343,6 +343,44 @@ typedef double v4d __attribute__((vector_size(32)));
   out.mx = mp[0], out.my = mp[1];
   out.max_disp2 = md2;
 }
+
+// Pass 1 of pair_forces without a periodic wrap: of the neighbour pairs [k0, k1), the indices of those that touch
+// now or touched last step, into act (returns how many). Four pairs at a time: their positions (x, y, z, r) are
+// loaded as 4-vectors and transposed, so d^2 = (dx^2 + dy^2) + dz^2 and r_i + r_j are formed as in the scalar
+// test, and the same pairs are chosen, bit for bit.
+typedef long long v4l __attribute__((vector_size(32)));
+[[gnu::target_clones("avx2", "default")]] int screen_pairs(const Pos* P, const int* PI, const int* PJ,
+                                                           const std::uint8_t* touch, int k0, int k1, int* act) {
+  int na = 0, k = k0;
+  for (; k + 4 <= k1; k += 4) {
+    v4d q[4], s[4];
+    for (int l = 0; l < 4; ++l) {
+      const v4d a = load4(&P[PI[k + l]].x), b = load4(&P[PJ[k + l]].x);
+      const v4d d = a - b;
+      q[l] = d * d;  // dx^2, dy^2, dz^2, -
+      s[l] = a + b;  // -, -, -, r_i + r_j
+    }
+    const v4d t0 = __builtin_shuffle(q[0], q[1], v4l{0, 4, 2, 6}), t1 = __builtin_shuffle(q[0], q[1], v4l{1, 5, 3, 7});
+    const v4d t2 = __builtin_shuffle(q[2], q[3], v4l{0, 4, 2, 6}), t3 = __builtin_shuffle(q[2], q[3], v4l{1, 5, 3, 7});
+    const v4d x2 = __builtin_shuffle(t0, t2, v4l{0, 1, 4, 5}), z2 = __builtin_shuffle(t0, t2, v4l{2, 3, 6, 7});
+    const v4d y2 = __builtin_shuffle(t1, t3, v4l{0, 1, 4, 5});
+    const v4d u = __builtin_shuffle(s[0], s[1], v4l{1, 5, 3, 7}), w = __builtin_shuffle(s[2], s[3], v4l{1, 5, 3, 7});
+    const v4d rs = __builtin_shuffle(u, w, v4l{2, 3, 6, 7});
+    const v4l near = (x2 + y2) + z2 < rs * rs;  // -1 or 0 per lane
+    for (int l = 0; l < 4; ++l) {
+      act[na] = k + l;
+      na += static_cast<int>(near[l] & 1) | touch[k + l];
+    }
+  }
+  for (; k < k1; ++k) {
+    const Pos& a = P[PI[k]];
+    const Pos& b = P[PJ[k]];
+    const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z, rs = a.r + b.r;
+    act[na] = k;
+    na += (dx * dx + dy * dy + dz * dz < rs * rs) | touch[k];
+  }
+  return na;
+}
 #pragma GCC diagnostic pop
 
 // Per-thread accumulators for one step.
@@ -960,7 +998,8 @@ void Engine::pair_forces(int t, StepAcc& acc) {
   const int* PI = pi_.data();
   int na = 0;
   const int k0 = pstart_[thread_begin_[t]], k1 = pstart_[thread_begin_[t + 1]];
-  for (int k = k0; k < k1; ++k) {
+  if constexpr (!Periodic) na = screen_pairs(P, PI, PJ, ptouch, k0, k1, act);
+  for (int k = Periodic ? k0 : k1; k < k1; ++k) {
     const Pos& pi = P[PI[k]];
     const Pos& pj = P[PJ[k]];
     const double dx = pi.x - pj.x, dy = pi.y - pj.y;
