@@ -127,13 +127,20 @@ void run(const char* name, const dem::Scene& scene, int threads, double spinup, 
   const dem::RunRecord r = dem::simulate(scene, st, 1);
   const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double ps = static_cast<double>(r.particles) * static_cast<double>(r.measured_steps) / r.measured_wall_seconds;
+  // the linear model has no Rayleigh time (its step is a fraction of sqrt(m/k))
+  char dt_rule[64];
+  if (r.rayleigh_time_s > 0) {
+    std::snprintf(dt_rule, sizeof dt_rule, "%.0f %% Rayleigh", 100 * r.timestep_s / r.rayleigh_time_s);
+  } else {
+    std::snprintf(dt_rule, sizeof dt_rule, "linear: sqrt(m/k) rule");
+  }
   std::printf(
-      "%-4s threads %d: %5d particles, dt %.3g s (%.0f %% Rayleigh), %lld steps, settle %.3f s sim, wall %.2f s, "
+      "%-4s threads %d: %5d particles, dt %.3g s (%s), %lld steps, settle %.3f s sim, wall %.2f s, "
       "CPU %.2f s\n"
       "     particle-steps/s: %.3g whole run, %.3g measured window, %.3g per CPU second (whole run); rebuilds %lld\n"
       "     net power %.3f +- %.3f W (work %.3f W), KE %.4f J, energy balance error %.2e\n"
       "     memory: %zu B/particle + contacts %zu B (%.0f B/particle)\n",
-      name, threads, r.particles, r.timestep_s, 100 * r.timestep_s / r.rayleigh_time_s, static_cast<long long>(r.steps),
+      name, threads, r.particles, r.timestep_s, dt_rule, static_cast<long long>(r.steps),
       r.settle_time_s, r.wall_seconds, cpu_s, r.particle_steps_per_second, ps,
       static_cast<double>(r.particles) * static_cast<double>(r.steps) / cpu_s, static_cast<long long>(r.neighbour_rebuilds),
       r.net_power_W.mean, r.net_power_W.stderr_, r.net_power_work_W.mean, r.kinetic_energy_J.mean,
