@@ -14,6 +14,10 @@ struct Settings {
   double timestep_fraction = 0.2;   ///< seed 003 uses 20 % of the Rayleigh time
   // --- neighbour search
   double skin_fraction = 0.5;       ///< Verlet skin as a fraction of the smallest radius (bench_dem: 0.5 beats 0.3, 0.75)
+  /// Near list inside the Verlet list (pairs within r_i + r_j + this x the skin, rebuilt when a particle has
+  /// moved half of that): the per-step pair screen runs over it instead of the whole list. Any value in (0, 1]
+  /// gives the same results; it only moves the time. Not used for periodic slices.
+  double near_skin_fraction = 0.25;
   int reorder_every_rebuilds = 1;   ///< sort particles along the cells every this many list rebuilds (0 = never)
   /// OpenMP threads (results independent of this beyond round-off). 0 = automatic: one thread below
   /// auto_threads_min_particles, all cores from there on.

@@ -272,6 +272,7 @@ struct UpdateArrays {
   Vel* vel;
   Vel* velp;
   const Pos* pos0;
+  const Pos* pos1;  // positions when the near list was built (pos0 where there is none)
   const double *mass, *inv_mass, *inv_inertia;
   double* last_contact_t;
   const FT* const* force;  // per thread buffer
@@ -279,7 +280,7 @@ struct UpdateArrays {
   int threads;
 };
 struct UpdateSums {
-  double ke_t = 0, ke_r = 0, pe = 0, mx = 0, my = 0, max_disp2 = 0;
+  double ke_t = 0, ke_r = 0, pe = 0, mx = 0, my = 0, max_disp2 = 0, max_disp2_near = 0;
 };
 
 // Central difference (seed 001 eqs 4-5) for particles [lo, hi), with the energies at the full step v_n =
@@ -304,7 +305,7 @@ typedef double v4d __attribute__((vector_size(32)));
   const v4d glo = {g[0], g[1], g[2], 0}, ghi = {g[2], 0, 0, 0};
   const v4d xyz = {1, 1, 1, 0};
   v4d kt = {0, 0, 0, 0}, kr = {0, 0, 0, 0}, mp = {0, 0, 0, 0};
-  double md2 = 0;
+  double md2 = 0, md2n = 0;
   const double hdt = 0.5 * dt;
   for (int i = lo; i < hi; ++i) {
     v4d flo = {0, 0, 0, 0}, fhi = {0, 0, 0, 0};
@@ -332,33 +333,52 @@ typedef double v4d __attribute__((vector_size(32)));
     store4(pp, p);
     double* up = &a.velp[i].vx;
     store4(up, vlo + hdt * alo), store4(up + 2, vhi + hdt * ahi);
-    const v4d e = p - load4(&a.pos0[i].x);  // lane 3: r - r = 0
-    const v4d e2 = e * e;
-    const double d2 = e2[0] + e2[1] + e2[2];
+    const v4d e = p - load4(&a.pos0[i].x), e1 = p - load4(&a.pos1[i].x);  // lane 3: r - r = 0
+    const v4d e2 = e * e, e12 = e1 * e1;
+    const double d2 = e2[0] + e2[1] + e2[2], d12 = e12[0] + e12[1] + e12[2];
     md2 = d2 > md2 ? d2 : md2;  // a NaN shows up in the energies, checked after the step
+    md2n = d12 > md2n ? d12 : md2n;
   }
   out.ke_t = 0.5 * (kt[0] + kt[1] + kt[2]);
   out.ke_r = 0.2 * (kr[1] + kr[2] + kr[3]);
   out.pe = -(g[0] * mp[0] + g[1] * mp[1] + g[2] * mp[2]);
   out.mx = mp[0], out.my = mp[1];
-  out.max_disp2 = md2;
+  out.max_disp2 = md2, out.max_disp2_near = md2n;
 }
 
-// Pass 1 of pair_forces without a periodic wrap: of the neighbour pairs [k0, k1), the indices of those that touch
+typedef long long v4l __attribute__((vector_size(32)));
+
+// The near list: of the neighbour pairs [k0, k1), those within r_i + r_j + near_skin now or touching last step,
+// in order, into near (returns how many). While no particle has moved near_skin / 2 since, no pair outside it can
+// touch (nor can have touched), so the per-step screen runs over it alone and finds the same pairs.
+int build_near(const Pos* P, const int* PI, const int* PJ, const std::uint8_t* touch, int k0, int k1,
+               double near_skin, int* near) {
+  int nn = 0;
+  for (int k = k0; k < k1; ++k) {
+    const Pos& a = P[PI[k]];
+    const Pos& b = P[PJ[k]];
+    const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z, reach = a.r + b.r + near_skin;
+    near[nn] = k;
+    nn += (dx * dx + dy * dy + dz * dz < reach * reach) | touch[k];
+  }
+  return nn;
+}
+
+// Pass 1 of pair_forces without a periodic wrap: of the pairs of the near list, the indices of those that touch
 // now or touched last step, into act (returns how many). Four pairs at a time: their positions (x, y, z, r) are
 // loaded as 4-vectors and transposed, so d^2 = (dx^2 + dy^2) + dz^2 and r_i + r_j are formed as in the scalar
-// test, and the same pairs are chosen, bit for bit.
-typedef long long v4l __attribute__((vector_size(32)));
-[[gnu::target_clones("avx2", "default")]] int screen_pairs(const Pos* P, const int* PI, const int* PJ,
-                                                           const std::uint8_t* touch, int k0, int k1, int* act) {
-  int na = 0, k = k0;
-  for (; k + 4 <= k1; k += 4) {
+// test (the periodic one in pair_forces), and the same pairs are chosen, bit for bit.
+[[gnu::target_clones("avx2", "default")]] int screen_near(const Pos* P, const int* PI, const int* PJ,
+                                                          const std::uint8_t* touch, const int* near, int nn, int* act) {
+  int na = 0, a = 0;
+  for (; a + 4 <= nn; a += 4) {
     v4d q[4], s[4];
     for (int l = 0; l < 4; ++l) {
-      const v4d a = load4(&P[PI[k + l]].x), b = load4(&P[PJ[k + l]].x);
-      const v4d d = a - b;
-      q[l] = d * d;  // dx^2, dy^2, dz^2, -
-      s[l] = a + b;  // -, -, -, r_i + r_j
+      const int k = near[a + l];
+      const v4d x = load4(&P[PI[k]].x), y = load4(&P[PJ[k]].x);
+      const v4d d = x - y;
+      q[l] = d * d;
+      s[l] = x + y;
     }
     const v4d t0 = __builtin_shuffle(q[0], q[1], v4l{0, 4, 2, 6}), t1 = __builtin_shuffle(q[0], q[1], v4l{1, 5, 3, 7});
     const v4d t2 = __builtin_shuffle(q[2], q[3], v4l{0, 4, 2, 6}), t3 = __builtin_shuffle(q[2], q[3], v4l{1, 5, 3, 7});
@@ -366,16 +386,18 @@ typedef long long v4l __attribute__((vector_size(32)));
     const v4d y2 = __builtin_shuffle(t1, t3, v4l{0, 1, 4, 5});
     const v4d u = __builtin_shuffle(s[0], s[1], v4l{1, 5, 3, 7}), w = __builtin_shuffle(s[2], s[3], v4l{1, 5, 3, 7});
     const v4d rs = __builtin_shuffle(u, w, v4l{2, 3, 6, 7});
-    const v4l near = (x2 + y2) + z2 < rs * rs;  // -1 or 0 per lane
+    const v4l hit = (x2 + y2) + z2 < rs * rs;
     for (int l = 0; l < 4; ++l) {
-      act[na] = k + l;
-      na += static_cast<int>(near[l] & 1) | touch[k + l];
+      const int k = near[a + l];
+      act[na] = k;
+      na += static_cast<int>(hit[l] & 1) | touch[k];
     }
   }
-  for (; k < k1; ++k) {
-    const Pos& a = P[PI[k]];
-    const Pos& b = P[PJ[k]];
-    const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z, rs = a.r + b.r;
+  for (; a < nn; ++a) {
+    const int k = near[a];
+    const Pos& x = P[PI[k]];
+    const Pos& y = P[PJ[k]];
+    const double dx = x.x - y.x, dy = x.y - y.y, dz = x.z - y.z, rs = x.r + y.r;
     act[na] = k;
     na += (dx * dx + dy * dy + dz * dz < rs * rs) | touch[k];
   }
@@ -395,7 +417,7 @@ struct StepAcc {
   std::vector<double> lifter_diss;  // normal damping + sliding friction
   std::vector<Collision> ended;
   double ke_t = 0, ke_r = 0, pe = 0, mx = 0, my = 0;
-  double max_disp2 = 0;
+  double max_disp2 = 0, max_disp2_near = 0;  // since the last list rebuild, since the near list was built
   // the first error found (smallest particle index)
   int err_kind = 0;  // 0 none, 1 overlap, 2 too many wall contacts
   int err_particle = std::numeric_limits<int>::max();
@@ -410,7 +432,7 @@ struct StepAcc {
     lifter_diss.assign(lifters, 0.0);
     ended.clear();
     ke_t = ke_r = pe = mx = my = 0;
-    max_disp2 = 0;
+    max_disp2 = max_disp2_near = 0;
     err_kind = 0;
     err_particle = std::numeric_limits<int>::max();
   }
@@ -526,6 +548,12 @@ class Engine {
   std::vector<std::uint8_t> ptouch_;        // pst_[k].touching, compact for the branch-free first pass
   std::vector<std::vector<int>> act_;       // per thread: the active pairs of one particle
   std::vector<std::vector<int>> wall_act_;  // per thread: the particles whose walls need work this step
+  // the near list (build_near) per thread, the positions it was built at, and whether it is built this step
+  std::vector<std::vector<int>> near_;
+  std::vector<int> near_count_;
+  std::vector<Pos> pos1_;
+  double near_skin_ = 0;
+  bool near_due_ = true;
   std::vector<std::unique_ptr<ThreadBatch>> tbatch_;  // per thread
   std::vector<int> thread_begin_;  // i ranges per thread, balanced by pair count
   int rebuilds_ = 0;
@@ -654,6 +682,9 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   acc_.resize(threads_);
   act_.resize(threads_);
   wall_act_.assign(threads_, std::vector<int>(n_));
+  near_.resize(threads_);
+  near_count_.assign(threads_, 0);
+  near_skin_ = settings.near_skin_fraction * skin_;
   for (int t = 0; t < threads_; ++t) tbatch_.push_back(std::make_unique<ThreadBatch>());
   lifter_mean_f_.assign(lifters_, 0.0);
   lifter_peak_f_.assign(lifters_, 0.0);
@@ -934,6 +965,9 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
   act_.resize(threads_);
   for (auto& a : act_)
     if (a.size() < pj_.size()) a.resize(pj_.size());
+  for (auto& a : near_)
+    if (a.size() < pj_.size()) a.resize(pj_.size());
+  near_due_ = true;  // pair indices have changed
   // balance the threads by pair count
   thread_begin_.assign(threads_ + 1, n_);
   thread_begin_[0] = 0;
@@ -998,7 +1032,11 @@ void Engine::pair_forces(int t, StepAcc& acc) {
   const int* PI = pi_.data();
   int na = 0;
   const int k0 = pstart_[thread_begin_[t]], k1 = pstart_[thread_begin_[t + 1]];
-  if constexpr (!Periodic) na = screen_pairs(P, PI, PJ, ptouch, k0, k1, act);
+  if constexpr (!Periodic) {
+    std::vector<int>& near = near_[t];
+    if (near_due_) near_count_[t] = build_near(P, PI, PJ, ptouch, k0, k1, near_skin_, near.data());
+    na = screen_near(P, PI, PJ, ptouch, near.data(), near_count_[t], act);
+  }
   for (int k = Periodic ? k0 : k1; k < k1; ++k) {
     const Pos& pi = P[PI[k]];
     const Pos& pj = P[PJ[k]];
@@ -1316,6 +1354,7 @@ void Engine::gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb) {
 // ---------------------------------------------------------------- one step
 void Engine::step() {
   if (need_rebuild_) rebuild();
+  if (near_due_ && !periodic_) pos1_ = pos_;
   const double theta = mill_angle();
   cos_t_ = std::cos(theta), sin_t_ = std::sin(theta);
   cos_d_ = std::cos(omega_ * dt_) - 1, sin_d_ = std::sin(omega_ * dt_);
@@ -1363,13 +1402,14 @@ void Engine::step() {
     {
       const int lo = static_cast<int>(static_cast<std::int64_t>(n_) * t / T);
       const int hi = static_cast<int>(static_cast<std::int64_t>(n_) * (t + 1) / T);
-      const UpdateArrays arr{pos_.data(), vel_.data(), velp_.data(), pos0_.data(), mass_.data(), inv_mass_.data(),
+      const UpdateArrays arr{pos_.data(), vel_.data(), velp_.data(), pos0_.data(),
+                             periodic_ ? pos0_.data() : pos1_.data(), mass_.data(), inv_mass_.data(),
                              inv_inertia_.data(), last_contact_t_.data(), fptr_.data(), cptr_.data(), T};
       const double gv[3] = {g.x(), g.y(), g.z()};
       update_particles(arr, lo, hi, dt, gv, now, sums);
     }
     acc.ke_t = sums.ke_t, acc.ke_r = sums.ke_r, acc.pe = sums.pe, acc.mx = sums.mx, acc.my = sums.my;
-    acc.max_disp2 = sums.max_disp2;
+    acc.max_disp2 = sums.max_disp2, acc.max_disp2_near = sums.max_disp2_near;
   };
   if (T == 1) {
     work(0);
@@ -1394,12 +1434,14 @@ void Engine::step() {
     for (int l = 0; l < lifters_; ++l) s.lifter_diss[l] += a.lifter_diss[l];
     s.ke_t += a.ke_t, s.ke_r += a.ke_r, s.pe += a.pe, s.mx += a.mx, s.my += a.my;
     s.max_disp2 = std::max(s.max_disp2, a.max_disp2);
+    s.max_disp2_near = std::max(s.max_disp2_near, a.max_disp2_near);
     if (a.err_kind && a.err_particle < s.err_particle) s.error(a.err_kind, a.err_particle, a.err_value);
     for (const Collision& c : a.ended) finish_collision(c);
   }
   check_step(s);
   ++step_;
   if (!(s.max_disp2 <= 0.25 * skin_ * skin_)) need_rebuild_ = true;
+  near_due_ = !(s.max_disp2_near <= 0.25 * near_skin_ * near_skin_);
 }
 
 void Engine::check_step(const StepAcc& s) {

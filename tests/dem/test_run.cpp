@@ -24,11 +24,8 @@ Settings short_run(int threads) {
   return st;
 }
 
-// Same scene, settings and seed on one thread: bit-identical results (nothing depends on addresses, clocks or
-// unordered containers). A different seed fills the mill differently.
-TEST(Run, SameSeedGivesIdenticalResultsOnOneThread) {
-  const Scene s = testing::small_mill(60, 4, 0.75);
-  const RunRecord a = simulate(s, short_run(1), 11), b = simulate(s, short_run(1), 11), c = simulate(s, short_run(1), 12);
+// Two runs that must be the same run: every final position and spin, the power and the step count, bit for bit.
+void expect_identical(const RunRecord& a, const RunRecord& b) {
   ASSERT_EQ(a.final_particles.size(), b.final_particles.size());
   for (std::size_t i = 0; i < a.final_particles.size(); ++i) {
     EXPECT_EQ(a.final_particles[i].position_m, b.final_particles[i].position_m) << i;
@@ -36,7 +33,28 @@ TEST(Run, SameSeedGivesIdenticalResultsOnOneThread) {
   }
   EXPECT_EQ(a.net_power_W.mean, b.net_power_W.mean);
   EXPECT_EQ(a.steps, b.steps);
+}
+
+// Same scene, settings and seed on one thread: bit-identical results (nothing depends on addresses, clocks or
+// unordered containers). A different seed fills the mill differently.
+TEST(Run, SameSeedGivesIdenticalResultsOnOneThread) {
+  const Scene s = testing::small_mill(60, 4, 0.75);
+  const RunRecord a = simulate(s, short_run(1), 11), b = simulate(s, short_run(1), 11), c = simulate(s, short_run(1), 12);
+  expect_identical(a, b);
   EXPECT_NE(a.final_particles[0].position_m, c.final_particles[0].position_m);
+}
+
+// The near list only narrows which listed pairs the per-step screen looks at: no pair outside it can touch
+// before it is rebuilt, so any near_skin_fraction gives the very same run, bit for bit. 0.05 rebuilds it every
+// few steps, 1 hardly ever; a bug in the displacement test or in the rebuild would let a contact be missed.
+TEST(Run, NearListWidthDoesNotChangeTheResult) {
+  const Scene s = testing::small_mill(60, 4, 0.75);
+  Settings narrow = short_run(1), wide = short_run(1);
+  narrow.near_skin_fraction = 0.05;
+  wide.near_skin_fraction = 1;
+  const RunRecord a = simulate(s, narrow, 11), b = simulate(s, wide, 11);
+  expect_identical(a, b);
+  EXPECT_EQ(a.collisions_begun, b.collisions_begun);
 }
 
 // 1 vs 2 threads: the per-thread force buffers are summed in a fixed order, so the two runs differ only by the
