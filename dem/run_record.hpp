@@ -94,8 +94,8 @@ struct RunRecord {
   double measured_wall_seconds = 0;
   double particle_steps_per_second = 0;  ///< particles x steps / wall seconds, whole run
   std::int64_t neighbour_rebuilds = 0;
-  std::size_t bytes_per_particle = 0;    ///< kernel arrays per particle, contacts excluded
-  std::size_t contact_bytes = 0;         ///< neighbour/contact arrays at the end
+  std::size_t bytes_per_particle = 0;    ///< kernel arrays sized by the particle count (scratch included) / count
+  std::size_t contact_bytes = 0;         ///< arrays sized by the neighbour pairs (scratch included), at the end
   // --- phases
   double settle_time_s = 0;          ///< simulated settling time (0 = no settling)
   double spinup_time_s = 0;

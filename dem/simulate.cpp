@@ -15,6 +15,7 @@
 #include <limits>
 #include <memory>
 #include <sstream>
+#include <type_traits>
 
 #include "core/error.hpp"
 #include "core/units.hpp"
@@ -83,8 +84,8 @@ enum SlotKind : std::int8_t { slot_free = -1, slot_shell = 0, slot_lifter = 1, s
 
 struct WallSlot {
   double sx, sy, sz, ut;
-  double nx, ny, nz;
   double diss, t_begin;
+  float nx, ny, nz;  // last normal, only to match the contact next step (wall_contact), so float is plenty
   float fmax, fn, ft;
   std::int16_t index, feature;  // wall index and face / corner (geometry::WallContact::feature)
   std::int8_t kind;
@@ -276,7 +277,7 @@ struct UpdateArrays {
   const double *mass, *inv_mass, *inv_inertia;
   double* last_contact_t;
   const FT* const* force;  // per thread buffer
-  const int* const* count;
+  const std::uint8_t* const* touched;  // per thread buffer: 1 where the particle had a contact
   int threads;
 };
 struct UpdateSums {
@@ -313,7 +314,7 @@ typedef double v4d __attribute__((vector_size(32)));
     for (int b = 0; b < a.threads; ++b) {
       const double* q = &a.force[b][i].fx;
       flo += load4(q), fhi += load4(q + 2);
-      c += a.count[b][i];
+      c |= a.touched[b][i];
     }
     if (c > 0) a.last_contact_t[i] = now;
     const double im = a.inv_mass[i], ii = a.inv_inertia[i], m = a.mass[i];
@@ -486,7 +487,7 @@ class Engine {
   template <bool Hertz, bool Roll, bool Periodic>
   void pair_forces(int t, StepAcc& acc);
   template <bool Hertz, bool Roll>
-  void wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C, int* todo);
+  void wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, std::uint8_t* C, int* todo);
   template <bool Hertz, bool Roll>
   void gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb);
   struct WallsDue {
@@ -497,7 +498,7 @@ class Engine {
   void wall_contact(int i, int slot_kind, int index, int feature, double gap, double nx, double ny, double nz,
                     const Pos& p, const Vel& v, StepAcc& acc, ThreadBatch& tb, int& nb);
   template <bool Hertz, bool Roll>
-  void flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, int* C);
+  void flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, std::uint8_t* C);
   void end_wall_slot(int i, WallSlot& s, StepAcc& acc);
   void rebuild();
   void sort_particles(const std::vector<int>& order, std::vector<std::pair<std::uint64_t, PairState>>& old);
@@ -538,9 +539,9 @@ class Engine {
   std::vector<WallSlot> slots_;        // wall_slots per particle, by input index id_ (not moved by the sort)
   std::vector<std::uint8_t> active_;  // wall slots in use per particle (the first active_[i], holes included)
   std::vector<std::vector<FT>> fbuf_;  // per thread
-  std::vector<std::vector<int>> cbuf_;  // per thread contact counts
-  std::vector<const FT*> fptr_;         // fbuf_[t].data(), cbuf_[t].data() (the buffers never reallocate)
-  std::vector<const int*> cptr_;
+  std::vector<std::vector<std::uint8_t>> cbuf_;  // per thread: 1 where the particle had a contact this step
+  std::vector<const FT*> fptr_;                  // fbuf_[t].data(), cbuf_[t].data() (never reallocated)
+  std::vector<const std::uint8_t*> cptr_;
   std::vector<PairConst> pc_;
   // neighbour list (half list, i < j, grouped by i)
   std::vector<int> pstart_, pj_, pi_;  // pi_[k]: the i of pair k
@@ -562,13 +563,7 @@ class Engine {
     std::vector<int> ob, oj, fill, cstart, cidx, cell_of, new_start, new_j, inv, cand;
     std::vector<const PairState*> os;
     std::vector<PairState> new_st;
-    // permutation buffers of sort_particles
-    std::vector<Pos> t_pos;
-    std::vector<Vel> t_vel;
-    std::vector<double> t_double;
-    std::vector<WallBudget> t_budget;
-    std::vector<int> t_int;
-    std::vector<std::uint8_t> t_u8;
+    std::vector<unsigned char> permute;  // sort_particles' buffer
   } scr_;
   // walls
   std::unique_ptr<geometry::WallQuery> wq_;
@@ -677,11 +672,14 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
                            fmt_g(2 * (2 * r_max_ + skin_)) + " m (2 x (largest diameter + skin)); use a longer slice");
   velp_ = vel_;
   fbuf_.assign(threads_, std::vector<FT>(n_));
-  cbuf_.assign(threads_, std::vector<int>(n_));
+  cbuf_.assign(threads_, std::vector<std::uint8_t>(n_));
   for (int t = 0; t < threads_; ++t) fptr_.push_back(fbuf_[t].data()), cptr_.push_back(cbuf_[t].data());
   acc_.resize(threads_);
   act_.resize(threads_);
-  wall_act_.assign(threads_, std::vector<int>(n_));
+  wall_act_.resize(threads_);  // thread t takes the walls of particles [n t / T, n (t + 1) / T)
+  for (int t = 0; t < threads_; ++t)
+    wall_act_[t].resize(static_cast<std::size_t>(static_cast<std::int64_t>(n_) * (t + 1) / threads_ -
+                                                 static_cast<std::int64_t>(n_) * t / threads_));
   near_.resize(threads_);
   near_count_.assign(threads_, 0);
   near_skin_ = settings.near_skin_fraction * skin_;
@@ -796,22 +794,26 @@ void Engine::sort_particles(const std::vector<int>& order, std::vector<std::pair
   std::vector<int>& inv = scr_.inv;
   inv.resize(n_);
   for (int s = 0; s < n_; ++s) inv[order[s]] = s;
-  auto permute = [&](auto& v, auto& tmp) {
-    tmp.resize(v.size());
-    for (int s = 0; s < n_; ++s) tmp[s] = v[order[s]];
-    v.swap(tmp);
+  // through one byte buffer of the largest element (one scratch array per type cost 173 B per particle)
+  auto permute = [&](auto& v) {
+    using T = std::decay_t<decltype(v[0])>;
+    static_assert(std::is_trivially_copyable_v<T>);
+    std::vector<unsigned char>& buf = scr_.permute;
+    buf.resize(sizeof(T) * static_cast<std::size_t>(n_));
+    for (int s = 0; s < n_; ++s) std::memcpy(&buf[sizeof(T) * static_cast<std::size_t>(s)], &v[order[s]], sizeof(T));
+    std::memcpy(v.data(), buf.data(), buf.size());
   };
-  permute(pos_, scr_.t_pos);
-  permute(vel_, scr_.t_vel);
-  permute(velp_, scr_.t_vel);
-  permute(mass_, scr_.t_double);
-  permute(inv_mass_, scr_.t_double);
-  permute(inv_inertia_, scr_.t_double);
-  permute(last_contact_t_, scr_.t_double);
-  permute(budget_, scr_.t_budget);
-  permute(mat_, scr_.t_int);
-  permute(id_, scr_.t_int);
-  permute(active_, scr_.t_u8);
+  permute(pos_);
+  permute(vel_);
+  permute(velp_);
+  permute(mass_);
+  permute(inv_mass_);
+  permute(inv_inertia_);
+  permute(last_contact_t_);
+  permute(budget_);
+  permute(mat_);
+  permute(id_);
+  permute(active_);
   for (auto& [key, st] : old) {
     int a = inv[key >> 32], b = inv[key & 0xffffffffu];
     if (a > b) {
@@ -981,7 +983,7 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
 template <bool Hertz, bool Roll, bool Periodic>
 void Engine::pair_forces(int t, StepAcc& acc) {
   FT* F = fbuf_[t].data();
-  int* C = cbuf_[t].data();
+  std::uint8_t* C = cbuf_[t].data();
   ThreadBatch& tb = *tbatch_[t];
   ContactBatch& B = tb.law;
   const double dt = dt_, L = period_len_, invL = Periodic ? 1 / period_len_ : 0;
@@ -1010,8 +1012,8 @@ void Engine::pair_forces(int t, StepAcc& acc) {
       fi.tx += v[b_tix * S + c], fi.ty += v[b_tiy * S + c], fi.tz += v[b_tiz * S + c];
       fj.fx -= fx, fj.fy -= fy, fj.fz -= fz;
       fj.tx += v[b_tjx * S + c], fj.ty += v[b_tjy * S + c], fj.tz += v[b_tjz * S + c];
-      ++C[i];
-      ++C[j];
+      C[i] = 1;
+      C[j] = 1;
       PairState& st = pst_[tb.k[c]];
       st.sx = v[b_sx * S + c], st.sy = v[b_sy * S + c], st.sz = v[b_sz * S + c], st.ut = v[b_ut * S + c];
       const double c_nd = v[b_dnd * S + c], c_td = v[b_dtd * S + c], c_sf = v[b_dsf * S + c], c_rf = v[b_drf * S + c];
@@ -1170,7 +1172,7 @@ void Engine::wall_contact(int i, int kind, int index, int feature, double gap, d
   WallSlot& s = sl[best];
   s.seen = true;
   s.feature = static_cast<std::int16_t>(feature);
-  s.nx = nx, s.ny = ny, s.nz = nz;
+  s.nx = static_cast<float>(nx), s.ny = static_cast<float>(ny), s.nz = static_cast<float>(nz);
   const double delta = p.r - gap;
   if (delta > settings_.overlap_limit_fraction * p.r) acc.error(1, i, delta / p.r);
   const double a = p.r - 0.5 * delta;
@@ -1197,7 +1199,7 @@ void Engine::wall_contact(int i, int kind, int index, int feature, double gap, d
 }
 
 template <bool Hertz, bool Roll>
-void Engine::flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, int* C) {
+void Engine::flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, std::uint8_t* C) {
   contact_law<Hertz, Roll>(tb.law, nb, dt_);
   constexpr int S = batch_size;
   const double* v = tb.law.v;
@@ -1230,13 +1232,13 @@ void Engine::flush_walls(ThreadBatch& tb, int& nb, StepAcc& acc, FT* F, int* C) 
     s.fn = static_cast<float>(v[b_fn * S + c]);
     s.ft = static_cast<float>(v[b_ft2 * S + c]);
     s.fmax = std::max(s.fmax, s.fn);
-    ++C[i];
+    C[i] = 1;
   }
   nb = 0;
 }
 
 template <bool Hertz, bool Roll>
-void Engine::wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, int* C, int* todo) {
+void Engine::wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, std::uint8_t* C, int* todo) {
   // pass 1, branch-free: the particles that touch a wall or may have come within reach of one since their last
   // query (walls_due, which gather_walls asks again); in a charge most particles are neither, and a
   // per-particle branch on it is mispredicted as often as a neighbour test
@@ -1388,7 +1390,7 @@ void Engine::step() {
       const int hi = static_cast<int>(static_cast<std::int64_t>(n_) * (t + 1) / T);
       ThreadBatch& tb = *tbatch_[t];
       FT* F = fbuf_[t].data();
-      int* C = cbuf_[t].data();
+      std::uint8_t* C = cbuf_[t].data();
       int* W = wall_act_[t].data();
       if (hertz_) {
         roll_ ? wall_forces<true, true>(lo, hi, acc, tb, F, C, W) : wall_forces<true, false>(lo, hi, acc, tb, F, C, W);
@@ -1743,10 +1745,28 @@ RunRecord Engine::run(const Progress* progress) {
     rec_.lifter_loads[l].impact_energy_J = lifter_diss_[l];
     rec_.lifter_loads[l].impact_power_W = T > 0 ? lifter_diss_[l] / T : 0;
   }
-  rec_.bytes_per_particle = sizeof(Pos) + 2 * sizeof(Vel) + 4 * sizeof(double) + sizeof(WallBudget) + 2 * sizeof(int) + sizeof(Pos) +
-                            wall_slots * sizeof(WallSlot) + threads_ * (sizeof(FT) + sizeof(int));
-  rec_.contact_bytes = (pj_.capacity() + pi_.capacity() + pstart_.capacity()) * sizeof(int) +
-                       pst_.capacity() * sizeof(PairState) + ptouch_.capacity();
+  // memory as allocated (capacities, scratch included): arrays sized by the particles, and those sized by the pairs
+  {
+    std::size_t per_particle = 0, contacts = 0;
+    auto add = [](std::size_t& to, const auto& v) { to += v.capacity() * sizeof(v[0]); };
+    auto add_each = [&](std::size_t& to, const auto& vs) {
+      for (const auto& v : vs) add(to, v);
+    };
+    add(per_particle, pos_), add(per_particle, vel_), add(per_particle, velp_), add(per_particle, mass_);
+    add(per_particle, inv_mass_), add(per_particle, inv_inertia_), add(per_particle, last_contact_t_);
+    add(per_particle, budget_), add(per_particle, mat_), add(per_particle, id_), add(per_particle, pos0_);
+    add(per_particle, pos1_), add(per_particle, slots_), add(per_particle, active_), add(per_particle, pstart_);
+    add_each(per_particle, fbuf_), add_each(per_particle, cbuf_), add_each(per_particle, wall_act_);
+    add(per_particle, scr_.fill), add(per_particle, scr_.cstart), add(per_particle, scr_.cidx);
+    add(per_particle, scr_.cell_of), add(per_particle, scr_.new_start), add(per_particle, scr_.inv);
+    add(per_particle, scr_.cand), add(per_particle, scr_.ob), add(per_particle, scr_.permute);
+    add(contacts, pj_), add(contacts, pi_), add(contacts, pst_), add(contacts, ptouch_);
+    add_each(contacts, act_), add_each(contacts, near_);
+    add(contacts, scr_.old), add(contacts, scr_.oj), add(contacts, scr_.os), add(contacts, scr_.new_j);
+    add(contacts, scr_.new_st);
+    rec_.bytes_per_particle = n_ > 0 ? per_particle / static_cast<std::size_t>(n_) : 0;
+    rec_.contact_bytes = contacts;
+  }
   rec_.final_particles.resize(n_);
   for (int s = 0; s < n_; ++s) {
     Particle& q = rec_.final_particles[id_[s]];
