@@ -22,10 +22,11 @@ struct Settings {
   /// OpenMP threads (results independent of this beyond round-off). 0 = automatic: one thread below
   /// auto_threads_min_particles, all cores from there on.
   int threads = 1;
-  /// Below this many particles a step is so short (25-35 us at 590 balls) that the two barriers of a 2-thread
-  /// step cost about what the second core saves, and when another process holds that core each barrier waits
-  /// out its time slice: ctest running two 2-thread DEM tests side by side made them 8x slower here (69-77 s
-  /// against 8 s alone) and pushed them past the 600 s test timeout on CI (bench_dem, README "How fast it is").
+  /// Below this many particles a step is so short (25-40 us at 590 balls) that a second thread gains only
+  /// 1.1-1.5x on an idle machine (bench_dem, 2026-12-17), and when another process holds that core each of the
+  /// step's two barriers waits out its time slice: ctest running two 2-thread DEM tests side by side made them
+  /// 8x slower here (69-77 s against 8 s alone) and pushed them past the 600 s test timeout on CI. One thread
+  /// per job, and --jobs for the second core, is the robust choice (README "How fast it is").
   int auto_threads_min_particles = 2000;
   // --- settling (mill at rest) when media are filled or settle_given_particles is true
   bool settle_given_particles = false;
