@@ -505,6 +505,8 @@ class Engine {
   void build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, bool sort);
   [[noreturn]] void fail(const std::string& cause, int particle, const std::string& fix) const;
   void check_step(const StepAcc& total);
+  // thread t's walls and particle updates: particles [first_particle(t), first_particle(t + 1))
+  int first_particle(int t) const { return static_cast<int>(static_cast<std::int64_t>(n_) * t / threads_); }
   double mill_angle() const { return omega_ * dt_ * static_cast<double>(step_ - spin_start_step_); }
   double window_time() const { return dt_ * static_cast<double>(step_ - window_start_step_); }
   double abs_time() const { return dt_ * static_cast<double>(step_); }  // contact clocks use this
@@ -676,10 +678,8 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   for (int t = 0; t < threads_; ++t) fptr_.push_back(fbuf_[t].data()), cptr_.push_back(cbuf_[t].data());
   acc_.resize(threads_);
   act_.resize(threads_);
-  wall_act_.resize(threads_);  // thread t takes the walls of particles [n t / T, n (t + 1) / T)
-  for (int t = 0; t < threads_; ++t)
-    wall_act_[t].resize(static_cast<std::size_t>(static_cast<std::int64_t>(n_) * (t + 1) / threads_ -
-                                                 static_cast<std::int64_t>(n_) * t / threads_));
+  wall_act_.resize(threads_);
+  for (int t = 0; t < threads_; ++t) wall_act_[t].resize(static_cast<std::size_t>(first_particle(t + 1) - first_particle(t)));
   near_.resize(threads_);
   near_count_.assign(threads_, 0);
   near_skin_ = settings.near_skin_fraction * skin_;
@@ -1034,20 +1034,21 @@ void Engine::pair_forces(int t, StepAcc& acc) {
   const int* PI = pi_.data();
   int na = 0;
   const int k0 = pstart_[thread_begin_[t]], k1 = pstart_[thread_begin_[t + 1]];
-  if constexpr (!Periodic) {
+  if constexpr (Periodic) {
+    // a slice: the whole list, scalar, with the minimum image along z
+    for (int k = k0; k < k1; ++k) {
+      const Pos& pi = P[PI[k]];
+      const Pos& pj = P[PJ[k]];
+      const double dx = pi.x - pj.x, dy = pi.y - pj.y;
+      const double dz = pi.z - pj.z - L * std::nearbyint((pi.z - pj.z) * invL);
+      const double rs = pi.r + pj.r;
+      act[na] = k;
+      na += (dx * dx + dy * dy + dz * dz < rs * rs) | ptouch[k];
+    }
+  } else {
     std::vector<int>& near = near_[t];
     if (near_due_) near_count_[t] = build_near(P, PI, PJ, ptouch, k0, k1, near_skin_, near.data());
     na = screen_near(P, PI, PJ, ptouch, near.data(), near_count_[t], act);
-  }
-  for (int k = Periodic ? k0 : k1; k < k1; ++k) {
-    const Pos& pi = P[PI[k]];
-    const Pos& pj = P[PJ[k]];
-    const double dx = pi.x - pj.x, dy = pi.y - pj.y;
-    double dz = pi.z - pj.z;
-    if constexpr (Periodic) dz -= L * std::nearbyint(dz * invL);
-    const double rs = pi.r + pj.r;
-    act[na] = k;
-    na += (dx * dx + dy * dy + dz * dz < rs * rs) | ptouch[k];
   }
   // pass 2: gather the touching pairs into the batch; end the contacts that have just come apart
   for (int a = 0; a < na; ++a) {
@@ -1386,8 +1387,7 @@ void Engine::step() {
     }
     // the walls of particle i touch only particle i: each thread takes a fixed range, into its own buffers
     {
-      const int lo = static_cast<int>(static_cast<std::int64_t>(n_) * t / T);
-      const int hi = static_cast<int>(static_cast<std::int64_t>(n_) * (t + 1) / T);
+      const int lo = first_particle(t), hi = first_particle(t + 1);
       ThreadBatch& tb = *tbatch_[t];
       FT* F = fbuf_[t].data();
       std::uint8_t* C = cbuf_[t].data();
@@ -1402,8 +1402,7 @@ void Engine::step() {
     // every force buffer is complete; the update of particle i touches only particle i
     UpdateSums sums;
     {
-      const int lo = static_cast<int>(static_cast<std::int64_t>(n_) * t / T);
-      const int hi = static_cast<int>(static_cast<std::int64_t>(n_) * (t + 1) / T);
+      const int lo = first_particle(t), hi = first_particle(t + 1);
       const UpdateArrays arr{pos_.data(), vel_.data(), velp_.data(), pos0_.data(),
                              periodic_ ? pos0_.data() : pos1_.data(), mass_.data(), inv_mass_.data(),
                              inv_inertia_.data(), last_contact_t_.data(), fptr_.data(), cptr_.data(), T};
