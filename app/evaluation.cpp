@@ -140,10 +140,7 @@ nlohmann::json evaluation_json(const Config& c, const Evaluation& e) {
   // the measured window alone (no filling, settling or spin-up): the phase LIGGGHTS' rate is taken over in
   // bench/liggghts/cross_check.sh
   j["measured_wall_seconds"] = number(r.measured_wall_seconds);
-  j["measured_particle_steps_per_second"] =
-      number(r.measured_wall_seconds > 0 ? static_cast<double>(r.particles) * static_cast<double>(r.measured_steps) /
-                                               r.measured_wall_seconds
-                                         : 0.0);
+  j["measured_particle_steps_per_second"] = number(r.measured_particle_steps_per_second);
   j["measured_time_s"] = r.measured_time_s;
   j["charge_mass_kg"] = r.charge_mass_kg;
   j["energy_balance"] = {{"wall_work_J", r.wall_work_J}, {"dissipated_J", r.dissipated_total_J},

@@ -127,7 +127,6 @@ void run(const char* name, const dem::Scene& scene, int threads, double spinup, 
   const std::clock_t c0 = std::clock();
   const dem::RunRecord r = dem::simulate(scene, st, 1);
   const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-  const double ps = static_cast<double>(r.particles) * static_cast<double>(r.measured_steps) / r.measured_wall_seconds;
   // the linear model has no Rayleigh time (its step is a fraction of sqrt(m/k))
   char dt_rule[64];
   if (r.rayleigh_time_s > 0) {
@@ -142,7 +141,7 @@ void run(const char* name, const dem::Scene& scene, int threads, double spinup, 
       "     net power %.3f +- %.3f W (work %.3f W), KE %.4f J, energy balance error %.2e\n"
       "     memory: %zu B/particle + contacts %zu B (%.0f B/particle)\n",
       name, threads, r.particles, r.timestep_s, dt_rule, static_cast<long long>(r.steps),
-      r.settle_time_s, r.wall_seconds, cpu_s, r.particle_steps_per_second, ps,
+      r.settle_time_s, r.wall_seconds, cpu_s, r.particle_steps_per_second, r.measured_particle_steps_per_second,
       static_cast<double>(r.particles) * static_cast<double>(r.steps) / cpu_s, static_cast<long long>(r.neighbour_rebuilds),
       r.net_power_W.mean, r.net_power_W.stderr_, r.net_power_work_W.mean, r.kinetic_energy_J.mean,
       r.energy_balance_error, r.bytes_per_particle, r.contact_bytes,

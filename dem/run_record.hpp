@@ -93,6 +93,7 @@ struct RunRecord {
   double wall_seconds = 0;           ///< whole run
   double measured_wall_seconds = 0;
   double particle_steps_per_second = 0;  ///< particles x steps / wall seconds, whole run
+  double measured_particle_steps_per_second = 0;  ///< the same over the measured window alone
   std::int64_t neighbour_rebuilds = 0;
   std::size_t bytes_per_particle = 0;    ///< kernel arrays sized by the particle count (scratch included) / count
   std::size_t contact_bytes = 0;         ///< arrays sized by the neighbour pairs (scratch included), at the end

@@ -1703,6 +1703,8 @@ RunRecord Engine::run(const Progress* progress) {
   rec_.wall_seconds = std::chrono::duration<double>(t1 - t0).count();
   rec_.measured_wall_seconds = std::chrono::duration<double>(t1 - tw0).count();
   rec_.particle_steps_per_second = static_cast<double>(n_) * static_cast<double>(step_) / std::max(1e-12, rec_.wall_seconds);
+  rec_.measured_particle_steps_per_second =
+      static_cast<double>(n_) * static_cast<double>(rec_.measured_steps) / std::max(1e-12, rec_.measured_wall_seconds);
   rec_.neighbour_rebuilds = rebuilds_;
   auto est = [&](auto get) {
     std::vector<double> v;
