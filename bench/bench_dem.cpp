@@ -4,6 +4,7 @@
 //   bench_dem lab 1      one case (lab, big, cross, linear)
 //   cross                configs/tehran_lab_mill.toml as bench/liggghts/cross_check.sh runs it: Hertz-Mindlin,
 //                        E = 1e8 Pa, rolling friction, 4 x 4 mm lifters, dt 20 % Rayleigh (4.33e-5 s)
+//   cross6               the same with the config's own 6 mm lifters: the lab-mill case of the cross-check
 //   linear               configs/tehran_lab_mill.toml as `liftopt evaluate` runs it (linear, Table 4, 6 mm lifters)
 // CPU seconds (std::clock, this process) are printed beside wall seconds: the machine is shared, and on one
 // thread particle-steps per CPU second is the figure that does not depend on what else runs.
@@ -219,6 +220,7 @@ int main(int argc, char** argv) {
     if (which == "all" || which == "lab") run("lab", lab_mill(), t, 1, 3);
     if (which == "all" || which == "big") run("big", big_mill(), t, 0.1, big_revs);
     if (which == "all" || which == "cross") run("cross", config_lab_mill(true, 0.004), t, 1, 3);
+    if (which == "cross6") run("cross6", config_lab_mill(true, 0.006), t, 1, 3);
     if (which == "all" || which == "linear") run("linear", config_lab_mill(false, 0.006), t, 1, 3);
   }
   return 0;

@@ -276,8 +276,8 @@ struct UpdateArrays {
   const Pos* pos1;  // positions when the near list was built (pos0 where there is none)
   const double *mass, *inv_mass, *inv_inertia;
   double* last_contact_t;
-  const FT* const* force;  // per thread buffer
-  const std::uint8_t* const* touched;  // per thread buffer: 1 where the particle had a contact
+  FT* const* force;  // per thread buffer (cleared for the next step as it is read)
+  std::uint8_t* const* touched;  // per thread buffer: 1 where the particle had a contact (cleared as well)
   int threads;
 };
 struct UpdateSums {
@@ -290,6 +290,7 @@ struct UpdateSums {
 // results are those of the scalar formulas, bit for bit. Only the energy and centre-of-mass sums (diagnostics,
 // never fed back into the motion) are summed lane-wise, in another order than particle by particle.
 typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4l __attribute__((vector_size(32)));
 // load4 and store4 pass v4d by value: GCC warns that the default (SSE2) clone passes it differently from an AVX
 // build, which does not matter for functions inlined into this file only
 #pragma GCC diagnostic push
@@ -301,25 +302,42 @@ typedef double v4d __attribute__((vector_size(32)));
 }
 [[gnu::always_inline]] inline void store4(double* p, v4d x) { std::memcpy(p, &x, sizeof x); }
 
-[[gnu::target_clones("avx2", "default")]] void update_particles(const UpdateArrays& a, int lo, int hi, double dt,
-                                                                const double g[3], double now, UpdateSums& out) {
+// One thread's buffers (force, touched) are read and cleared for the next step in the same pass; Threads = 0
+// means a.threads of them, read in thread order.
+template <int Threads>
+[[gnu::always_inline]] inline void update_range(const UpdateArrays& a, int lo, int hi, double dt, const double g[3],
+                                                double now, UpdateSums& out) {
+  // the arrays in locals: through the struct, every store would make the compiler reload its pointers
+  Pos* __restrict pos = a.pos;
+  Vel* __restrict vel = a.vel;
+  Vel* __restrict velp = a.velp;
+  const Pos* __restrict pos0 = a.pos0;
+  const Pos* __restrict pos1 = a.pos1;
+  const double* __restrict mass = a.mass;
+  const double* __restrict inv_mass = a.inv_mass;
+  const double* __restrict inv_inertia = a.inv_inertia;
+  double* __restrict last_contact_t = a.last_contact_t;
+  FT* const* force = a.force;
+  std::uint8_t* const* touched = a.touched;
+  const int threads = Threads > 0 ? Threads : a.threads;
   const v4d glo = {g[0], g[1], g[2], 0}, ghi = {g[2], 0, 0, 0};
-  const v4d xyz = {1, 1, 1, 0};
-  v4d kt = {0, 0, 0, 0}, kr = {0, 0, 0, 0}, mp = {0, 0, 0, 0};
-  double md2 = 0, md2n = 0;
+  const v4d xyz = {1, 1, 1, 0}, zero = {0, 0, 0, 0};
+  v4d kt = zero, kr = zero, mp = zero, md = zero;
   const double hdt = 0.5 * dt;
   for (int i = lo; i < hi; ++i) {
-    v4d flo = {0, 0, 0, 0}, fhi = {0, 0, 0, 0};
+    v4d flo = zero, fhi = zero;
     int c = 0;
-    for (int b = 0; b < a.threads; ++b) {
-      const double* q = &a.force[b][i].fx;
+    for (int b = 0; b < threads; ++b) {
+      double* q = &force[b][i].fx;
       flo += load4(q), fhi += load4(q + 2);
-      c |= a.touched[b][i];
+      store4(q, zero), store4(q + 2, zero);
+      c |= touched[b][i];
+      touched[b][i] = 0;
     }
-    if (c > 0) a.last_contact_t[i] = now;
-    const double im = a.inv_mass[i], ii = a.inv_inertia[i], m = a.mass[i];
-    double* vp = &a.vel[i].vx;
-    double* pp = &a.pos[i].x;
+    if (c > 0) last_contact_t[i] = now;
+    const double im = inv_mass[i], ii = inv_inertia[i], m = mass[i];
+    double* vp = &vel[i].vx;
+    double* pp = &pos[i].x;
     const v4d slo = {im, im, im, ii}, shi = {im, ii, ii, ii};
     const v4d alo = flo * slo + glo, ahi = fhi * shi + ghi;  // (ax, ay, az, bx), (az, bx, by, bz)
     v4d vlo = load4(vp), vhi = load4(vp + 2);
@@ -332,14 +350,17 @@ typedef double v4d __attribute__((vector_size(32)));
     p += dt * (vlo * xyz);             // r + dt 0 = r
     store4(vp, vlo), store4(vp + 2, vhi);
     store4(pp, p);
-    double* up = &a.velp[i].vx;
+    double* up = &velp[i].vx;
     store4(up, vlo + hdt * alo), store4(up + 2, vhi + hdt * ahi);
-    const v4d e = p - load4(&a.pos0[i].x), e1 = p - load4(&a.pos1[i].x);  // lane 3: r - r = 0
+    const v4d e = p - load4(&pos0[i].x), e1 = p - load4(&pos1[i].x);  // lane 3: r - r = 0
     const v4d e2 = e * e, e12 = e1 * e1;
-    const double d2 = e2[0] + e2[1] + e2[2], d12 = e12[0] + e12[1] + e12[2];
-    md2 = d2 > md2 ? d2 : md2;  // a NaN shows up in the energies, checked after the step
-    md2n = d12 > md2n ? d12 : md2n;
+    // lanes 0 and 1: |e|^2 and |e1|^2, each summed (x + y) + z as a scalar sum would be, without leaving the
+    // vector registers (a NaN shows up in the energies, checked after the step)
+    const v4d xy = __builtin_shuffle(e2, e12, v4l{0, 4, 1, 5}), zz = __builtin_shuffle(e2, e12, v4l{2, 6, 3, 7});
+    const v4d d = (xy + __builtin_shuffle(xy, v4l{2, 3, 0, 1})) + zz;
+    md = d > md ? d : md;
   }
+  const double md2 = md[0], md2n = md[1];
   out.ke_t = 0.5 * (kt[0] + kt[1] + kt[2]);
   out.ke_r = 0.2 * (kr[1] + kr[2] + kr[3]);
   out.pe = -(g[0] * mp[0] + g[1] * mp[1] + g[2] * mp[2]);
@@ -347,7 +368,14 @@ typedef double v4d __attribute__((vector_size(32)));
   out.max_disp2 = md2, out.max_disp2_near = md2n;
 }
 
-typedef long long v4l __attribute__((vector_size(32)));
+[[gnu::target_clones("avx2", "default")]] void update_particles(const UpdateArrays& a, int lo, int hi, double dt,
+                                                                const double g[3], double now, UpdateSums& out) {
+  if (a.threads == 1) {
+    update_range<1>(a, lo, hi, dt, g, now, out);
+  } else {
+    update_range<0>(a, lo, hi, dt, g, now, out);
+  }
+}
 
 // The near list: of the neighbour pairs [k0, k1), those within r_i + r_j + near_skin now or touching last step,
 // in order, into near (returns how many). While no particle has moved near_skin / 2 since, no pair outside it can
@@ -542,8 +570,8 @@ class Engine {
   std::vector<std::uint8_t> active_;  // wall slots in use per particle (the first active_[i], holes included)
   std::vector<std::vector<FT>> fbuf_;  // per thread
   std::vector<std::vector<std::uint8_t>> cbuf_;  // per thread: 1 where the particle had a contact this step
-  std::vector<const FT*> fptr_;                  // fbuf_[t].data(), cbuf_[t].data() (never reallocated)
-  std::vector<const std::uint8_t*> cptr_;
+  std::vector<FT*> fptr_;                  // fbuf_[t].data(), cbuf_[t].data() (never reallocated; all zero
+  std::vector<std::uint8_t*> cptr_;        // between steps: update_particles clears what it has read)
   std::vector<PairConst> pc_;
   // neighbour list (half list, i < j, grouped by i)
   std::vector<int> pstart_, pj_, pi_;  // pi_[k]: the i of pair k
@@ -1370,8 +1398,6 @@ void Engine::step() {
   auto work = [&](int t) {
     StepAcc& acc = acc_[t];
     acc.clear(lifters_);
-    std::fill(fbuf_[t].begin(), fbuf_[t].end(), FT{0, 0, 0, 0, 0, 0});
-    std::fill(cbuf_[t].begin(), cbuf_[t].end(), 0);
     if (hertz_) {
       if (roll_) {
         periodic_ ? pair_forces<true, true, true>(t, acc) : pair_forces<true, true, false>(t, acc);
