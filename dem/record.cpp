@@ -111,6 +111,7 @@ std::vector<std::string> Settings::problems() const {
   if (!(timestep_s >= 0)) p.push_back("timestep_s must be >= 0 (0 = automatic)");
   if (!(timestep_fraction > 0 && timestep_fraction <= 1)) p.push_back("timestep_fraction must be in (0, 1]");
   if (!(skin_fraction > 0 && skin_fraction <= 2)) p.push_back("skin_fraction must be in (0, 2]");
+  if (!(periodic_skin_fraction > 0 && periodic_skin_fraction <= 2)) p.push_back("periodic_skin_fraction must be in (0, 2]");
   if (!(near_skin_fraction > 0 && near_skin_fraction <= 1)) p.push_back("near_skin_fraction must be in (0, 1]");
   if (threads < 0) p.push_back("threads must be >= 0 (0 = automatic)");
   if (!(spinup_revolutions >= 0) || !(measured_revolutions >= 0)) p.push_back("revolutions must be >= 0");

@@ -696,7 +696,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   }
   if (n_ == 0) r_min_ = r_max_ = 0;
   rec_.charge_mass_kg = mass_total;
-  skin_ = settings.skin_fraction * r_min_;
+  skin_ = (periodic_ ? settings.periodic_skin_fraction : settings.skin_fraction) * r_min_;
   if (periodic_ && period_len_ < 2 * (2 * r_max_ + skin_))
     throw core::InputError("periodic axial length " + fmt_g(period_len_) + " m is shorter than twice the interaction range " +
                            fmt_g(2 * (2 * r_max_ + skin_)) + " m (2 x (largest diameter + skin)); use a longer slice");

@@ -26,7 +26,9 @@ RunRecord collide_across_the_wrap(double period_m) {
   a.velocity_m_s = {0, 0, -0.5};
   b.velocity_m_s = {0, 0, 0.5};
   s.particles = {a, b};
-  return simulate(s, rest_settings(0.005), /*seed=*/1);
+  Settings st = rest_settings(0.005);
+  st.periodic_skin_fraction = 0.3;  // the skin the cell counts below are worked out for
+  return simulate(s, st, /*seed=*/1);
 }
 
 }  // namespace
