@@ -1283,6 +1283,13 @@ void Engine::wall_forces(int lo, int hi, StepAcc& acc, ThreadBatch& tb, FT* F, s
   }
   int nb = 0;
   for (int a = 0; a < nt; ++a) {
+    // the wall slots are stored by input index, which the sort by cell scatters: fetch a few particles ahead
+    // (their first use, the check of the slot kinds, was the one hot spot of gather_walls)
+    if (a + 4 < nt) {
+      const WallSlot* ahead = &slots_[static_cast<std::size_t>(id_[todo[a + 4]]) * wall_slots];
+      __builtin_prefetch(&ahead[0].kind, 1);
+      __builtin_prefetch(&ahead[1].kind, 1);
+    }
     gather_walls<Hertz, Roll>(todo[a], acc, tb, nb);
     if (nb > batch_size - wall_slots) flush_walls<Hertz, Roll>(tb, nb, acc, F, C);
   }
