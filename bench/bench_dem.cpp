@@ -8,7 +8,7 @@
 //   linear               configs/tehran_lab_mill.toml as `liftopt evaluate` runs it (linear, Table 4, 6 mm lifters)
 // CPU seconds (std::clock, this process) are printed beside wall seconds: the machine is shared, and on one
 // thread particle-steps per CPU second is the figure that does not depend on what else runs.
-//   bench_dem dtcheck    net power at the default time step against half of it
+//   bench_dem dtcheck [REVS]  net power at the default time step against half of it (REVS measured revolutions, 3)
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -152,13 +152,16 @@ void run(const char* name, const dem::Scene& scene, int threads, double spinup, 
 
 }  // namespace
 
-// Net power of the lab mill at the default time step (20 % of the Rayleigh time) against half of it.
-void timestep_check() {
+// Net power of the lab mill at the default time step (20 % of the Rayleigh time) against half of it, over
+// measured_revs revolutions (3 by default; the batch-means standard error of 3 revolutions understates how far
+// two realisations of the chaotic charge can differ, so give more for a firm figure).
+void timestep_check(double measured_revs) {
   const dem::Scene scene = lab_mill();
   double p[2], e[2];
   for (int k = 0; k < 2; ++k) {
     dem::Settings st;
     st.timestep_fraction = k == 0 ? 0.2 : 0.1;
+    st.measured_revolutions = measured_revs;
     st.record_collisions = false;
     const dem::RunRecord r = dem::simulate(scene, st, 1);
     p[k] = r.net_power_W.mean;
@@ -210,7 +213,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (which == "dtcheck") {
-    timestep_check();
+    timestep_check(argc > 2 ? std::atof(argv[2]) : 3);
     return 0;
   }
   const int only_threads = argc > 2 ? std::atoi(argv[2]) : 0;

@@ -22,14 +22,15 @@ struct Settings {
   double periodic_skin_fraction = 0.5;
   /// Near list inside the Verlet list (pairs within r_i + r_j + this x the skin, rebuilt when a particle has
   /// moved half of that): the per-step pair screen runs over it instead of the whole list. Any value in (0, 1]
-  /// gives the same results; it only moves the time. Not used for periodic slices.
-  double near_skin_fraction = 0.1;  ///< 0.8 mm on the lab mill: +1.0 % against 1 mm (0.125), 0.5 mm the same
+  /// gives the same results; it only moves the time. Not used for periodic slices. 0.1 is 0.8 mm on the lab
+  /// mill: +1.0 % against 1 mm (0.125) on bench_dem cross6, 0.5 mm the same.
+  double near_skin_fraction = 0.1;
   int reorder_every_rebuilds = 1;   ///< sort particles along the cells every this many list rebuilds (0 = never)
   /// OpenMP threads (results independent of this beyond round-off). 0 = automatic: one thread below
   /// auto_threads_min_particles, all cores from there on.
   int threads = 1;
   /// Below this many particles a step is so short (25-40 us at 590 balls) that a second thread gains only
-  /// 1.1-1.5x on an idle machine (bench_dem, 2026-12-17), and when another process holds that core each of the
+  /// 1.1-1.6x on an idle machine (bench_dem, 2026-12-17), and when another process holds that core each of the
   /// step's two barriers waits out its time slice: ctest running two 2-thread DEM tests side by side made them
   /// 8x slower here (69-77 s against 8 s alone) and pushed them past the 600 s test timeout on CI. One thread
   /// per job, and --jobs for the second core, is the robust choice (README "How fast it is").
