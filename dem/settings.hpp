@@ -14,17 +14,18 @@ struct Settings {
   double timestep_fraction = 0.2;   ///< seed 003 uses 20 % of the Rayleigh time
   // --- neighbour search
   /// Verlet skin as a fraction of the smallest radius. With the near list below, a wider skin costs little per
-  /// step and halves the rebuilds: 1.0 against 0.5 is +3.1 % on `bench_dem cross6` (the lab mill of the
-  /// cross-check), -1.4 % on `big` (monodisperse, faster); 1.25 gains 1.2 % more on cross6 but loses 4 % on big.
+  /// step and halves the rebuilds: 1.0 against 0.5 is +3.1 ± 0.6 % on `bench_dem cross6` (the lab mill of the
+  /// cross-check), -1.4 ± 1.0 % on `big` (monodisperse, faster); 1.25 gains 1.2 % more on cross6 but loses 4 %
+  /// on big.
   double skin_fraction = 1.0;
   /// The skin of a periodic slice, which has no near list (so gains nothing from a wide skin) and must be at
   /// least twice the interaction range 2 r_max + skin long: 0.5 keeps li2018_slice's 25.5 mm legal.
   double periodic_skin_fraction = 0.5;
   /// Near list inside the Verlet list (pairs within r_i + r_j + this x the skin, rebuilt when a particle has
   /// moved half of that): the per-step pair screen runs over it instead of the whole list. Any value in (0, 1]
-  /// gives the same results; it only moves the time. Not used for periodic slices. 0.1 is 0.8 mm on the lab
-  /// mill: +1.0 % against 1 mm (0.125) on bench_dem cross6, 0.5 mm the same.
-  double near_skin_fraction = 0.1;
+  /// gives the same results; it only moves the time. Not used for periodic slices. 0.125 is 1 mm on the lab
+  /// mill; 0.72 and 0.8 mm were the same within about 1 % on bench_dem cross6.
+  double near_skin_fraction = 0.125;
   int reorder_every_rebuilds = 1;   ///< sort particles along the cells every this many list rebuilds (0 = never)
   /// OpenMP threads (results independent of this beyond round-off). 0 = automatic: one thread below
   /// auto_threads_min_particles, all cores from there on.
