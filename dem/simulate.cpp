@@ -559,7 +559,6 @@ class Engine {
   std::vector<double> mass_, inv_mass_, inv_inertia_, last_contact_t_;
   struct WallBudget {
     double x, y, z, b0;  // position at the last wall query and gap - r then (<= 0: query every step)
-    std::int64_t step;
     double lx, ly, lz, lb0;  // the same for the lifters alone, at the last full WallQuery
     std::int64_t lstep;
   };
@@ -666,7 +665,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   mass_.resize(n_);
   inv_mass_.resize(n_);
   inv_inertia_.resize(n_);
-  budget_.assign(n_, WallBudget{0, 0, 0, -1.0, 0, 0, 0, 0, -1.0, 0});
+  budget_.assign(n_, WallBudget{0, 0, 0, -1.0, 0, 0, 0, -1.0, 0});
   last_contact_t_.assign(n_, -std::numeric_limits<double>::infinity());
   mat_.resize(n_);
   id_.resize(n_);
@@ -1361,7 +1360,7 @@ void Engine::gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb) {
       if (g1 < p.r) wall_contact<Hertz, Roll>(i, slot_lid, 1, 0, g1, 0, 0, -1, p, v, acc, tb, nb);
     }
     WallBudget& wb = budget_[i];
-    wb.x = p.x, wb.y = p.y, wb.z = p.z, wb.b0 = min_gap - p.r, wb.step = step_;
+    wb.x = p.x, wb.y = p.y, wb.z = p.z, wb.b0 = min_gap - p.r;
   } else if (query) {
     // mill frame = lab frame rotated by theta: p_mill = R(-theta) p
     double zm = p.z;
@@ -1381,7 +1380,7 @@ void Engine::gather_walls(int i, StepAcc& acc, ThreadBatch& tb, int& nb) {
       const double nx = cos_t_ * c.normal.x() - sin_t_ * c.normal.y(), ny = sin_t_ * c.normal.x() + cos_t_ * c.normal.y();
       wall_contact<Hertz, Roll>(i, static_cast<int>(c.kind), c.index, c.feature, c.gap_m, nx, ny, c.normal.z(), p, v, acc, tb, nb);
     }
-    budget_[i] = WallBudget{p.x, p.y, p.z, min_gap - p.r, step_, p.x, p.y, p.z, min_lifter - p.r, step_};
+    budget_[i] = WallBudget{p.x, p.y, p.z, min_gap - p.r, p.x, p.y, p.z, min_lifter - p.r, step_};
   }
   // contacts not met this step have ended; their slots become holes until the next step (a batch entry may
   // point at the slots that are still in use)
