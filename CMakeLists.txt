@@ -48,11 +48,12 @@ add_custom_target(liftopt_build_info ALL
   VERBATIM)
 
 add_subdirectory(core)
-target_include_directories(liftopt_core INTERFACE ${CMAKE_BINARY_DIR}/generated)
+target_include_directories(liftopt_core PUBLIC ${CMAKE_BINARY_DIR}/generated)
 add_subdirectory(geometry)
 add_subdirectory(dem)
 add_subdirectory(objectives)
 add_subdirectory(optimizer)
+add_subdirectory(study)
 add_subdirectory(app)
 add_dependencies(liftopt_optimizer liftopt_build_info)
 if(BUILD_TESTING)

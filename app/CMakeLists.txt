@@ -1,11 +1,6 @@
 # app: the liftopt command line. toml++ and CLI11 stay inside these .cpp files.
 add_library(liftopt_app STATIC
   config.cpp
-  config_json.cpp
-  mill_case.cpp
-  output.cpp
-  evaluation.cpp
-  progress.cpp
   cmd_evaluate.cpp
   cmd_sweep.cpp
   cmd_trajectory.cpp
@@ -15,11 +10,10 @@ add_library(liftopt_app STATIC
   pictures.cpp
   vtk.cpp
   cmd_geometry.cpp
-  calibration.cpp
   cmd_calibrate.cpp
 )
 target_link_libraries(liftopt_app
-  PUBLIC liftopt::optimizer liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json
+  PUBLIC liftopt::study
   PRIVATE tomlplusplus::tomlplusplus PkgConfig::CAIRO)
 
 add_executable(liftopt main.cpp)

@@ -7,11 +7,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "app/calibration.hpp"
+#include "study/calibration.hpp"
 #include "app/commands.hpp"
 #include "app/config.hpp"
-#include "app/evaluation.hpp"
-#include "app/output.hpp"
+#include "study/evaluation.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "core/error.hpp"
 
 namespace liftopt::app {
@@ -19,19 +20,19 @@ namespace {
 
 namespace opt = liftopt::optimizer;
 
-std::string percent(double fraction) { return format_number(100 * fraction, 3) + " %"; }
+std::string percent(double fraction) { return core::format_number(100 * fraction, 3) + " %"; }
 
 /// Seed 000 Figure 3: measured = k x predicted through the origin, with every setup and without the one of largest
 /// residual. Returns the text and fills `j`.
 std::string regression_report(const std::string& title, const std::vector<double>& predicted,
-                              const std::vector<MeasuredSetup>& setups, nlohmann::json& j) {
+                              const std::vector<study::MeasuredSetup>& setups, nlohmann::json& j) {
   std::vector<double> measured;
   for (const auto& s : setups) measured.push_back(s.measured_W);
   const opt::ProportionalFit all = opt::fit_proportional(predicted, measured);
   auto line = [](const opt::ProportionalFit& f) {
-    return "k = " + format_estimate(f.coefficient, f.coefficient_stderr, 3) + ", R² = " + format_number(f.r_squared, 3) +
-           " (centred; " + format_number(f.r_squared_uncentred, 3) + " uncentred, " + format_number(f.r_squared_reverse, 3) +
-           " for predicted on measured), r² = " + format_number(f.pearson_r_squared, 3);
+    return "k = " + core::format_estimate(f.coefficient, f.coefficient_stderr, 3) + ", R² = " + core::format_number(f.r_squared, 3) +
+           " (centred; " + core::format_number(f.r_squared_uncentred, 3) + " uncentred, " + core::format_number(f.r_squared_reverse, 3) +
+           " for predicted on measured), r² = " + core::format_number(f.pearson_r_squared, 3);
   };
   auto to_json = [](const opt::ProportionalFit& f) {
     return nlohmann::json{{"points", f.points},
@@ -49,7 +50,7 @@ std::string regression_report(const std::string& title, const std::vector<double
   if (all.points >= 3) {
     const opt::ProportionalFit without = opt::fit_proportional_without(predicted, measured, all.worst);
     os << "    without '" << setups[all.worst].label << "' (largest residual, "
-       << format_number(all.residuals[all.worst], 3) << " W): " << line(without) << "\n";
+       << core::format_number(all.residuals[all.worst], 3) << " W): " << line(without) << "\n";
     j["without_worst"] = to_json(without);
     j["without_worst"]["left_out"] = setups[all.worst].label;
   }
@@ -57,7 +58,7 @@ std::string regression_report(const std::string& title, const std::vector<double
 }
 
 /// The per-setup table: measured, predicted ± se, difference and relative error.
-std::string setup_table(const std::vector<MeasuredSetup>& setups, const SetupPrediction& p, bool with_reference) {
+std::string setup_table(const std::vector<study::MeasuredSetup>& setups, const study::SetupPrediction& p, bool with_reference) {
   std::size_t w0 = 8;
   for (const auto& s : setups) w0 = std::max(w0, s.label.size() + 2);
   std::ostringstream os;
@@ -67,13 +68,13 @@ std::string setup_table(const std::vector<MeasuredSetup>& setups, const SetupPre
   os << "\n";
   for (std::size_t i = 0; i < setups.size(); ++i) {
     const double diff = p.power_W[i].mean - setups[i].measured_W;
-    os << "    " << std::setw(static_cast<int>(w0)) << setups[i].label << std::setw(14) << format_number(setups[i].measured_W, 4)
-       << std::setw(20) << format_estimate(p.power_W[i].mean, p.power_W[i].stderr_, 4) << std::setw(26) << format_number(diff, 3)
+    os << "    " << std::setw(static_cast<int>(w0)) << setups[i].label << std::setw(14) << core::format_number(setups[i].measured_W, 4)
+       << std::setw(20) << core::format_estimate(p.power_W[i].mean, p.power_W[i].stderr_, 4) << std::setw(26) << core::format_number(diff, 3)
        << std::setw(16) << percent(diff / setups[i].measured_W);
-    if (with_reference) os << format_number(setups[i].reference_predicted_W, 4);
+    if (with_reference) os << core::format_number(setups[i].reference_predicted_W, 4);
     os << "\n";
   }
-  os << "    loss (mean squared relative error) " << format_estimate(p.loss, p.loss_stderr, 3) << ", rms relative error "
+  os << "    loss (mean squared relative error) " << core::format_estimate(p.loss, p.loss_stderr, 3) << ", rms relative error "
      << percent(std::sqrt(p.loss)) << "\n";
   return os.str();
 }
@@ -85,7 +86,7 @@ std::string quoted(const std::string& field) {
   return q + "\"";
 }
 
-std::string setups_csv(const std::vector<MeasuredSetup>& setups, const SetupPrediction& p) {
+std::string setups_csv(const std::vector<study::MeasuredSetup>& setups, const study::SetupPrediction& p) {
   std::ostringstream csv;
   csv.precision(9);
   csv << "setup,overrides,measured_net_power_W,predicted_net_power_W,predicted_stderr_W,relative_error,reference_predicted_W\n";
@@ -108,7 +109,7 @@ constexpr std::uintmax_t kMaxMeasuredBytes = 64ull << 20;
 /// the archive, which hold UTF-8 only (a stray Latin-1 byte failed them after every DEM run).
 void check_measured_file(const std::string& path) {
   namespace fs = std::filesystem;
-  const std::string head = "--measured " + printable(path) + ": ";
+  const std::string head = "--measured " + core::printable(path) + ": ";
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
   if (!fs::exists(st)) throw core::InputError(head + "no such file");
@@ -116,35 +117,36 @@ void check_measured_file(const std::string& path) {
     throw core::InputError(head + "not a regular file (allowed: a CSV file of at most 64 MiB)");
   const std::uintmax_t size = fs::file_size(path, ec);
   if (ec || size > kMaxMeasuredBytes)
-    throw core::InputError(head + (ec ? "cannot read its size" : format_number(static_cast<double>(size) / (1 << 20), 3) + " MiB") +
+    throw core::InputError(head + (ec ? "cannot read its size" : core::format_number(static_cast<double>(size) / (1 << 20), 3) + " MiB") +
                            " (allowed: a CSV file of at most 64 MiB)");
   std::ifstream in(path, std::ios::binary);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!in.good() && !in.eof()) throw core::InputError(head + "cannot read the file");
-  if (const std::size_t bad = invalid_utf8_at(text); bad != std::string::npos) {
+  if (const std::size_t bad = core::invalid_utf8_at(text); bad != std::string::npos) {
     const std::size_t line_start = text.rfind('\n', bad == 0 ? 0 : bad - 1);
     const std::size_t column = bad - (line_start == std::string::npos || bad == 0 ? 0 : line_start + 1) + 1;
     const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(bad), '\n');
-    throw core::InputError(printable(path) + ":" + std::to_string(line) + ":" + std::to_string(column) + ": byte " +
-                           printable(text.substr(bad, 1)) + " is not UTF-8 (allowed: UTF-8 text; save the CSV as UTF-8)");
+    throw core::InputError(core::printable(path) + ":" + std::to_string(line) + ":" + std::to_string(column) + ": byte " +
+                           core::printable(text.substr(bad, 1)) + " is not UTF-8 (allowed: UTF-8 text; save the CSV as UTF-8)");
   }
 }
 
 }  // namespace
 
 int run_calibrate(const CalibrateOptions& o) {
-  CalibrationProblem problem;
+  study::CalibrationProblem problem;
   problem.config_path = o.config;
   problem.base_overrides = o.overrides;
+  problem.load_spec = [path = o.config](const std::vector<std::string>& overrides) { return load_config(path, overrides); };
   check_measured_file(o.measured_path);
-  problem.setups = read_measured_csv(o.measured_path);
+  problem.setups = study::read_measured_csv(o.measured_path);
   if (!o.coefficient_only && o.fit.empty())
     throw core::InputError("calibrate: say what to fit (--fit materials.NAME.FIELD[=LO:HI], repeatable) or give --coefficient-only");
   if (o.coefficient_only && !o.fit.empty())
     throw core::InputError("calibrate: --coefficient-only simulates the setups as configured; it cannot be combined with --fit");
-  if (!o.coefficient_only) problem.parameters = parse_fit_parameters(o.fit, o.config, o.overrides);
-  check_output_path("--json", o.json_path, {".json"});
-  check_output_path("--csv", o.csv_path, {".csv"});
+  if (!o.coefficient_only) problem.parameters = study::parse_fit_parameters(o.fit, load_config(o.config, o.overrides));
+  core::check_output_path("--json", o.json_path, {".json"});
+  core::check_output_path("--csv", o.csv_path, {".csv"});
 
   // Every setup must load and have a valid layout before any DEM time is spent (at the config's parameter values),
   // and load at both ends of every fitted range (a range the config refuses would fail only mid-fit). A column
@@ -165,17 +167,17 @@ int run_calibrate(const CalibrateOptions& o) {
     std::vector<std::string> ov = o.overrides;
     ov.insert(ov.end(), s.overrides.begin(), s.overrides.end());
     try {
-      const Config c = load_config(o.config, ov);
-      const auto layout = layout_problems(c);
+      const study::MillSpec c = load_config(o.config, ov);
+      const auto layout = study::layout_problems(c);
       for (const auto& p : layout) problems.push_back(where + p);
-      if (layout.empty()) check_run_plan(c);  // run length and time step
+      if (layout.empty()) study::check_run_plan(c);  // run length and time step
     } catch (const core::InputError& e) {
       for (const auto& p : e.problems()) problems.push_back(where + p);
     }
     for (const auto* bound : {&lower, &upper}) {
       if (problem.parameters.empty()) break;
       try {
-        load_config(o.config, setup_overrides(problem, i, *bound, o.seed));
+        load_config(o.config, study::setup_overrides(problem, i, *bound, o.seed));
       } catch (const core::InputError& e) {
         for (const auto& p : e.problems())
           problems.push_back(where + "at the " + (bound == &lower ? "lower" : "upper") + " end of the --fit ranges: " + p);
@@ -184,31 +186,31 @@ int run_calibrate(const CalibrateOptions& o) {
   }
   if (!problems.empty()) throw core::InputError(problems);
   const bool with_reference = std::all_of(problem.setups.begin(), problem.setups.end(),
-                                          [](const MeasuredSetup& s) { return std::isfinite(s.reference_predicted_W); });
+                                          [](const study::MeasuredSetup& s) { return std::isfinite(s.reference_predicted_W); });
 
-  std::cout << "liftopt calibrate " << o.config << ": " << problem.setups.size() << " measured setups from " << o.measured_path << "\n";
+  std::cout << "liftopt study::calibrate " << o.config << ": " << problem.setups.size() << " measured setups from " << o.measured_path << "\n";
   nlohmann::json out = {{"config", o.config}, {"measured", o.measured_path}};
-  SetupPrediction prediction;
+  study::SetupPrediction prediction;
   if (o.coefficient_only) {
     const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(problem.setups.size())));
     std::cout << "  simulating every setup at the config's parameter values, " << jobs << " at a time\n" << std::flush;
-    prediction = predict_setups(problem, {}, jobs, threads_per_job(jobs), o.seed);
-    std::cout << "  " << format_number(prediction.wall_s, 3) << " s\n";
+    prediction = study::predict_setups(problem, {}, jobs, study::threads_per_job(jobs), o.seed);
+    std::cout << "  " << core::format_number(prediction.wall_s, 3) << " s\n";
   } else {
-    CalibrationOptions co;
+    study::CalibrationOptions co;
     co.budget = o.budget;
     co.jobs = o.jobs;
     co.seed = o.seed;
-    co.method = o.method == "surrogate" ? CalibrationOptions::Method::surrogate
-                : o.method == "direct"  ? CalibrationOptions::Method::direct
-                                        : CalibrationOptions::Method::automatic;
+    co.method = o.method == "surrogate" ? study::CalibrationOptions::Method::surrogate
+                : o.method == "direct"  ? study::CalibrationOptions::Method::direct
+                                        : study::CalibrationOptions::Method::automatic;
     co.archive_path = o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".calibrate.db" : o.archive_path;
     co.resume = o.resume;
     co.overwrite = o.overwrite;
     co.allow_version_change = o.allow_version_change;
     const auto& params = problem.parameters;
     for (const auto& p : params)
-      std::cout << "  fitting " << p.name() << " in [" << format_number(p.lower, 4) << ", " << format_number(p.upper, 4) << "]"
+      std::cout << "  fitting " << p.name() << " in [" << core::format_number(p.lower, 4) << ", " << core::format_number(p.upper, 4) << "]"
                 << (p.log_scale ? " (log scale)" : "") << "\n";
     std::cout << "  budget " << (co.budget > 0 ? co.budget : 4 + 4 * static_cast<int>(params.size())) << " parameter sets x "
               << problem.setups.size() << " DEM runs, archive " << co.archive_path << (!std::filesystem::exists(co.archive_path) ? " (new)" : o.resume ? " (resumed)" : o.overwrite ? " (replaced)" : "") << "\n"
@@ -217,28 +219,28 @@ int run_calibrate(const CalibrateOptions& o) {
                       const std::string& error) {
       std::ostringstream line;
       line << "  [" << index << "/" << budget << "]";
-      for (std::size_t i = 0; i < params.size(); ++i) line << " " << params[i].name() << "=" << format_number(v[i], 4);
+      for (std::size_t i = 0; i < params.size(); ++i) line << " " << params[i].name() << "=" << core::format_number(v[i], 4);
       if (!error.empty()) {
         line << " -> failed: " << error;
       } else {
-        line << " -> loss " << format_estimate(loss, se, 3) << " (rms relative error " << percent(std::sqrt(std::max(0.0, loss)))
-             << "), " << format_number(wall_s, 3) << " s";
+        line << " -> loss " << core::format_estimate(loss, se, 3) << " (rms relative error " << percent(std::sqrt(std::max(0.0, loss)))
+             << "), " << core::format_number(wall_s, 3) << " s";
       }
       std::cout << line.str() << std::endl;
     };
-    const CalibrationResult r = calibrate(problem, co);
+    const study::CalibrationResult r = study::calibrate(problem, co);
     prediction = r.prediction;
     std::cout << "  method: " << r.method << "\n  " << r.evaluations << " parameter sets simulated, "
-              << format_number(r.wall_s / 60, 3) << " min\n\nfitted values\n";
+              << core::format_number(r.wall_s / 60, 3) << " min\n\nfitted values\n";
     nlohmann::json fitted = nlohmann::json::array();
     for (std::size_t i = 0; i < params.size(); ++i) {
-      std::cout << "    " << params[i].name() << " = " << format_number(r.values[i], 5) << "   (best simulated set: "
-                << format_number(r.best_evaluated_values[i], 5) << ")\n";
+      std::cout << "    " << params[i].name() << " = " << core::format_number(r.values[i], 5) << "   (best simulated set: "
+                << core::format_number(r.best_evaluated_values[i], 5) << ")\n";
       fitted.push_back({{"keys", params[i].keys}, {"value", r.values[i]}, {"lower", params[i].lower}, {"upper", params[i].upper},
                         {"log_scale", params[i].log_scale}, {"best_evaluated_value", r.best_evaluated_values[i]}});
     }
-    std::cout << "    best simulated loss " << format_number(r.best_evaluated_loss, 3);
-    if (std::isfinite(r.emulated_loss)) std::cout << "; the emulators' loss at the answer " << format_number(r.emulated_loss, 3);
+    std::cout << "    best simulated loss " << core::format_number(r.best_evaluated_loss, 3);
+    if (std::isfinite(r.emulated_loss)) std::cout << "; the emulators' loss at the answer " << core::format_number(r.emulated_loss, 3);
     std::cout << "\n";
     out["fitted"] = fitted;
     out["method"] = r.method;
@@ -270,8 +272,8 @@ int run_calibrate(const CalibrateOptions& o) {
                              {"measured_net_power_W", problem.setups[i].measured_W},
                              {"predicted_net_power_W", prediction.power_W[i].mean},
                              {"predicted_stderr_W", prediction.power_W[i].stderr_}});
-  if (!o.json_path.empty()) write_file_atomically(o.json_path, out.dump(2) + "\n");
-  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, setups_csv(problem.setups, prediction));
+  if (!o.json_path.empty()) core::write_file_atomically(o.json_path, out.dump(2) + "\n");
+  if (!o.csv_path.empty()) core::write_file_atomically(o.csv_path, setups_csv(problem.setups, prediction));
   return 0;
 }
 

@@ -5,10 +5,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "app/config.hpp"
 #include "app/commands.hpp"
-#include "app/evaluation.hpp"
+#include "study/evaluation.hpp"
 #include "app/canvas.hpp"
-#include "app/output.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "app/pictures.hpp"
 #include "app/vtk.hpp"
 #include "core/error.hpp"
@@ -48,21 +50,21 @@ std::vector<std::string> read_design_file(const std::string& path) {
 
 namespace {
 
-std::string mill_caption(const Config& c, int balls) {
+std::string mill_caption(const study::MillSpec& c, int balls) {
   std::ostringstream os;
   if (c.lifters.count == 0) os << "plain shell";
   else
-    os << c.lifters.count << " " << c.lifters.profile << " lifters " << format_number(geometry::profile_height_m(c.lifters.shape) * 1e3, 3)
-       << " x " << format_number(geometry::profile_width_m(c.lifters.shape) * 1e3, 3) << " mm"
+    os << c.lifters.count << " " << c.lifters.profile << " lifters " << core::format_number(geometry::profile_height_m(c.lifters.shape) * 1e3, 3)
+       << " x " << core::format_number(geometry::profile_width_m(c.lifters.shape) * 1e3, 3) << " mm"
        << (std::isfinite(c.lifters.helical_pitch_m) ? " (helical: section at mid-length)" : "");
-  os << ", D = " << format_number(c.mill.diameter_m * 1e3, 4) << " mm, " << balls << " balls, seen from +z";
+  os << ", D = " << core::format_number(c.mill.diameter_m * 1e3, 4) << " mm, " << balls << " balls, seen from +z";
   return os.str();
 }
 
-void write_pictures(const EvaluateOptions& o, const Config& c, const Evaluation& e) {
+void write_pictures(const EvaluateOptions& o, const study::MillSpec& c, const study::Evaluation& e) {
   const dem::RunRecord& r = e.run;
   const geometry::MillGeometry mill = c.mill_geometry();
-  const std::string speed = format_number(c.mill.speed_rpm, 3) + " rpm (" + format_number(c.mill.speed_fraction_critical, 2) +
+  const std::string speed = core::format_number(c.mill.speed_rpm, 3) + " rpm (" + core::format_number(c.mill.speed_fraction_critical, 2) +
                             " of critical)";
   if (!o.snapshot_path.empty()) {
     const std::vector<std::string> paths = frame_paths(o.snapshot_path, static_cast<int>(r.frames.size()));
@@ -70,7 +72,7 @@ void write_pictures(const EvaluateOptions& o, const Config& c, const Evaluation&
     caption.subtitle = mill_caption(c, r.particles);
     caption.speed_scale_max_m_s = speed_scale_max_m_s(r.frames);
     for (std::size_t k = 0; k < r.frames.size(); ++k) {
-      caption.title = "t = " + format_number(r.spinup_time_s + r.frames[k].time_s, 4) + " s after start-up, " + speed;
+      caption.title = "t = " + core::format_number(r.spinup_time_s + r.frames[k].time_s, 4) + " s after start-up, " + speed;
       write_snapshot_picture(paths[k], mill, r.frames[k], caption);
     }
     std::cout << "  wrote " << paths.size() << " snapshot picture" << (paths.size() == 1 ? "" : "s") << ": " << paths.front()
@@ -78,7 +80,7 @@ void write_pictures(const EvaluateOptions& o, const Config& c, const Evaluation&
   }
   if (!o.plots_dir.empty()) {
     const std::filesystem::path dir(o.plots_dir);  // created before the run
-    const std::string what = format_number(c.mill.diameter_m * 1e3, 4) + " mm mill, " + speed;
+    const std::string what = core::format_number(c.mill.diameter_m * 1e3, 4) + " mm mill, " + speed;
     write_time_series_plot((dir / "power_energy.png").string(), r, "Net power and kinetic energy, " + what);
     write_collision_spectrum_plot((dir / "collision_spectrum.png").string(), r, "Collision-energy spectrum, " + what);
     std::cout << "  wrote " << (dir / "power_energy.png").string() << " and " << (dir / "collision_spectrum.png").string() << "\n";
@@ -98,29 +100,29 @@ int run_evaluate(const EvaluateOptions& o) {
   std::vector<std::string> overrides;
   if (!o.design_file.empty()) overrides = read_design_file(o.design_file);
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
-  const Config config = load_config(o.config, overrides);
+  const study::MillSpec config = load_config(o.config, overrides);
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   // Output paths are checked before the run, so a typo costs no DEM time.
-  check_output_path("--snapshot", o.snapshot_path, {".png", ".svg"});
-  check_output_path("--json", o.json_path, {".json"});
-  check_output_path("--csv", o.csv_path, {".csv"});
-  prepare_output_folder("--plots", o.plots_dir);
-  prepare_output_folder("--vtk", o.vtk_dir);
+  core::check_output_path("--snapshot", o.snapshot_path, {".png", ".svg"});
+  core::check_output_path("--json", o.json_path, {".json"});
+  core::check_output_path("--csv", o.csv_path, {".csv"});
+  core::prepare_output_folder("--plots", o.plots_dir);
+  core::prepare_output_folder("--vtk", o.vtk_dir);
   const bool frames = !o.snapshot_path.empty() || !o.vtk_dir.empty();
   if (o.snapshots > 1 && !frames)
     throw core::InputError("--snapshots " + std::to_string(o.snapshots) + ": no frames are drawn without --snapshot FILE or --vtk DIR");
   // Progress goes to stderr off a terminal too (batch jobs, notebooks), as plain lines a log can hold.
-  ProgressOptions progress;
-  progress.mode = o.quiet ? ProgressOptions::Mode::none : o.progress ? ProgressOptions::Mode::lines : ProgressOptions::Mode::automatic;
+  study::ProgressOptions progress;
+  progress.mode = o.quiet ? study::ProgressOptions::Mode::none : o.progress ? study::ProgressOptions::Mode::lines : study::ProgressOptions::Mode::automatic;
   progress.line_interval_s = o.progress_interval_s;
-  const Evaluation e = evaluate_config(config, progress, frames ? o.snapshots : 0);
-  std::cout << evaluation_report(config, e);
-  if (!o.json_path.empty()) write_file_atomically(o.json_path, evaluation_json(config, e).dump(2) + "\n");
-  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, time_series_csv(e));
+  const study::Evaluation e = study::evaluate_config(config, progress, frames ? o.snapshots : 0);
+  std::cout << study::evaluation_report(config, e);
+  if (!o.json_path.empty()) core::write_file_atomically(o.json_path, study::evaluation_json(config, e).dump(2) + "\n");
+  if (!o.csv_path.empty()) core::write_file_atomically(o.csv_path, study::time_series_csv(e));
   write_pictures(o, config, e);
   // The figures and files are kept for diagnosis, but a run whose energy books do not close went numerically
   // wrong (a step too long for the contacts, lost contacts): exit 3, as for any failed run, unless allowed.
-  const EnergyCheck energy = check_energy_balance(config, e.run);
+  const study::EnergyCheck energy = study::check_energy_balance(config, e.run);
   return energy.ok || energy.allowed ? 0 : 3;
 }
 

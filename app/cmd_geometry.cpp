@@ -8,7 +8,8 @@
 #include "app/commands.hpp"
 #include "app/config.hpp"
 #include "app/canvas.hpp"
-#include "app/output.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "app/pictures.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
@@ -19,30 +20,30 @@
 namespace liftopt::app {
 
 int run_geometry(const GeometryOptions& o) {
-  const Config config = load_config(o.config, o.overrides);
+  const study::MillSpec config = load_config(o.config, o.overrides);
   // Outputs are checked before anything is meshed or written.
-  check_output_path("--stl", o.stl_path, {".stl"});
-  check_output_path("--picture", o.picture_path, {".png", ".svg"});
+  core::check_output_path("--stl", o.stl_path, {".stl"});
+  core::check_output_path("--picture", o.picture_path, {".png", ".svg"});
   // Facets per circle grow as pi / sqrt(2 tol / R): 1e-6 m already gives about 860 on a 250 mm shell and a
   // mesh of a few MB, far finer than any DEM or CAD use needs; 1e-12 m ran for minutes.
   const double chord_floor_m = std::max(1e-6, 1e-6 * config.mill.diameter_m);
   if (!(o.chord_tolerance_m >= chord_floor_m))
-    throw core::InputError("--chord-tolerance " + format_number(o.chord_tolerance_m, 3) + ": below the floor of " +
-                           format_number(chord_floor_m, 3) + " m (allowed: >= max(1e-6 m, 1e-6 x the mill diameter))");
+    throw core::InputError("--chord-tolerance " + core::format_number(o.chord_tolerance_m, 3) + ": below the floor of " +
+                           core::format_number(chord_floor_m, 3) + " m (allowed: >= max(1e-6 m, 1e-6 x the mill diameter))");
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   const geometry::MillGeometry mill = config.mill_geometry();
   const geometry::Verdict verdict = geometry::check_validity(mill, config.validity_limits());
 
   std::ostringstream os;
   os << "liftopt geometry " << config.path << "\n";
-  os << "  mill: inner diameter " << format_number(mill.diameter_m * 1e3) << " mm, length " << format_number(mill.length_m * 1e3)
+  os << "  mill: inner diameter " << core::format_number(mill.diameter_m * 1e3) << " mm, length " << core::format_number(mill.length_m * 1e3)
      << " mm, " << (mill.periodic_axial ? "periodic axial slice" : "closed by two lids") << "\n";
   if (mill.lifters.count == 0) {
     os << "  lifters: none (plain shell)\n";
   } else {
     os << "  lifters: " << mill.lifters.count << " x " << config.lifters.profile << ", "
-       << (mill.lifters.is_helical() ? "helical, pitch " + format_number(mill.lifters.helical_pitch_m) + " m" : "straight")
-       << ", first at " << format_number(core::rad_to_deg(mill.lifters.first_lifter_angle_rad)) << " deg\n";
+       << (mill.lifters.is_helical() ? "helical, pitch " + core::format_number(mill.lifters.helical_pitch_m) + " m" : "straight")
+       << ", first at " << core::format_number(core::rad_to_deg(mill.lifters.first_lifter_angle_rad)) << " deg\n";
   }
   const bool ok = verdict.valid();
   os << "  verdict: " << (ok ? "valid" : "INVALID") << "\n";
@@ -55,23 +56,23 @@ int run_geometry(const GeometryOptions& o) {
       os << "  " << std::left << std::setw(40) << name << std::setw(14) << value << unit << "\n";
     };
     if (mill.lifters.count > 0) {
-      line("lifter height", format_number(p.lifter_height_m * 1e3), "mm");
-      line("lifter base width", format_number(p.lifter_width_m * 1e3), "mm");
-      line("cross-section of one lifter (profile)", format_number(p.profile_area_m2 * 1e6), "mm2");
-      line("  of which above the shell", format_number(p.exposed_area_m2 * 1e6), "mm2");
-      line("lifter area ratio (seed 002)", format_number(100 * p.lifter_area_ratio), "% of the mill cross-section");
-      line("leading face angle (from radial)", format_number(core::rad_to_deg(p.leading_face_angle_rad)), "deg");
-      line("trailing face angle (from radial)", format_number(core::rad_to_deg(p.trailing_face_angle_rad)), "deg");
-      line("bare shell between lifters (arc)", format_number(p.gap_at_shell_m * 1e3), "mm");
-      line("  as a chord", format_number(p.gap_chord_at_shell_m * 1e3), "mm");
+      line("lifter height", core::format_number(p.lifter_height_m * 1e3), "mm");
+      line("lifter base width", core::format_number(p.lifter_width_m * 1e3), "mm");
+      line("cross-section of one lifter (profile)", core::format_number(p.profile_area_m2 * 1e6), "mm2");
+      line("  of which above the shell", core::format_number(p.exposed_area_m2 * 1e6), "mm2");
+      line("lifter area ratio (seed 002)", core::format_number(100 * p.lifter_area_ratio), "% of the mill cross-section");
+      line("leading face angle (from radial)", core::format_number(core::rad_to_deg(p.leading_face_angle_rad)), "deg");
+      line("trailing face angle (from radial)", core::format_number(core::rad_to_deg(p.trailing_face_angle_rad)), "deg");
+      line("bare shell between lifters (arc)", core::format_number(p.gap_at_shell_m * 1e3), "mm");
+      line("  as a chord", core::format_number(p.gap_chord_at_shell_m * 1e3), "mm");
       if (mill.lifters.density_kg_m3 > 0) {
-        line("mass of one lifter", format_number(p.mass_per_lifter_kg), "kg");
-        line("mass of all lifters", format_number(p.total_lifter_mass_kg), "kg");
-        line("lifter mass per metre of mill", format_number(p.mass_per_length_kg_m), "kg/m");
+        line("mass of one lifter", core::format_number(p.mass_per_lifter_kg), "kg");
+        line("mass of all lifters", core::format_number(p.total_lifter_mass_kg), "kg");
+        line("lifter mass per metre of mill", core::format_number(p.mass_per_length_kg_m), "kg/m");
       }
     }
-    line("open cross-section", format_number(p.open_area_m2 * 1e6), "mm2");
-    line("open volume", format_number(p.open_volume_m3 * 1e3), "litre");
+    line("open cross-section", core::format_number(p.open_area_m2 * 1e6), "mm2");
+    line("open volume", core::format_number(p.open_volume_m3 * 1e3), "litre");
   }
   std::cout << os.str();
   if (!ok) {
@@ -100,8 +101,8 @@ int run_geometry(const GeometryOptions& o) {
       throw core::InputError(std::string("--stl: ") + e.what());  // a failed write is the user's to fix (disk, rights)
     }
     std::cout << "  wrote " << o.stl_path << ": " << mesh.triangles.size() << " triangles, watertight, enclosing "
-              << format_number(geometry::enclosed_volume_m3(mesh) * 1e3) << " litre (chord tolerance "
-              << format_number(o.chord_tolerance_m * 1e3) << " mm)\n";
+              << core::format_number(geometry::enclosed_volume_m3(mesh) * 1e3) << " litre (chord tolerance "
+              << core::format_number(o.chord_tolerance_m * 1e3) << " mm)\n";
   }
   return 0;
 }

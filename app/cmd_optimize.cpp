@@ -10,9 +10,10 @@
 
 #include "app/commands.hpp"
 #include "app/config.hpp"
-#include "app/config_json.hpp"
-#include "app/evaluation.hpp"
-#include "app/output.hpp"
+#include "study/identity.hpp"
+#include "study/evaluation.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "app/plot.hpp"
 #include "core/error.hpp"
 #include "optimizer/search.hpp"
@@ -54,17 +55,17 @@ std::string strip_quotes(const std::string& s) {
 /// only when that profile is chosen, and no lifter keys at all when the count is 0.
 struct MillSpace {
   opt::DesignSpace space;
-  std::vector<SearchVariable> variables;  ///< in space order
+  std::vector<study::SearchVariable> variables;  ///< in space order
 };
 
-MillSpace mill_space(const Config& c, const std::function<std::string(const opt::Design&)>& constraint) {
-  std::vector<SearchVariable> vars = c.search.variables;
+MillSpace mill_space(const study::MillSpec& c, const std::function<std::string(const opt::Design&)>& constraint) {
+  std::vector<study::SearchVariable> vars = c.search.variables;
   if (vars.empty())
     throw core::InputError(c.path + ": [search]: no design variables (add e.g. \"lifters.count\" = { min = 0, max = 8 })");
-  auto rank = [](const SearchVariable& v) { return v.key == "lifters.count" ? 0 : v.key == "lifters.profile" ? 1 : 2; };
+  auto rank = [](const study::SearchVariable& v) { return v.key == "lifters.count" ? 0 : v.key == "lifters.profile" ? 1 : 2; };
   std::stable_sort(vars.begin(), vars.end(), [&](auto& a, auto& b) { return rank(a) < rank(b); });
-  const SearchVariable* count = nullptr;
-  const SearchVariable* profile = nullptr;
+  const study::SearchVariable* count = nullptr;
+  const study::SearchVariable* profile = nullptr;
   for (const auto& v : vars) {
     if (v.key == "lifters.count") count = &v;
     if (v.key == "lifters.profile") profile = &v;
@@ -74,8 +75,8 @@ MillSpace mill_space(const Config& c, const std::function<std::string(const opt:
   for (const auto& v : vars) {
     opt::Variable ov;
     ov.name = v.key;
-    if (v.kind == SearchVariable::Kind::continuous) ov.domain = opt::Continuous{v.min, v.max};
-    else if (v.kind == SearchVariable::Kind::integer) ov.domain = opt::Integer{static_cast<long>(v.min), static_cast<long>(v.max)};
+    if (v.kind == study::SearchVariable::Kind::continuous) ov.domain = opt::Continuous{v.min, v.max};
+    else if (v.kind == study::SearchVariable::Kind::integer) ov.domain = opt::Integer{static_cast<long>(v.min), static_cast<long>(v.max)};
     else {
       // the labels people and the archive see are the bare choices ("rectangular"); design_overrides turns
       // an index back into the TOML literal of v.choices
@@ -109,11 +110,11 @@ std::vector<std::string> design_overrides(const MillSpace& s, const opt::Design&
   std::vector<std::string> ov;
   for (std::size_t i = 0; i < s.variables.size(); ++i) {
     if (!active[i]) continue;
-    const SearchVariable& v = s.variables[i];
+    const study::SearchVariable& v = s.variables[i];
     const double x = d.values[i];
-    if (v.kind == SearchVariable::Kind::categorical) ov.push_back(v.key + "=" + v.choices.at(static_cast<std::size_t>(x)));
-    else if (v.kind == SearchVariable::Kind::integer) ov.push_back(v.key + "=" + std::to_string(std::lround(x)));
-    else ov.push_back(v.key + "=" + number_literal(x));
+    if (v.kind == study::SearchVariable::Kind::categorical) ov.push_back(v.key + "=" + v.choices.at(static_cast<std::size_t>(x)));
+    else if (v.kind == study::SearchVariable::Kind::integer) ov.push_back(v.key + "=" + std::to_string(std::lround(x)));
+    else ov.push_back(v.key + "=" + core::number_literal(x));
   }
   return ov;
 }
@@ -123,7 +124,7 @@ std::string design_cell(const std::vector<std::string>& labels_json_keys, const 
   const auto it = design.find(labels_json_keys[i]);
   if (it == design.end()) return "-";
   if (it->is_string()) return strip_quotes(it->get<std::string>());
-  if (it->is_number()) return format_number(it->get<double>(), 4);
+  if (it->is_number()) return core::format_number(it->get<double>(), 4);
   return it->dump();
 }
 
@@ -166,7 +167,7 @@ void report_front(const std::string& title, const std::vector<Objective>& object
     std::vector<std::string> row = {std::to_string(r.id)};
     for (std::size_t k = 0; k < variables.size(); ++k) row.push_back(design.is_object() ? design_cell(variables, design, k) : "?");
     for (std::size_t k = 0; k < objectives.size(); ++k)
-      row.push_back(format_estimate(objectives[k].reported(r.means[k]), k < r.stderrs.size() ? r.stderrs[k] : NAN, 4));
+      row.push_back(core::format_estimate(objectives[k].reported(r.means[k]), k < r.stderrs.size() ? r.stderrs[k] : NAN, 4));
     rows.push_back(row);
   }
   for (std::size_t k = 0; k < header.size(); ++k) {
@@ -182,10 +183,10 @@ void report_front(const std::string& title, const std::vector<Objective>& object
     for (std::size_t k = 0; k < row.size(); ++k) os << std::left << std::setw(static_cast<int>(width[k])) << row[k];
     os << "\n";
   }
-  os << "  hypervolume " << format_number(hypervolume, 6) << " (of the minimised objectives";
+  os << "  hypervolume " << core::format_number(hypervolume, 6) << " (of the minimised objectives";
   for (const auto& o : objectives) os << (o.maximize ? ", -" : ", ") << o.name;
   os << "; reference point";
-  for (double x : reference) os << " " << format_number(x, 4);
+  for (double x : reference) os << " " << core::format_number(x, 4);
   os << ")\n";
   std::cout << os.str();
 
@@ -210,7 +211,7 @@ void report_front(const std::string& title, const std::vector<Objective>& object
       std::replace(err.begin(), err.end(), '\n', ' ');
       csv << ',' << (std::find(front.begin(), front.end(), i) != front.end() ? 1 : 0) << ',' << csv_number(r.wall_s) << ",\"" << err << "\"\n";
     }
-    write_file_atomically(csv_path, csv.str());
+    core::write_file_atomically(csv_path, csv.str());
   }
   if (!json_path.empty()) {
     nlohmann::json j;
@@ -231,7 +232,7 @@ void report_front(const std::string& title, const std::vector<Objective>& object
       f.push_back(e);
     }
     j["front"] = f;
-    write_file_atomically(json_path, j.dump(2) + "\n");
+    core::write_file_atomically(json_path, j.dump(2) + "\n");
   }
   if (!plot_path.empty() && objectives.size() >= 2) {
     ScatterData d;
@@ -253,13 +254,13 @@ void report_front(const std::string& title, const std::vector<Objective>& object
 
 /// The outputs of optimize and pareto, checked before the search (or before the first file is written).
 void check_front_outputs(const std::string& csv_path, const std::string& json_path, const std::string& plot_path) {
-  check_output_path("--csv", csv_path, {".csv"});
-  check_output_path("--json", json_path, {".json"});
-  check_output_path("--plot", plot_path, {".svg", ".png"});
+  core::check_output_path("--csv", csv_path, {".csv"});
+  core::check_output_path("--json", json_path, {".json"});
+  core::check_output_path("--plot", plot_path, {".svg", ".png"});
 }
 
 int run_test_problem(const OptimizeOptions& o) {
-  check_output_path("--json", o.json_path, {".json"});
+  core::check_output_path("--json", o.json_path, {".json"});
   opt::TestRunOptions t;
   t.problem = o.problem;
   t.budget = o.budget > 0 ? o.budget : 100;
@@ -275,13 +276,13 @@ int run_test_problem(const OptimizeOptions& o) {
   const opt::TestRunResult r = opt::run_test_problem(t);
   std::cout << "liftopt optimize --problem " << o.problem << ": " << r.evaluations << " evaluations, seed " << o.seed
             << ", noise " << o.noise_fraction << " of the front range\n"
-            << "  hypervolume " << format_number(r.hypervolume, 6) << " (true front " << format_number(opt::test_problem(o.problem).true_hypervolume, 6)
-            << "), ratio " << format_number(r.hypervolume_ratio, 4) << ", wall time " << format_number(r.wall_seconds, 3) << " s\n";
+            << "  hypervolume " << core::format_number(r.hypervolume, 6) << " (true front " << core::format_number(opt::test_problem(o.problem).true_hypervolume, 6)
+            << "), ratio " << core::format_number(r.hypervolume_ratio, 4) << ", wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
   if (!o.json_path.empty()) {
     nlohmann::json j{{"problem", o.problem}, {"seed", o.seed}, {"budget", t.budget}, {"noise_fraction", o.noise_fraction},
                      {"hypervolume", r.hypervolume}, {"hypervolume_ratio", r.hypervolume_ratio},
                      {"evaluations", r.evaluations}, {"wall_seconds", r.wall_seconds}};
-    write_file_atomically(o.json_path, j.dump(2) + "\n");
+    core::write_file_atomically(o.json_path, j.dump(2) + "\n");
   }
   return 0;
 }
@@ -294,11 +295,11 @@ int run_optimize(const OptimizeOptions& o) {
     return run_test_problem(o);
   }
   if (o.config.empty()) throw core::InputError("optimize: a CONFIG (or --problem zdt1|zdt2|zdt3|dtlz2) is required");
-  const Config base = load_config(o.config, o.overrides);
+  const study::MillSpec base = load_config(o.config, o.overrides);
   for (const auto& w : base.warnings) std::cerr << "liftopt: " << w << '\n';
   check_front_outputs(o.csv_path, o.json_path, o.plot_path);
   // A time step or run length refused for the base config would be refused for every design.
-  if (layout_problems(base).empty()) check_run_plan(base);
+  if (study::layout_problems(base).empty()) study::check_run_plan(base);
   std::vector<Objective> objectives;
   for (const auto& spec : base.search.objectives) objectives.push_back(objective_from_archive_name(spec.name + (spec.maximize ? ":max" : ":min")));
   if (objectives.empty())
@@ -321,8 +322,8 @@ int run_optimize(const OptimizeOptions& o) {
     }
     std::string reason;
     try {
-      const Config c = load_config(o.config, ov);
-      for (const auto& p : layout_problems(c)) reason += (reason.empty() ? "" : "; ") + p;
+      const study::MillSpec c = load_config(o.config, ov);
+      for (const auto& p : study::layout_problems(c)) reason += (reason.empty() ? "" : "; ") + p;
     } catch (const core::InputError& e) {
       for (const auto& p : e.problems()) reason += (reason.empty() ? "" : "; ") + p;
     }
@@ -350,7 +351,7 @@ int run_optimize(const OptimizeOptions& o) {
   so.executor = opt::ExecutorKind::processes;
   // everything that decides a DEM evaluation's result besides the design: the resolved config (after the
   // defaults and every --set) and the evaluator; the archive adds the liftopt build and checks it all on resume
-  so.identity = evaluation_identity(base);
+  so.identity = study::evaluation_identity(base);
   so.identity["evaluator.kind"] = "\"DEM\"";
   if (!base.search.reference_point.empty()) {
     if (base.search.reference_point.size() != objectives.size())
@@ -361,19 +362,19 @@ int run_optimize(const OptimizeOptions& o) {
   }
   if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
 
-  const int threads_each = threads_per_job(o.jobs);
+  const int threads_each = study::threads_per_job(o.jobs);
   const std::vector<std::string> base_overrides = o.overrides;
   const std::string config_path = o.config;
   opt::Evaluator evaluator = [space_ptr, objectives, base_overrides, config_path, threads_each](const opt::Design& d, std::uint64_t seed) {
     std::vector<std::string> ov = base_overrides;
     const auto dov = design_overrides(*space_ptr, d);
     ov.insert(ov.end(), dov.begin(), dov.end());
-    Config c = load_config(config_path, ov);
+    study::MillSpec c = load_config(config_path, ov);
     c.run.seed = seed;  // all 64 bits (a --set would be limited to TOML's signed range)
     if (c.run.threads == 0) c.run.threads = threads_each;
-    const Evaluation e = evaluate_config(c, false);
+    const study::Evaluation e = study::evaluate_config(c, false);
     // A run whose energy books do not close went numerically wrong: its figures would mislead the surrogate.
-    if (const EnergyCheck energy = check_energy_balance(c, e.run); !energy.ok && !energy.allowed)
+    if (const study::EnergyCheck energy = study::check_energy_balance(c, e.run); !energy.ok && !energy.allowed)
       throw core::RunError(energy.message() + "; set run.allow_energy_mismatch = true to keep such runs");
     opt::Evaluation out;
     for (const auto& ob : objectives) {
@@ -382,7 +383,7 @@ int run_optimize(const OptimizeOptions& o) {
       out.means.push_back(ob.maximize ? -x.mean : x.mean);
       out.stderrs.push_back(std::isfinite(x.stderr_) ? x.stderr_ : 0.0);
     }
-    out.extra_json = evaluation_json(c, e).dump();
+    out.extra_json = study::evaluation_json(c, e).dump();
     return out;
   };
 
@@ -399,22 +400,22 @@ int run_optimize(const OptimizeOptions& o) {
     if (design.is_object())
       for (auto it = design.begin(); it != design.end(); ++it)
         line << (it.key().rfind("lifters.", 0) == 0 ? it.key().substr(8) : it.key()) << "="
-             << (it->is_string() ? strip_quotes(it->get<std::string>()) : it->is_number() ? format_number(it->get<double>(), 4) : it->dump()) << " ";
+             << (it->is_string() ? strip_quotes(it->get<std::string>()) : it->is_number() ? core::format_number(it->get<double>(), 4) : it->dump()) << " ";
     if (r.status == opt::Status::ok) {
       line << "->";
       for (std::size_t k = 0; k < objectives.size(); ++k)
-        line << " " << objectives[k].name << " " << format_estimate(objectives[k].reported(r.means[k]), r.stderrs[k], 3) << " " << objectives[k].unit;
+        line << " " << objectives[k].name << " " << core::format_estimate(objectives[k].reported(r.means[k]), r.stderrs[k], 3) << " " << objectives[k].unit;
     } else {
       line << "-> " << opt::status_name(r.status) << ": " << r.error.substr(0, 160);
     }
-    line << " | hypervolume " << format_number(p.hypervolume, 4) << ", " << format_number(r.wall_s, 3) << " s, about "
-         << format_number(p.remaining_s / 60, 2) << " min left";
+    line << " | hypervolume " << core::format_number(p.hypervolume, 4) << ", " << core::format_number(r.wall_s, 3) << " s, about "
+         << core::format_number(p.remaining_s / 60, 2) << " min left";
     std::cout << line.str() << std::endl;
   };
 
   const opt::SearchResult result = opt::run_search(spec, evaluator, so);
   std::cout << "  " << result.ok << " ok, " << result.failed << " failed, " << result.invalid << " invalid (not simulated) in "
-            << format_number(result.wall_s / 60, 3) << " min" << (result.exhausted ? "; stopped: no new valid design left" : "") << "\n";
+            << core::format_number(result.wall_s / 60, 3) << " min" << (result.exhausted ? "; stopped: no new valid design left" : "") << "\n";
   std::vector<std::string> names;
   for (const auto& v : space.variables) names.push_back(v.key);
   report_front("liftopt optimize " + o.config, objectives, names, result.evaluations, result.pareto, result.hypervolume,
@@ -422,7 +423,7 @@ int run_optimize(const OptimizeOptions& o) {
   if (result.observed_hypervolume != result.hypervolume)
     std::cout << "  the front above is chosen on the GP posterior means (the objectives are noisy); on the observed means, as "
                  "`liftopt pareto` reports it, the hypervolume is "
-              << format_number(result.observed_hypervolume, 6) << "\n";
+              << core::format_number(result.observed_hypervolume, 6) << "\n";
   return 0;
 }
 

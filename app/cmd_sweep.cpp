@@ -11,10 +11,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "app/config.hpp"
 #include "app/commands.hpp"
-#include "app/config_json.hpp"
-#include "app/evaluation.hpp"
-#include "app/output.hpp"
+#include "study/identity.hpp"
+#include "study/evaluation.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "core/error.hpp"
 #include "optimizer/archive.hpp"
 #include "optimizer/executor.hpp"
@@ -77,12 +79,12 @@ struct Point {
   std::vector<std::string> overrides;  ///< the swept keys only, as --set takes them
   std::string label;
   nlohmann::json design = nlohmann::json::object();  ///< {"lifters.count": 4, ...}: the swept keys, typed
-  Config config;
+  study::MillSpec config;
   opt::Status status = opt::Status::ok;
   bool done = false;
   bool from_archive = false;
   std::string error;
-  nlohmann::json result;  ///< evaluation_json of an ok design
+  nlohmann::json result;  ///< study::evaluation_json of an ok design
   double wall_s = 0;
 };
 
@@ -151,7 +153,7 @@ std::string progress_line(std::size_t k, std::size_t n, const Point& p) {
   os << "  [" << k << "/" << n << "] " << p.label << ": ";
   if (p.status == opt::Status::ok) {
     const auto num = [&](const char* key) { return p.result.value(key, nlohmann::json()).is_number() ? p.result[key].get<double>() : NAN; };
-    os << format_estimate(num("net_power_W"), num("net_power_stderr_W")) << " W, " << format_number(p.wall_s, 3) << " s";
+    os << core::format_estimate(num("net_power_W"), num("net_power_stderr_W")) << " W, " << core::format_number(p.wall_s, 3) << " s";
   } else {
     os << (p.status == opt::Status::invalid ? "INVALID (not simulated): " : "FAILED: ") << p.error;
   }
@@ -187,13 +189,13 @@ int run_sweep(const SweepOptions& o) {
     }
   }
   if (!problems.empty()) throw core::InputError(problems);
-  check_output_path("--csv", o.csv_path, {".csv"});
-  check_output_path("--json", o.json_path, {".json"});
+  core::check_output_path("--csv", o.csv_path, {".csv"});
+  core::check_output_path("--json", o.json_path, {".json"});
   // Each design's run length and time step, before the first of them runs.
   std::vector<std::string> plan_problems;
   for (const Point& p : points) {
     try {
-      if (layout_problems(p.config).empty()) check_run_plan(p.config);
+      if (study::layout_problems(p.config).empty()) study::check_run_plan(p.config);
     } catch (const core::InputError& e) {
       for (const auto& x : e.problems()) plan_problems.push_back("design [" + p.label + "]: " + x);
     }
@@ -201,7 +203,7 @@ int run_sweep(const SweepOptions& o) {
   if (!plan_problems.empty()) throw core::InputError(plan_problems);
   const std::string archive_path =
       o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".sweep.db" : o.archive_path;
-  check_output_path("--archive", archive_path, {});
+  core::check_output_path("--archive", archive_path, {});
 
   // What makes stored results comparable, checked key by key on --resume: the resolved config with the fixed
   // overrides (the archive's identity, as optimize stores it) and the swept keys (not their values: a grown grid
@@ -211,7 +213,7 @@ int run_sweep(const SweepOptions& o) {
   opt::ArchiveOptions ao;
   ao.resume = o.resume;
   ao.variables = {"design_hash"};
-  ao.identity = evaluation_identity(load_config(o.config, o.overrides));
+  ao.identity = study::evaluation_identity(load_config(o.config, o.overrides));
   ao.identity["evaluator.kind"] = "\"DEM sweep\"";
   SweepArchive archive(archive_path, definition, ao);
 
@@ -224,7 +226,7 @@ int run_sweep(const SweepOptions& o) {
       continue;
     }
     // An invalid layout is never simulated: it is a finding of the sweep, recorded at once.
-    if (const auto bad = layout_problems(p.config); !bad.empty()) {
+    if (const auto bad = study::layout_problems(p.config); !bad.empty()) {
       p.status = opt::Status::invalid;
       for (const auto& b : bad) p.error += (p.error.empty() ? "" : "; ") + b;
       p.done = true;
@@ -236,7 +238,7 @@ int run_sweep(const SweepOptions& o) {
 
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(todo.size())));
   for (std::size_t i : todo)
-    if (points[i].config.run.threads == 0) points[i].config.run.threads = threads_per_job(jobs);
+    if (points[i].config.run.threads == 0) points[i].config.run.threads = study::threads_per_job(jobs);
   std::cerr << "liftopt sweep: " << points.size() << " designs";
   if (stored > 0) std::cerr << " (" << stored << " already in " << archive_path << ")";
   std::cerr << ", " << todo.size() << " to simulate, " << jobs << " at a time; archive " << archive_path << "\n";
@@ -248,7 +250,7 @@ int run_sweep(const SweepOptions& o) {
   // failed sweep, and a killed sweep takes its workers with it.
   const opt::Evaluator evaluator = [&points](const opt::Design& d, std::uint64_t) {
     const Point& p = points.at(static_cast<std::size_t>(d.values.at(0)));
-    return opt::Evaluation{{}, {}, evaluation_json(p.config, evaluate_config(p.config, false)).dump()};
+    return opt::Evaluation{{}, {}, study::evaluation_json(p.config, study::evaluate_config(p.config, false)).dump()};
   };
   const std::unique_ptr<opt::Executor> pool = opt::make_process_pool(evaluator, static_cast<std::size_t>(jobs));
   std::size_t next = 0;
@@ -298,7 +300,7 @@ int run_sweep(const SweepOptions& o) {
   const auto cell = [&](const Point& p, const Row& r) -> std::string {
     if (p.status != opt::Status::ok) return opt::status_name(p.status);
     if (r.digits == 0) return p.result.value(r.key, std::string("?"));
-    return format_estimate(number(p.result, r.key), number(p.result, stderr_key(r.key)), r.digits);
+    return core::format_estimate(number(p.result, r.key), number(p.result, stderr_key(r.key)), r.digits);
   };
   std::size_t w0 = 26, w = 14;
   for (const Point& p : points) w = std::max(w, columns(p.label) + 2);
@@ -350,8 +352,8 @@ int run_sweep(const SweepOptions& o) {
     }
     all.push_back(entry);
   }
-  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, csv.str());
-  if (!o.json_path.empty()) write_file_atomically(o.json_path, all.dump(2) + "\n");
+  if (!o.csv_path.empty()) core::write_file_atomically(o.csv_path, csv.str());
+  if (!o.json_path.empty()) core::write_file_atomically(o.json_path, all.dump(2) + "\n");
   const bool any_failed = std::any_of(points.begin(), points.end(), [](const Point& p) { return p.status != opt::Status::ok; });
   return any_failed ? 3 : 0;
 }

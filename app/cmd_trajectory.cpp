@@ -6,7 +6,8 @@
 
 #include "app/commands.hpp"
 #include "app/config.hpp"
-#include "app/output.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
 #include "geometry/properties.hpp"
@@ -15,13 +16,13 @@
 namespace liftopt::app {
 
 int run_trajectory(const TrajectoryOptions& o) {
-  const Config c = load_config(o.config, o.overrides);
+  const study::MillSpec c = load_config(o.config, o.overrides);
   for (const auto& w : c.warnings) std::cerr << "liftopt: " << w << '\n';
-  check_output_path("--csv", o.csv_path, {".csv"});
+  core::check_output_path("--csv", o.csv_path, {".csv"});
   const geometry::MillGeometry mill = c.mill_geometry();
   const double R = mill.radius_m();
   const double d = o.ball_diameter_m > 0 ? o.ball_diameter_m : c.largest_ball_diameter_m();
-  const MediaConfig* ball = &c.media.front();
+  const study::MediaSpec* ball = &c.media.front();
   for (const auto& m : c.media)
     if (std::abs(m.diameter_m - d) < std::abs(ball->diameter_m - d)) ball = &m;
   double friction = o.friction;
@@ -46,12 +47,12 @@ int run_trajectory(const TrajectoryOptions& o) {
   const double toe_deg = std::fmod(core::rad_to_deg(charge.toe_angle_rad) + 720, 360);
   const double shoulder_deg = std::fmod(core::rad_to_deg(charge.shoulder_angle_rad) + 720, 360);
   std::ostringstream os;
-  os << "liftopt trajectory " << c.path << "\n  one ball of " << format_number(d * 1e3) << " mm on a "
-     << (h > 0 ? format_number(h * 1e3) + " mm lifter" : std::string("smooth shell")) << " in a " << format_number(2 * R * 1e3)
-     << " mm mill, friction " << format_number(friction, 3) << "; charge surface from " << format_number(100 * fill, 3)
-     << " % bulk fill inclined " << format_number(o.charge_incline_deg, 3) << " deg (toe "
-     << format_number(toe_deg, 4) << " deg, shoulder " << format_number(shoulder_deg, 4) << " deg)\n"
-     << (toe_deg > 270 ? "  the charge spans " + format_number(std::fmod(shoulder_deg - toe_deg + 360, 360), 4) +
+  os << "liftopt trajectory " << c.path << "\n  one ball of " << core::format_number(d * 1e3) << " mm on a "
+     << (h > 0 ? core::format_number(h * 1e3) + " mm lifter" : std::string("smooth shell")) << " in a " << core::format_number(2 * R * 1e3)
+     << " mm mill, friction " << core::format_number(friction, 3) << "; charge surface from " << core::format_number(100 * fill, 3)
+     << " % bulk fill inclined " << core::format_number(o.charge_incline_deg, 3) << " deg (toe "
+     << core::format_number(toe_deg, 4) << " deg, shoulder " << core::format_number(shoulder_deg, 4) << " deg)\n"
+     << (toe_deg > 270 ? "  the charge spans " + core::format_number(std::fmod(shoulder_deg - toe_deg + 360, 360), 4) +
                              " deg of shell, less than twice its incline: it lies wholly on the rising side, its toe past the "
                              "bottom (270 deg)\n"
                        : std::string())
@@ -67,17 +68,17 @@ int run_trajectory(const TrajectoryOptions& o) {
     auto deg = [](double rad) { return std::isfinite(rad) ? core::rad_to_deg(rad) : rad; };
     double impact = deg(t.impact_angle_rad);
     if (std::isfinite(impact) && impact < 0) impact += 360;
-    os << "  " << std::left << std::setw(10) << format_number(deg(r.face_angle_rad), 3) << std::setw(10)
-       << format_number(r.speed_fraction, 3) << std::setw(12) << format_number(deg(t.release_angle_rad), 4) << std::setw(14)
-       << format_number(deg(t.release_angle_from_vertical_rad), 4) << std::setw(12) << format_number(t.flight_time_s, 3)
-       << std::setw(11) << format_number(impact, 4) << std::setw(14) << format_number(t.impact_speed_m_s, 3)
+    os << "  " << std::left << std::setw(10) << core::format_number(deg(r.face_angle_rad), 3) << std::setw(10)
+       << core::format_number(r.speed_fraction, 3) << std::setw(12) << core::format_number(deg(t.release_angle_rad), 4) << std::setw(14)
+       << core::format_number(deg(t.release_angle_from_vertical_rad), 4) << std::setw(12) << core::format_number(t.flight_time_s, 3)
+       << std::setw(11) << core::format_number(impact, 4) << std::setw(14) << core::format_number(t.impact_speed_m_s, 3)
        << objectives::outcome_name(t.outcome) << "\n";
     csv << deg(r.face_angle_rad) << ',' << r.speed_fraction << ',' << deg(t.release_angle_rad) << ','
         << deg(t.release_angle_from_vertical_rad) << ',' << t.flight_time_s << ',' << impact << ',' << t.impact_speed_m_s << ','
         << objectives::outcome_name(t.outcome) << '\n';
   }
   std::cout << os.str();
-  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, csv.str());
+  if (!o.csv_path.empty()) core::write_file_atomically(o.csv_path, csv.str());
   return 0;
 }
 

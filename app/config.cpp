@@ -9,12 +9,15 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "app/output.hpp"
+#include "core/text.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
 
 namespace liftopt::app {
 namespace {
+
+using study::SearchVariable;
+using study::bed_porosity;
 
 std::string join(const std::vector<std::string>& v, const std::string& sep = ", ") {
   std::string s;
@@ -253,12 +256,12 @@ std::string apply_override(toml::table& doc, const std::string& spec) {
   for (std::size_t i = 0; i < spec.size(); ++i) {
     const auto b = static_cast<unsigned char>(spec[i]);
     if (b < 0x20 || b == 0x7F)
-      throw core::InputError("--set " + printable(spec) + ": control character " + printable(spec.substr(i, 1)) +
+      throw core::InputError("--set " + core::printable(spec) + ": control character " + core::printable(spec.substr(i, 1)) +
                              " at position " + std::to_string(i + 1) +
                              " (allowed: one line of printable text, e.g. --set lifters.count=8)");
   }
-  if (const std::size_t bad = invalid_utf8_at(spec); bad != std::string::npos)
-    throw core::InputError("--set " + printable(spec) + ": byte " + printable(spec.substr(bad, 1)) + " at position " +
+  if (const std::size_t bad = core::invalid_utf8_at(spec); bad != std::string::npos)
+    throw core::InputError("--set " + core::printable(spec) + ": byte " + core::printable(spec.substr(bad, 1)) + " at position " +
                            std::to_string(bad + 1) + " is not UTF-8 (allowed: UTF-8 text)");
   const auto eq = spec.find('=');
   if (eq == std::string::npos || eq == 0)
@@ -349,7 +352,7 @@ std::vector<std::string> names_of_profiles() {
   return v;
 }
 
-void read_mill(Reader& r, const toml::table& doc, Config& c) {
+void read_mill(Reader& r, const toml::table& doc, study::MillSpec& c) {
   const toml::table* t = r.table(doc, "mill", "", true);
   if (!t) return;
   const std::string p = "mill.";
@@ -368,12 +371,12 @@ void read_mill(Reader& r, const toml::table& doc, Config& c) {
   c.mill.lid_material = r.string(*t, p, "lid_material", false).value_or(c.mill.shell_material);
 }
 
-void read_lifters(Reader& r, const toml::table& doc, Config& c) {
+void read_lifters(Reader& r, const toml::table& doc, study::MillSpec& c) {
   const toml::table* t = r.table(doc, "lifters", "", false);
   if (!t) return;
   const std::string p = "lifters.";
   r.reject_unknown(*t, p, all_lifter_keys());
-  LiftersConfig& L = c.lifters;
+  study::LiftersSpec& L = c.lifters;
   L.count = static_cast<int>(r.integer(*t, p, "count", true, 0, 360).value_or(0));
   if (const toml::node* n = t->get("helical_pitch_m"); n && n->is_floating_point() && std::isinf(*n->value<double>())) {
     L.helical_pitch_m = std::numeric_limits<double>::infinity();  // "inf" = straight, so a search can choose it
@@ -467,7 +470,7 @@ void read_lifters(Reader& r, const toml::table& doc, Config& c) {
   }
 }
 
-void read_materials(Reader& r, const toml::table& doc, Config& c) {
+void read_materials(Reader& r, const toml::table& doc, study::MillSpec& c) {
   const toml::table* t = r.table(doc, "materials", "", true);
   if (!t) return;
   for (auto&& [k, v] : *t) {
@@ -479,7 +482,7 @@ void read_materials(Reader& r, const toml::table& doc, Config& c) {
     }
     const toml::table& m = *v.as_table();
     r.reject_unknown(m, p, kMaterialKeys);
-    MaterialConfig mc;
+    study::MaterialSpec mc;
     mc.name = name;
     mc.density_kg_m3 = r.number(m, p, "density_kg_m3", true, 0, 1e5, true, false, "kg/m3").value_or(0);
     mc.kn_N_m = r.number(m, p, "kn_N_m", false, 0, 1e15, true, false, "N/m");
@@ -500,7 +503,7 @@ void read_materials(Reader& r, const toml::table& doc, Config& c) {
   }
 }
 
-void read_media(Reader& r, const toml::table& doc, Config& c) {
+void read_media(Reader& r, const toml::table& doc, study::MillSpec& c) {
   const toml::node* n = doc.get("media");
   if (!n) {
     r.problems.push_back(r.file() + ": [[media]]: missing: at least one size class of grinding media is required");
@@ -520,7 +523,7 @@ void read_media(Reader& r, const toml::table& doc, Config& c) {
     }
     const toml::table& m = *e->as_table();
     r.reject_unknown(m, p, kMediaKeys);
-    MediaConfig mc;
+    study::MediaSpec mc;
     mc.name = r.string(m, p, "name", false).value_or("media" + std::to_string(i));
     mc.diameter_m = r.number(m, p, "diameter_m", true, 0, 1, true, false, "m").value_or(0);
     if (r.exactly_one(m, p, "count", "fill_fraction")) {
@@ -536,7 +539,7 @@ void read_media(Reader& r, const toml::table& doc, Config& c) {
   }
 }
 
-void read_contact(Reader& r, const toml::table& doc, Config& c) {
+void read_contact(Reader& r, const toml::table& doc, study::MillSpec& c) {
   const toml::table* t = r.table(doc, "contact", "", false);
   if (!t) return;
   const std::string p = "contact.";
@@ -545,12 +548,12 @@ void read_contact(Reader& r, const toml::table& doc, Config& c) {
   c.contact.rolling_friction = r.boolean(*t, p, "rolling_friction").value_or(true);
 }
 
-void read_run(Reader& r, const toml::table& doc, Config& c) {
+void read_run(Reader& r, const toml::table& doc, study::MillSpec& c) {
   const toml::table* t = r.table(doc, "run", "", false);
   if (!t) return;
   const std::string p = "run.";
   r.reject_unknown(*t, p, kRunKeys);
-  RunConfig& R = c.run;
+  study::RunSpec& R = c.run;
   R.spinup_revolutions = r.number(*t, p, "spinup_revolutions", false, 0, 1000).value_or(R.spinup_revolutions);
   R.measured_revolutions = r.number(*t, p, "measured_revolutions", false, 0, 10000, true).value_or(R.measured_revolutions);
   R.timestep_s = r.number(*t, p, "timestep_s", false, 0, 1e-2, true, false, "s");
@@ -588,7 +591,7 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
 
 /// Every key a design variable may name, as --set takes it: the fixed tables' keys, and those of each material
 /// and media class the config defines (media by name and by index).
-std::vector<std::string> design_keys(const Config& c) {
+std::vector<std::string> design_keys(const study::MillSpec& c) {
   std::vector<std::string> keys;
   for (const auto& k : kMillKeys) keys.push_back("mill." + k);
   for (const auto& k : all_lifter_keys()) keys.push_back("lifters." + k);
@@ -607,7 +610,7 @@ std::vector<std::string> design_keys(const Config& c) {
 
 /// Checks that a design variable names a real key: a misspelt one would make every design fail to load, or
 /// (for a table the reader does not check) be silently ignored, only once the search runs.
-bool check_design_key(Reader& r, const toml::node& v, const std::string& vkey, const std::string& key, const Config& c) {
+bool check_design_key(Reader& r, const toml::node& v, const std::string& vkey, const std::string& key, const study::MillSpec& c) {
   const std::vector<std::string> keys = design_keys(c);
   if (std::find(keys.begin(), keys.end(), key) != keys.end()) return true;
   std::vector<std::string> near;
@@ -632,11 +635,11 @@ bool check_design_key(Reader& r, const toml::node& v, const std::string& vkey, c
   return false;
 }
 
-void read_search(Reader& r, const toml::table& doc, Config& c) {
+void read_search(Reader& r, const toml::table& doc, study::MillSpec& c) {
   const toml::table* t = r.table(doc, "search", "", false);
   if (!t) return;
   const std::string p = "search.";
-  SearchConfig& S = c.search;
+  study::SearchSpec& S = c.search;
   S.initial_designs = static_cast<int>(r.integer(*t, p, "initial_designs", false, 1, 10000).value_or(S.initial_designs));
   S.batch = static_cast<int>(r.integer(*t, p, "batch", false, 1, 256).value_or(S.batch));
   S.budget = static_cast<int>(r.integer(*t, p, "budget", false, 1, 100000).value_or(S.budget));
@@ -686,7 +689,7 @@ void read_search(Reader& r, const toml::table& doc, Config& c) {
       continue;
     }
     if (!check_design_key(r, v, vkey, key, c)) continue;
-    SearchVariable var;
+    study::SearchVariable var;
     var.key = key;
     if (const toml::table* range = v.as_table()) {
       r.reject_unknown(*range, vkey + ".", {"min", "max"});
@@ -696,7 +699,7 @@ void read_search(Reader& r, const toml::table& doc, Config& c) {
         r.problem(&v, vkey, "a range needs numeric min and max, e.g. { min = 4, max = 12 }");
         continue;
       }
-      var.kind = (lo->is_integer() && hi->is_integer()) ? SearchVariable::Kind::integer : SearchVariable::Kind::continuous;
+      var.kind = (lo->is_integer() && hi->is_integer()) ? study::SearchVariable::Kind::integer : study::SearchVariable::Kind::continuous;
       const std::optional<double> lo_x = as_double(*lo), hi_x = as_double(*hi);
       if (!lo_x || !hi_x) {
         r.problem(lo_x ? hi : lo, vkey + (lo_x ? ".max" : ".min"), inexact_integer_message(lo_x ? *hi : *lo));
@@ -713,7 +716,7 @@ void read_search(Reader& r, const toml::table& doc, Config& c) {
         continue;
       }
     } else if (const toml::array* choices = v.as_array()) {
-      var.kind = SearchVariable::Kind::categorical;
+      var.kind = study::SearchVariable::Kind::categorical;
       for (const toml::node& e : *choices) var.choices.push_back(literal(e));
       if (var.choices.size() < 2) {
         r.problem(&v, vkey, "a list of choices needs at least two entries");
@@ -727,7 +730,7 @@ void read_search(Reader& r, const toml::table& doc, Config& c) {
   }
 }
 
-void cross_check(Reader& r, Config& c) {
+void cross_check(Reader& r, study::MillSpec& c) {
   auto need_material = [&](const std::string& key, const std::string& name) {
     if (!name.empty() && !c.materials.count(name)) {
       std::vector<std::string> known;
@@ -746,7 +749,7 @@ void cross_check(Reader& r, Config& c) {
 
   // Each used material must carry the parameters of the chosen contact model.
   for (const auto& name : used) {
-    const MaterialConfig& m = c.materials.at(name);
+    const study::MaterialSpec& m = c.materials.at(name);
     const std::string p = "materials." + name + ".";
     if (c.contact.model == "linear") {
       if (!m.kn_N_m) r.problems.push_back(r.file() + ": " + p + "kn_N_m: missing (required by contact.model = \"linear\")");
@@ -757,7 +760,7 @@ void cross_check(Reader& r, Config& c) {
     }
   }
 
-  if (!c.media.empty() && std::all_of(c.media.begin(), c.media.end(), [](const MediaConfig& m) { return m.count && *m.count == 0; }))
+  if (!c.media.empty() && std::all_of(c.media.begin(), c.media.end(), [](const study::MediaSpec& m) { return m.count && *m.count == 0; }))
     r.problems.push_back(r.file() + ": media: every class has count = 0; the mill needs at least one ball");
 
   // Resolve the speed both ways; the critical speed uses the largest ball (Nc = 42.3 / sqrt(D - d)).
@@ -814,47 +817,11 @@ const std::vector<std::pair<std::string, std::string>>& known_objectives() {
   return k;
 }
 
-double Config::largest_ball_diameter_m() const {
-  double d = 0;
-  for (const auto& m : media)
-    if (!m.count || *m.count > 0) d = std::max(d, m.diameter_m);  // a class left out (count 0) sets no scale
-  return d;
-}
-
-double Config::bulk_fill_fraction() const {
-  const double mill_volume_m3 = core::pi * mill.diameter_m * mill.diameter_m / 4 * mill.length_m;
-  double bulk = 0;
-  for (const auto& m : media)
-    bulk += m.count ? *m.count * core::pi / 6 * std::pow(m.diameter_m, 3) / mill_volume_m3 / (1 - bed_porosity)
-                    : m.fill_fraction.value_or(0);
-  return bulk;
-}
-
-geometry::ValidityLimits Config::validity_limits() const {
-  geometry::ValidityLimits limits;
-  limits.max_ball_diameter_m = largest_ball_diameter_m();
-  limits.max_height_fraction = lifters.max_height_fraction_of_radius;
-  return limits;
-}
-
-geometry::MillGeometry Config::mill_geometry() const {
-  geometry::MillGeometry g;
-  g.diameter_m = mill.diameter_m;
-  g.length_m = mill.length_m;
-  g.periodic_axial = mill.periodic_axial;
-  g.lifters.count = lifters.count;
-  g.lifters.profile = lifters.shape;
-  g.lifters.helical_pitch_m = lifters.helical_pitch_m;
-  g.lifters.first_lifter_angle_rad = lifters.first_lifter_angle_rad;
-  if (auto it = materials.find(lifters.material); it != materials.end()) g.lifters.density_kg_m3 = it->second.density_kg_m3;
-  return g;
-}
-
-Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
+study::MillSpec load_config(const std::string& path, const std::vector<std::string>& overrides) {
   // The path goes into every message, the JSON and the archive, which hold UTF-8 only: refuse it here rather
   // than after the DEM has run.
-  if (const std::size_t bad = invalid_utf8_at(path); bad != std::string::npos)
-    throw core::InputError(printable(path) + ": the config file name has byte " + printable(path.substr(bad, 1)) +
+  if (const std::size_t bad = core::invalid_utf8_at(path); bad != std::string::npos)
+    throw core::InputError(core::printable(path) + ": the config file name has byte " + core::printable(path.substr(bad, 1)) +
                            " at position " + std::to_string(bad + 1) +
                            ", which is not UTF-8 (allowed: a UTF-8 file name; rename or link the file)");
   if (!std::filesystem::exists(path)) throw core::InputError(path + ": no such file");
@@ -879,7 +846,7 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
       if (toml::table* mill = doc.get_as<toml::table>("mill")) mill->erase(other);
   Reader r(path, origin);
   r.reject_unknown(doc, "", {"mill", "lifters", "media", "materials", "contact", "run", "search"});
-  Config c;
+  study::MillSpec c;
   c.path = path;
   read_materials(r, doc, c);
   read_mill(r, doc, c);

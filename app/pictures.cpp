@@ -9,7 +9,8 @@
 #include <numeric>
 
 #include "app/canvas.hpp"
-#include "app/output.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
 #include "geometry/exposed.hpp"
@@ -246,8 +247,8 @@ double speed_m_s(const dem::ParticleState& q) {
   return std::sqrt(double(q.vx_m_s) * q.vx_m_s + double(q.vy_m_s) * q.vy_m_s + double(q.vz_m_s) * q.vz_m_s);
 }
 
-std::string mm(double m) { return format_number(m * 1e3, 3) + " mm"; }
-std::string deg(double rad) { return format_number(core::rad_to_deg(rad), 3) + "°"; }
+std::string mm(double m) { return core::format_number(m * 1e3, 3) + " mm"; }
+std::string deg(double rad) { return core::format_number(core::rad_to_deg(rad), 3) + "°"; }
 
 }  // namespace
 
@@ -311,7 +312,7 @@ void write_snapshot_picture(const std::string& path, const geometry::MillGeometr
     draw_text(cr, W / 2, 36, caption.subtitle, 12, 0.5, 0);
     colour_bar(cr, W - 92, top + 50, 22, side - 120, caption.speed_scale_max_m_s, "speed (m/s)");
     draw_text(cr, W - 81, top + side - 50, "fastest", 11, 0.5, 0);  // seed 003 quotes each picture's top speed
-    draw_text(cr, W - 81, top + side - 34, format_number(fastest, 3) + " m/s", 11, 0.5, 0);
+    draw_text(cr, W - 81, top + side - 34, core::format_number(fastest, 3) + " m/s", 11, 0.5, 0);
   });
 }
 
@@ -369,7 +370,7 @@ void write_time_series_plot(const std::string& path, const dem::RunRecord& run, 
       if (t0 > 0) draw_text(cr, ax.X(t0 / 2), ax.y0 + 8, "spin-up", 12, 0.5, 0), draw_text(cr, ax.X(t0 / 2), ax.y0 + 24, "(not sampled)", 11, 0.5, 0);
       cairo_set_source_rgb(cr, 0.8, 0.15, 0.1);
       draw_text(cr, ax.x0 + ax.w - 8, ax.y0 + 8,
-                "window mean " + format_estimate(series[k].mean->mean, series[k].mean->stderr_, 4) + " " + series[k].unit, 12, 1, 0);
+                "window mean " + core::format_estimate(series[k].mean->mean, series[k].mean->stderr_, 4) + " " + series[k].unit, 12, 1, 0);
     }
   });
 }
@@ -391,7 +392,7 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
         }
     cairo_set_source_rgb(cr, 0, 0, 0);
     draw_text(cr, W / 2, 12, title, 15, 0.5, 0);
-    draw_text(cr, W / 2, 34, format_number(static_cast<double>(total), 6) + " collisions in the " + format_number(run.measured_time_s, 3) +
+    draw_text(cr, W / 2, 34, core::format_number(static_cast<double>(total), 6) + " collisions in the " + core::format_number(run.measured_time_s, 3) +
                                  " s window, " + std::to_string(h.bins_per_decade) + " bins per decade",
               12, 0.5, 0);
     if (kmax < 0 || !(rmax > 0)) {
@@ -434,11 +435,11 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
       std::string name(dem::pair_kind_names[kind]);
       std::replace(name.begin(), name.end(), '_', '-');
       draw_text(cr, ax.x0 + ax.w + 38, legend_y + 2, name, 12, 0, 0.5);
-      draw_text(cr, ax.x0 + ax.w + 38, legend_y + 17, format_number(n * per_s, 3) + " /s", 11, 0, 0.5);
+      draw_text(cr, ax.x0 + ax.w + 38, legend_y + 17, core::format_number(n * per_s, 3) + " /s", 11, 0, 0.5);
       legend_y += 40;
     }
     if (h.lo_J > 0 && kmin == 0)
-      draw_text(cr, ax.x0 + ax.w + 14, legend_y + 6, "first bin also holds < " + format_number(h.lo_J, 2) + " J", 10, 0, 0);
+      draw_text(cr, ax.x0 + ax.w + 14, legend_y + 6, "first bin also holds < " + core::format_number(h.lo_J, 2) + " J", 10, 0, 0);
   });
 }
 
@@ -476,15 +477,15 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
     };
     if (L.count == 0) {
       line("plain shell: no lifters");
-      line("open cross-section " + format_number(p.open_area_m2 * 1e6, 4) + " mm²");
+      line("open cross-section " + core::format_number(p.open_area_m2 * 1e6, 4) + " mm²");
       return;
     }
     line(std::to_string(L.count) + " " + std::string(geometry::profile_name(L.profile)) + " lifters, " +
          deg(2 * core::pi / L.count) + " apart, " +
-         (L.is_helical() ? "helical, pitch " + format_number(L.helical_pitch_m, 3) + " m" : std::string("straight")) +
+         (L.is_helical() ? "helical, pitch " + core::format_number(L.helical_pitch_m, 3) + " m" : std::string("straight")) +
          ", lifter 1 at " + deg(L.first_lifter_angle_rad));
-    line("area above the shell " + format_number(p.exposed_area_m2 * 1e6, 4) + " mm² each; lifter area ratio " +
-         format_number(100 * p.lifter_area_ratio, 3) + " %");
+    line("area above the shell " + core::format_number(p.exposed_area_m2 * 1e6, 4) + " mm² each; lifter area ratio " +
+         core::format_number(100 * p.lifter_area_ratio, 3) + " %");
     line("bare shell between lifters " + mm(p.gap_at_shell_m) + " (arc)");
     line("face angles from radial (red): leading " + deg(p.leading_face_angle_rad) + ", trailing " + deg(p.trailing_face_angle_rad));
     // --- right: one lifter enlarged, in its local frame (u right, v up: the lifter at the bottom of the mill,
@@ -564,7 +565,7 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
     }
     cairo_restore(cr);
     cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
-    draw_text(cr, bx + bw / 2, by + bh + 6, "one lifter enlarged (x" + format_number(zoom / scale, 2) + "), moving to the right; dashed: buried in the shell",
+    draw_text(cr, bx + bw / 2, by + bh + 6, "one lifter enlarged (x" + core::format_number(zoom / scale, 2) + "), moving to the right; dashed: buried in the shell",
               11, 0.5, 0);
   });
 }

@@ -5,7 +5,8 @@
 #include <filesystem>
 #include <sstream>
 
-#include "app/output.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "core/error.hpp"
 
 namespace liftopt::app {
@@ -109,8 +110,8 @@ VtkSeries write_vtk_series(const std::string& dir, const std::vector<dem::Snapsh
     char index[32];
     std::snprintf(index, sizeof index, "%03zu", k);
     const std::string particles = std::string("particles_") + index + ".vtp", mill = std::string("mill_") + index + ".vtp";
-    write_file_atomically((fs::path(dir) / particles).string(), particles_vtp(frames[k], material_names));
-    write_file_atomically((fs::path(dir) / mill).string(), mill_vtp(mill_surface, frames[k].mill_angle_rad));
+    core::write_file_atomically((fs::path(dir) / particles).string(), particles_vtp(frames[k], material_names));
+    core::write_file_atomically((fs::path(dir) / mill).string(), mill_vtp(mill_surface, frames[k].mill_angle_rad));
     out.particle_files.push_back((fs::path(dir) / particles).string());
     out.mill_files.push_back((fs::path(dir) / mill).string());
     const double t = spinup_time_s + frames[k].time_s;
@@ -119,7 +120,7 @@ VtkSeries write_vtk_series(const std::string& dir, const std::vector<dem::Snapsh
   }
   pvd << "  </Collection>\n</VTKFile>\n";
   out.collection_file = (fs::path(dir) / "liftopt.pvd").string();
-  write_file_atomically(out.collection_file, pvd.str());
+  core::write_file_atomically(out.collection_file, pvd.str());
   return out;
 }
 

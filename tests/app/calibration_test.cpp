@@ -6,10 +6,11 @@
 #include <fstream>
 #include <iostream>
 
-#include "app/calibration.hpp"
+#include "app/config.hpp"
+#include "study/calibration.hpp"
 #include "core/error.hpp"
 
-namespace app = liftopt::app;
+namespace study = liftopt::study;
 
 namespace {
 
@@ -36,7 +37,7 @@ std::string input_error(const std::function<void()>& f) {
 }  // namespace
 
 TEST(MeasuredCsv, ReadsTheShippedSeed000Table3) {
-  const auto setups = app::read_measured_csv(std::string(LIFTOPT_SOURCE_DIR) + "/configs/tehran_measured.csv");
+  const auto setups = study::read_measured_csv(std::string(LIFTOPT_SOURCE_DIR) + "/configs/tehran_measured.csv");
   ASSERT_EQ(setups.size(), 7u);
   EXPECT_EQ(setups[0].label, "no lifter, big balls");
   EXPECT_DOUBLE_EQ(setups[0].measured_W, 5.0);
@@ -53,17 +54,17 @@ TEST(MeasuredCsv, NamesFileLineAndColumnOfEveryProblem) {
                                "a,4,1,12.5\n"
                                "b,4,1\n"
                                "c,4,1,-3\n");
-  const std::string e = input_error([&] { app::read_measured_csv(path); });
+  const std::string e = input_error([&] { study::read_measured_csv(path); });
   EXPECT_NE(e.find(path + ":1: column 3 'power': expected a config key"), std::string::npos) << e;
   EXPECT_NE(e.find(path + ":3: 3 fields, but the header has 4"), std::string::npos) << e;
   EXPECT_NE(e.find(path + ":4: measured_net_power_W = '-3': expected a power in W greater than 0"), std::string::npos) << e;
-  const std::string no_column = input_error([&] { app::read_measured_csv(write_file("nocol.csv", "setup,lifters.count\na,4\n")); });
+  const std::string no_column = input_error([&] { study::read_measured_csv(write_file("nocol.csv", "setup,lifters.count\na,4\n")); });
   EXPECT_NE(no_column.find("no measured_net_power_W column"), std::string::npos) << no_column;
 }
 
 TEST(FitParameters, DefaultBoundsTiesAndErrors) {
-  const auto ps = app::parse_fit_parameters({"materials.glass_big.kn_N_m+materials.glass_small.kn_N_m", "materials.plexiglas.friction=0.2:0.9"},
-                                            lab_mill(), {});
+  const auto ps = study::parse_fit_parameters({"materials.glass_big.kn_N_m+materials.glass_small.kn_N_m", "materials.plexiglas.friction=0.2:0.9"},
+                                            liftopt::app::load_config(lab_mill()));
   ASSERT_EQ(ps.size(), 2u);
   EXPECT_EQ(ps[0].keys.size(), 2u);
   EXPECT_TRUE(ps[0].log_scale);
@@ -72,9 +73,9 @@ TEST(FitParameters, DefaultBoundsTiesAndErrors) {
   EXPECT_FALSE(ps[1].log_scale);
   EXPECT_DOUBLE_EQ(ps[1].lower, 0.2);
   const std::string e = input_error([&] {
-    app::parse_fit_parameters({"mill.speed_rpm", "materials.steel.friction", "materials.glass_big.youngs_modulus_Pa",
+    study::parse_fit_parameters({"mill.speed_rpm", "materials.steel.friction", "materials.glass_big.youngs_modulus_Pa",
                                "materials.glass_big.friction=0.5:0.1"},
-                              lab_mill(), {});
+                              liftopt::app::load_config(lab_mill()));
   });
   EXPECT_NE(e.find("'mill.speed_rpm' is not a material parameter"), std::string::npos) << e;
   EXPECT_NE(e.find("has no material 'steel' (it has glass_big, glass_small, plastic, plexiglas, plexiglas_lid)"), std::string::npos) << e;
@@ -89,25 +90,26 @@ TEST(FitParameters, DefaultBoundsTiesAndErrors) {
 // shell keep every DEM run near 2 s of CPU; such a small charge scatters by about 3 % in power from seed to seed
 // over 2 revolutions, so the test measures over 3 revolutions at three speeds (60, 71, 85 rpm).
 TEST(Calibrate, RecoversAKnownDensityWithin5Percent) {
-  app::CalibrationProblem p;
+  study::CalibrationProblem p;
   p.config_path = lab_mill();
   p.base_overrides = {"media.big.count=0", "media.small.count=40", "mill.length_m=0.04", "lifters.count=0",
                       "run.measured_revolutions=3", "run.spinup_revolutions=0.5", "run.threads=1"};
-  p.parameters = app::parse_fit_parameters({"materials.glass_small.density_kg_m3"}, p.config_path, p.base_overrides);
+  p.load_spec = [path = p.config_path](const std::vector<std::string>& ov) { return liftopt::app::load_config(path, ov); };
+  p.parameters = study::parse_fit_parameters({"materials.glass_small.density_kg_m3"}, p.load_spec(p.base_overrides));
   ASSERT_DOUBLE_EQ(p.parameters[0].lower, 1250);
   const double true_density = 2800;
   for (const char* speed : {"mill.speed_rpm=60", "mill.speed_rpm=71", "mill.speed_rpm=85"}) {
-    app::MeasuredSetup s;
+    study::MeasuredSetup s;
     s.label = speed;
     s.overrides = {speed};
     p.setups.push_back(s);
   }
-  const app::SetupPrediction truth = app::predict_setups(p, {true_density}, 2, 1, 1);
+  const study::SetupPrediction truth = study::predict_setups(p, {true_density}, 2, 1, 1);
   for (std::size_t i = 0; i < p.setups.size(); ++i) {
     p.setups[i].measured_W = truth.power_W[i].mean;
     ASSERT_GT(p.setups[i].measured_W, 0.1);
   }
-  app::CalibrationOptions o;
+  study::CalibrationOptions o;
   o.budget = 7;
   o.jobs = 2;
   o.archive_path = ":memory:";
@@ -116,7 +118,7 @@ TEST(Calibrate, RecoversAKnownDensityWithin5Percent) {
     EXPECT_EQ(error, "");
     ++reported;
   };
-  const app::CalibrationResult r = app::calibrate(p, o);
+  const study::CalibrationResult r = study::calibrate(p, o);
   std::cout << "fitted density " << r.values[0] << " kg/m3 (true " << true_density << "), loss " << r.prediction.loss
             << ", best simulated " << r.best_evaluated_values[0] << "\n";
   // within its budget: 5 searched, then 2 emulator steps (one fewer if a step lands on a set already simulated)

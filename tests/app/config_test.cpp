@@ -8,15 +8,15 @@
 #include <unistd.h>
 
 #include "app/config.hpp"
-#include "app/evaluation.hpp"
-#include "app/mill_case.hpp"
+#include "study/evaluation.hpp"
+#include "study/mill_case.hpp"
 #include "optimizer/archive.hpp"
 #include "run_liftopt.hpp"
 #include <nlohmann/json.hpp>
 #include "core/error.hpp"
 #include "core/units.hpp"
 
-using liftopt::app::Config;
+namespace study = liftopt::study;
 using liftopt::app::load_config;
 using liftopt::core::InputError;
 
@@ -94,7 +94,7 @@ TEST(ShippedConfigs, LoadWithoutProblems) {
 }
 
 TEST(ShippedConfigs, TehranLabMillMatchesSeed000Table1) {
-  const Config c = load_config(config_path("tehran_lab_mill.toml"));
+  const study::MillSpec c = load_config(config_path("tehran_lab_mill.toml"));
   EXPECT_DOUBLE_EQ(c.mill.diameter_m, 0.25);
   EXPECT_DOUBLE_EQ(c.mill.length_m, 0.20);
   EXPECT_DOUBLE_EQ(c.mill.speed_rpm, 71);
@@ -116,14 +116,14 @@ TEST(ShippedConfigs, TehranLabMillMatchesSeed000Table1) {
 
 TEST(ShippedConfigs, ShearModulusGivesYoungsModulus) {
   // E = 2 G (1 + nu) = 2 * 7e10 * 1.3 = 1.82e11 Pa for the steel of seed 001 Table 1.
-  const Config c = load_config(config_path("li2018_slice.toml"));
+  const study::MillSpec c = load_config(config_path("li2018_slice.toml"));
   EXPECT_NEAR(c.materials.at("steel").youngs_modulus_Pa.value(), 1.82e11, 1e3);
   EXPECT_TRUE(c.mill.periodic_axial);
 }
 
 TEST(Overrides, SetChangesValuesWithTheSameChecks) {
   const std::string path = write_temp("ok.toml", kMinimal);
-  const Config c = load_config(path, {"lifters.count=8", "lifters.profile=triangular", "media.0.count=50",
+  const study::MillSpec c = load_config(path, {"lifters.count=8", "lifters.profile=triangular", "media.0.count=50",
                                       "materials.steel.friction=0.3", "mill.speed_rpm=45.5"});
   EXPECT_EQ(c.lifters.count, 8);
   EXPECT_EQ(c.lifters.profile, "triangular");
@@ -220,7 +220,7 @@ TEST(BadInput, BadObjective) {
 
 TEST(BadInput, SuspiciousValuesWarn) {
   const std::string path = write_temp("warn.toml", replace(kMinimal, "speed_rpm = 60", "speed_rpm = 200"));
-  const Config c = load_config(path);
+  const study::MillSpec c = load_config(path);
   ASSERT_FALSE(c.warnings.empty());
   EXPECT_NE(c.warnings[0].find("above the critical speed"), std::string::npos);
 }
@@ -228,7 +228,7 @@ TEST(BadInput, SuspiciousValuesWarn) {
 // A media class can be left out with count = 0 (seed 000 Table 3 runs big balls only and small balls only); the
 // critical speed then comes from the balls that remain, and a mill with no ball at all is an error.
 TEST(Overrides, MediaCountZeroLeavesTheClassOut) {
-  const Config c = load_config(config_path("tehran_lab_mill.toml"), {"media.big.count=0"});
+  const study::MillSpec c = load_config(config_path("tehran_lab_mill.toml"), {"media.big.count=0"});
   EXPECT_EQ(c.media[0].count.value(), 0);
   EXPECT_DOUBLE_EQ(c.largest_ball_diameter_m(), 0.016);
   try {
@@ -312,12 +312,12 @@ TEST(BadInput, ConfigFileNameMustBeUtf8) {
 // A --set of one speed form replaces the other given in the file, both ways; both by --set is still refused.
 TEST(Overrides, OneSpeedFormReplacesTheOther) {
   const std::string rpm = write_temp("rpm.toml", kMinimal);
-  const Config a = load_config(rpm, {"mill.speed_fraction_critical=0.5"});
+  const study::MillSpec a = load_config(rpm, {"mill.speed_fraction_critical=0.5"});
   EXPECT_DOUBLE_EQ(a.mill.speed_fraction_critical, 0.5);
   // Nc = 42.3 / sqrt(0.25 - 0.02) = 88.20 rpm
   EXPECT_NEAR(a.mill.speed_rpm, 0.5 * 42.3 / std::sqrt(0.23), 1e-9);
   const std::string fraction = write_temp("fraction.toml", replace(kMinimal, "speed_rpm = 60", "speed_fraction_critical = 0.7"));
-  const Config b = load_config(fraction, {"mill.speed_rpm=30"});
+  const study::MillSpec b = load_config(fraction, {"mill.speed_rpm=30"});
   EXPECT_DOUBLE_EQ(b.mill.speed_rpm, 30);
   EXPECT_TRUE(has_problem(problems_of(kMinimal, {"mill.speed_rpm=30", "mill.speed_fraction_critical=0.5"}),
                           R"(give either mill\.speed_rpm or mill\.speed_fraction_critical, not both)"));
@@ -350,7 +350,7 @@ TEST(BadInput, RunLimitsHaveRanges) {
   EXPECT_TRUE(has_problem(p, R"(run\.max_particle_steps: out of range \(got 10; allowed \[1000, 1e\+15\]\))"));
   EXPECT_TRUE(has_problem(p, R"(run\.energy_balance_tolerance: out of range \(got 0; allowed \(0, 1\]\))"));
   EXPECT_TRUE(has_problem(p, R"(run\.allow_energy_mismatch: must be true or false)"));
-  const Config c = load_config(write_temp("limits.toml", std::string(kMinimal) + "\n[run]\nmax_particle_steps = 2e11\nallow_energy_mismatch = true\n"));
+  const study::MillSpec c = load_config(write_temp("limits.toml", std::string(kMinimal) + "\n[run]\nmax_particle_steps = 2e11\nallow_energy_mismatch = true\n"));
   EXPECT_DOUBLE_EQ(c.run.max_particle_steps, 2e11);
   EXPECT_TRUE(c.run.allow_energy_mismatch);
   EXPECT_DOUBLE_EQ(c.run.energy_balance_tolerance, 0.05);
@@ -360,9 +360,9 @@ TEST(BadInput, RunLimitsHaveRanges) {
 // The run plan: step count and time step, checked before the first DEM step.
 
 namespace {
-liftopt::app::RunPlan plan_of(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  const Config c = load_config(config_path(name), overrides);
-  return liftopt::app::plan_run(c, liftopt::app::build_mill_case(c));
+liftopt::study::RunPlan plan_of(const std::string& name, const std::vector<std::string>& overrides = {}) {
+  const study::MillSpec c = load_config(config_path(name), overrides);
+  return liftopt::study::plan_run(c, liftopt::study::build_mill_case(c));
 }
 }  // namespace
 
@@ -387,8 +387,8 @@ TEST(RunPlan, TinyFixedStepIsRefusedWithItsWallTime) {
     const auto plan = plan_of("tehran_lab_mill.toml", {dt});
     EXPECT_TRUE(has_problem(plan.problems, R"(tehran_lab_mill\.toml: run\.max_particle_steps: the run would take \S+ particle-steps \(590 balls x \S+ steps of 1\.00e-\d+ s for 1 \+ 3 revolutions, before settling\), about \S+ years on one thread at 1\.5e\+07 particle-steps/s \(allowed: <= 1\.00e\+10; raise run\.max_particle_steps to run it anyway\))"));
   }
-  const Config c = load_config(config_path("tehran_lab_mill.toml"), {"run.timestep_s=1e-20"});
-  EXPECT_THROW(liftopt::app::evaluate_config(c, false), InputError);
+  const study::MillSpec c = load_config(config_path("tehran_lab_mill.toml"), {"run.timestep_s=1e-20"});
+  EXPECT_THROW(liftopt::study::evaluate_config(c, false), InputError);
   // the limit is the user's: a lower one refuses the lab mill's 2.7e8 particle-steps, a higher one admits 1e-8 s
   EXPECT_FALSE(plan_of("tehran_lab_mill.toml", {"run.max_particle_steps=1e8"}).problems.empty());
   EXPECT_TRUE(plan_of("tehran_lab_mill.toml", {"run.timestep_s=1e-8", "run.max_particle_steps=1e12"}).problems.empty());
@@ -437,14 +437,14 @@ TEST(EnergyBalance, AnAllowedMismatchIsFlaggedInTheArchive) {
 
 // The check itself: |mismatch| <= tolerance, and a mismatch that is not a number fails.
 TEST(EnergyBalance, ToleranceIsInclusiveAndNaNFails) {
-  const Config c = load_config(config_path("tehran_lab_mill.toml"));
+  const study::MillSpec c = load_config(config_path("tehran_lab_mill.toml"));
   liftopt::dem::RunRecord r;
   r.energy_balance_error = -0.05;
-  EXPECT_TRUE(liftopt::app::check_energy_balance(c, r).ok);
+  EXPECT_TRUE(liftopt::study::check_energy_balance(c, r).ok);
   r.energy_balance_error = 0.0501;
-  EXPECT_FALSE(liftopt::app::check_energy_balance(c, r).ok);
+  EXPECT_FALSE(liftopt::study::check_energy_balance(c, r).ok);
   r.energy_balance_error = std::nan("");
-  EXPECT_FALSE(liftopt::app::check_energy_balance(c, r).ok);
+  EXPECT_FALSE(liftopt::study::check_energy_balance(c, r).ok);
 }
 
 // The lab mill: R = 0.125 m, largest ball 25 mm, so the floor is 2 pi sqrt(0.125 x 0.025) = 0.3512 m. A pitch of

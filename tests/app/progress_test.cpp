@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#include "app/progress.hpp"
+#include "study/progress.hpp"
 #include "run_liftopt.hpp"
 
 namespace {
@@ -33,10 +33,10 @@ TEST(Progress, TextNamesPhaseSimulatedTimeShareRateAndTimeLeft) {
   p.steps_per_second = 500;
   p.wall_seconds = 2;
   p.eta_seconds = 4;
-  EXPECT_EQ(liftopt::app::progress_text(p, {1e-3, 100}),
+  EXPECT_EQ(liftopt::study::progress_text(p, {1e-3, 100}),
             "measure 1.2/3 rev, simulated 1 s, 33 % done, 0.05 M particle-steps/s, 2 s elapsed, about 4 s left");
   p.phase = "settle";
-  EXPECT_EQ(liftopt::app::progress_text(p, {1e-3, 100}).substr(0, 32), "settle 1.2 s of at most 3 s, sim");
+  EXPECT_EQ(liftopt::study::progress_text(p, {1e-3, 100}).substr(0, 32), "settle 1.2 s of at most 3 s, sim");
 }
 
 // The test's stderr is a pipe, as in a batch job: progress comes as whole lines, without carriage returns.

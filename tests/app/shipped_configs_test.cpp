@@ -36,7 +36,7 @@ std::filesystem::path scratch(const std::string& config, const std::string& what
 /// window that short, straight after settling, is all transient (the 573 mm mill's books miss by about 7 %), so
 /// the energy-balance flag is allowed here; what it guards is tested in cli_test.cpp.
 std::string short_run(const std::string& path) {
-  const liftopt::app::Config c = liftopt::app::load_config(path);
+  const liftopt::study::MillSpec c = liftopt::app::load_config(path);
   std::ostringstream os;
   for (std::size_t i = 0; i < c.media.size(); ++i) {
     const auto& m = c.media[i];

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "app/config.hpp"
-#include "app/evaluation.hpp"
+#include "study/evaluation.hpp"
 #include "core/error.hpp"
 
 namespace liftopt::fuzz {
@@ -38,8 +38,8 @@ Outcome fuzz_config(std::string_view text, const std::string& scratch_dir) {
     if (line.rfind("#set ", 0) == 0) overrides.push_back(line.substr(5));
   Outcome o;
   try {
-    const app::Config c = app::load_config(path, overrides);
-    (void)app::layout_problems(c);
+    const study::MillSpec c = app::load_config(path, overrides);
+    (void)study::layout_problems(c);
   } catch (const core::InputError& e) {
     o.kind = Outcome::Kind::input_error;
     o.message = e.problems().empty() ? e.what() : e.problems().front();

@@ -2,7 +2,7 @@
 #include <string>
 #include <string_view>
 
-/// The fuzz target of the config reader: TOML text in, through app::load_config and app::layout_problems.
+/// The fuzz target of the config reader: TOML text in, through app::load_config and study::layout_problems.
 namespace liftopt::fuzz {
 
 /// What one input did.

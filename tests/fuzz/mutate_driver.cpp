@@ -2,7 +2,7 @@
 //
 // It starts from a corpus of real configs (configs/*.toml), mutates them (bit flips, bytes, spans, whole lines,
 // a value replaced by an edge value such as inf, nan, 1e308, 2147483648 or an empty array, --set override
-// lines), and runs each input through app::load_config and app::layout_problems in a forked child under a time
+// lines), and runs each input through app::load_config and study::layout_problems in a forked child under a time
 // and memory limit. Success and core::InputError are the two right answers; anything else is a finding: another
 // exception type (std::bad_alloc included), a signal (a crash), or a child over the time limit (a hang). An input
 // whose outcome (its error message, digits blanked) is new joins the corpus: a new message is a new code path.

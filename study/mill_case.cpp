@@ -1,4 +1,4 @@
-#include "app/mill_case.hpp"
+#include "study/mill_case.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 
 #include "core/units.hpp"
 
-namespace liftopt::app {
+namespace liftopt::study {
 
-MillCase build_mill_case(const Config& c) {
+MillCase build_mill_case(const MillSpec& c) {
   MillCase mc;
   dem::Scene& s = mc.scene;
   std::map<std::string, int> index;
@@ -26,7 +26,7 @@ MillCase build_mill_case(const Config& c) {
     index[name] = static_cast<int>(s.materials.size());
     s.materials.push_back(d);
   }
-  for (const MediaConfig& m : c.media) {
+  for (const MediaSpec& m : c.media) {
     if (m.count && *m.count == 0) continue;  // a class left out
     dem::MediaClass k;
     k.diameter_m = m.diameter_m;
@@ -73,4 +73,4 @@ int threads_per_job(int jobs) {
   return std::max(1, cores / jobs);
 }
 
-}  // namespace liftopt::app
+}  // namespace liftopt::study

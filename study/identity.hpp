@@ -3,20 +3,20 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "app/config.hpp"
+#include "study/spec.hpp"
 
-/// A checked Config as JSON: every setting after the defaults, the file and the --set overrides are applied.
-namespace liftopt::app {
+/// A checked MillSpec as JSON: every setting after the defaults, the file and the --set overrides are applied.
+namespace liftopt::study {
 
 /// Every field of `c` (mill, lifters with the chosen profile's dimensions, media, materials, contact, run and
 /// search), in SI units as the config reader holds them: an absent optional is null, an infinite value (a
 /// straight lifter's helical pitch) the string "infinity". The file path and the warnings are not settings and
 /// are left out.
-nlohmann::json resolved_config_json(const Config& c);
+nlohmann::json resolved_config_json(const MillSpec& c);
 
 /// The settings that decide a DEM evaluation's result, flattened to "config.mill.speed_rpm" -> "71" (JSON
 /// text): resolved_config_json without search.budget, search.batch and search.initial_designs (how long a
 /// search runs and how it starts may change when it is resumed).
-std::map<std::string, std::string> evaluation_identity(const Config& c);
+std::map<std::string, std::string> evaluation_identity(const MillSpec& c);
 
-}  // namespace liftopt::app
+}  // namespace liftopt::study

@@ -1,9 +1,9 @@
-#include "app/config_json.hpp"
+#include "study/identity.hpp"
 
 #include <cmath>
 #include <variant>
 
-namespace liftopt::app {
+namespace liftopt::study {
 namespace {
 
 using nlohmann::json;
@@ -72,7 +72,7 @@ std::string dotted(const std::string& pointer) {
 
 }  // namespace
 
-json resolved_config_json(const Config& c) {
+json resolved_config_json(const MillSpec& c) {
   json j;
   const auto& M = c.mill;
   j["mill"] = {{"diameter_m", number(M.diameter_m)},
@@ -144,7 +144,7 @@ json resolved_config_json(const Config& c) {
   return j;
 }
 
-std::map<std::string, std::string> evaluation_identity(const Config& c) {
+std::map<std::string, std::string> evaluation_identity(const MillSpec& c) {
   json j = resolved_config_json(c);
   for (const char* k : {"budget", "batch", "initial_designs"}) j["search"].erase(k);
   std::map<std::string, std::string> out;
@@ -154,4 +154,4 @@ std::map<std::string, std::string> evaluation_identity(const Config& c) {
   return out;
 }
 
-}  // namespace liftopt::app
+}  // namespace liftopt::study

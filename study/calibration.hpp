@@ -7,11 +7,12 @@
 #include <vector>
 
 #include "dem/estimate.hpp"
+#include "study/spec.hpp"
 #include "optimizer/regression.hpp"
 
 /// Calibration from measured power draws (seed 000 section 3): measured setups read from CSV, material
 /// parameters fitted so that the DEM's net power matches them, and the linear calibration coefficient.
-namespace liftopt::app {
+namespace liftopt::study {
 
 /// One measured mill configuration: the config keys that differ from the base config and its net power.
 struct MeasuredSetup {
@@ -41,10 +42,9 @@ struct FitParameter {
 };
 
 /// Parses `--fit` items: "KEY", "KEY=LO:HI" or "KEY1+KEY2[=LO:HI]". Keys must be material parameters
-/// (materials.NAME.FIELD) of `base_config_path`; without bounds, the field's default range is used (README:
+/// (materials.NAME.FIELD) of `base`; without bounds, the field's default range is used (README:
 /// "calibrate"). Throws core::InputError for every problem.
-std::vector<FitParameter> parse_fit_parameters(const std::vector<std::string>& items, const std::string& base_config_path,
-                                               const std::vector<std::string>& base_overrides);
+std::vector<FitParameter> parse_fit_parameters(const std::vector<std::string>& items, const MillSpec& base);
 
 /// Net power predicted by the DEM for every setup at one set of parameter values.
 struct SetupPrediction {
@@ -63,6 +63,8 @@ struct CalibrationProblem {
   std::vector<std::string> base_overrides;
   std::vector<MeasuredSetup> setups;
   std::vector<FitParameter> parameters;
+  /// The checked spec of the base config with these overrides applied (the caller's config reader).
+  std::function<MillSpec(const std::vector<std::string>& overrides)> load_spec;
 };
 
 /// Overrides for one evaluation: base, then the setup's keys, then the parameter values (the caller sets run.seed).
@@ -110,4 +112,4 @@ struct CalibrationResult {
 /// finishes, and a resumed fit reuses the stored ones.
 CalibrationResult calibrate(const CalibrationProblem& problem, const CalibrationOptions& options);
 
-}  // namespace liftopt::app
+}  // namespace liftopt::study

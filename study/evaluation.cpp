@@ -1,4 +1,4 @@
-#include "app/evaluation.hpp"
+#include "study/evaluation.hpp"
 
 #include <cmath>
 #include <iomanip>
@@ -6,8 +6,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "app/output.hpp"
-#include "app/progress.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
+#include "study/progress.hpp"
 #include "core/units.hpp"
 #include "core/error.hpp"
 #include "optimizer/archive.hpp"
@@ -15,7 +16,7 @@
 #include "geometry/validity.hpp"
 #include "objectives/empirical_power.hpp"
 
-namespace liftopt::app {
+namespace liftopt::study {
 namespace {
 
 
@@ -26,7 +27,7 @@ void put(nlohmann::json& j, const std::string& key, const std::string& unit_suff
   j[key + "_stderr" + unit_suffix] = number(e.stderr_);
 }
 
-std::string describe_mill(const Config& c, int particles) {
+std::string describe_mill(const MillSpec& c, int particles) {
   std::ostringstream os;
   os << std::setprecision(4) << "mill " << c.mill.diameter_m << " m x " << c.mill.length_m << " m"
      << (c.mill.periodic_axial ? " (periodic slice)" : "") << ", " << c.mill.speed_rpm << " rpm ("
@@ -50,7 +51,7 @@ struct EmpiricalPower {
   bool ok = false;
 };
 
-EmpiricalPower empirical_power(const Config& c, const Evaluation& e) {
+EmpiricalPower empirical_power(const MillSpec& c, const Evaluation& e) {
   EmpiricalPower out;
   const double R = c.mill.diameter_m / 2;
   out.bulk_fill = c.bulk_fill_fraction();
@@ -78,14 +79,14 @@ EmpiricalPower empirical_power(const Config& c, const Evaluation& e) {
 
 std::string format_duration(double s) {
   if (!std::isfinite(s)) return "forever";
-  if (s < 120) return format_number(s, 3) + " s";
-  if (s < 7200) return format_number(s / 60, 3) + " min";
-  if (s < 2 * 86400) return format_number(s / 3600, 3) + " h";
-  if (s < 2 * 365.25 * 86400) return format_number(s / 86400, 3) + " days";
-  return format_number(s / (365.25 * 86400), 3) + " years";
+  if (s < 120) return core::format_number(s, 3) + " s";
+  if (s < 7200) return core::format_number(s / 60, 3) + " min";
+  if (s < 2 * 86400) return core::format_number(s / 3600, 3) + " h";
+  if (s < 2 * 365.25 * 86400) return core::format_number(s / 86400, 3) + " days";
+  return core::format_number(s / (365.25 * 86400), 3) + " years";
 }
 
-RunPlan plan_run(const Config& c, const MillCase& mc) {
+RunPlan plan_run(const MillSpec& c, const MillCase& mc) {
   RunPlan plan;
   // One fill (the run repeats it with the same seed): its count and sizes set both the step and the cost.
   dem::Scene placed = mc.scene;
@@ -100,7 +101,7 @@ RunPlan plan_run(const Config& c, const MillCase& mc) {
   plan.timestep_s = dem::automatic_timestep_s(placed, mc.settings);
   const std::string at = c.path + ": ";
   if (!(plan.timestep_s > 0 && std::isfinite(plan.timestep_s))) {
-    plan.problems.push_back(at + "run: the time step came out as " + format_number(plan.timestep_s, 3) + " s (allowed: > 0 s)");
+    plan.problems.push_back(at + "run: the time step came out as " + core::format_number(plan.timestep_s, 3) + " s (allowed: > 0 s)");
     return plan;
   }
   const double period_s = 2 * core::pi / mc.scene.mill_speed_rad_s;  // the speed is > 0 (config check)
@@ -114,46 +115,46 @@ RunPlan plan_run(const Config& c, const MillCase& mc) {
 
   if (c.run.timestep_s) {
     const double ratio = *c.run.timestep_s / plan.critical_timestep_s;
-    const std::string what = "run.timestep_s: " + format_number(*c.run.timestep_s, 3) + " s is " + format_number(ratio, 3) +
-                             " of the critical time step " + format_number(plan.critical_timestep_s, 3) + " s (" +
+    const std::string what = "run.timestep_s: " + core::format_number(*c.run.timestep_s, 3) + " s is " + core::format_number(ratio, 3) +
+                             " of the critical time step " + core::format_number(plan.critical_timestep_s, 3) + " s (" +
                              (std::holds_alternative<dem::HertzMindlin>(mc.scene.contact) ? "Rayleigh time of the smallest ball"
                                                                                            : "sqrt(m_min / k_max)") + ")";
     // Above the critical step the explicit integrator is unstable (energy grows without bound); above 0.35 the
     // results depend on the step (the same bound as run.timestep_safety_factor's warning).
     if (ratio > 1)
-      plan.problems.push_back(at + what + ": the run would be unstable (allowed: <= " + format_number(plan.critical_timestep_s, 3) +
+      plan.problems.push_back(at + what + ": the run would be unstable (allowed: <= " + core::format_number(plan.critical_timestep_s, 3) +
                               " s; without run.timestep_s the step is run.timestep_safety_factor x the critical one)");
     else if (ratio > 0.35)
       plan.warnings.push_back(at + "warning: " + what + ", above 0.35 of it: results may depend on the step");
   }
   if (!(plan.window_steps >= 1))
-    plan.problems.push_back(at + "run.measured_revolutions: the measured window of " + format_number(c.run.measured_revolutions, 3) +
-                            " revolutions is " + format_number(plan.window_steps, 3) + " time steps (allowed: at least 1 step)");
+    plan.problems.push_back(at + "run.measured_revolutions: the measured window of " + core::format_number(c.run.measured_revolutions, 3) +
+                            " revolutions is " + core::format_number(plan.window_steps, 3) + " time steps (allowed: at least 1 step)");
   if (!(plan.particle_steps <= c.run.max_particle_steps)) {
     std::ostringstream os;
-    os << at << "run.max_particle_steps: the run would take " << format_number(plan.particle_steps, 3) << " particle-steps ("
-       << plan.particles << " balls x " << format_number(plan.spinup_steps + plan.window_steps, 3) << " steps of "
-       << format_number(plan.timestep_s, 3) << " s for " << format_number(c.run.spinup_revolutions, 3) << " + "
-       << format_number(c.run.measured_revolutions, 3) << " revolutions, before settling), about "
-       << format_duration(plan.expected_wall_s) << " on one thread at " << format_number(rate_particle_steps_per_s_per_thread, 2)
-       << " particle-steps/s (allowed: <= " << format_number(c.run.max_particle_steps, 3)
+    os << at << "run.max_particle_steps: the run would take " << core::format_number(plan.particle_steps, 3) << " particle-steps ("
+       << plan.particles << " balls x " << core::format_number(plan.spinup_steps + plan.window_steps, 3) << " steps of "
+       << core::format_number(plan.timestep_s, 3) << " s for " << core::format_number(c.run.spinup_revolutions, 3) << " + "
+       << core::format_number(c.run.measured_revolutions, 3) << " revolutions, before settling), about "
+       << format_duration(plan.expected_wall_s) << " on one thread at " << core::format_number(rate_particle_steps_per_s_per_thread, 2)
+       << " particle-steps/s (allowed: <= " << core::format_number(c.run.max_particle_steps, 3)
        << "; raise run.max_particle_steps to run it anyway)";
     plan.problems.push_back(os.str());
   } else if (!(plan.particles * plan.settle_steps_max <= c.run.max_particle_steps)) {
-    plan.problems.push_back(at + "run.settle_max_s: settling may take up to " + format_number(plan.settle_steps_max, 3) +
-                            " steps of " + format_number(plan.timestep_s, 3) + " s, " +
-                            format_number(plan.particles * plan.settle_steps_max, 3) + " particle-steps (allowed: <= run.max_particle_steps = " +
-                            format_number(c.run.max_particle_steps, 3) + "; lower run.settle_max_s)");
+    plan.problems.push_back(at + "run.settle_max_s: settling may take up to " + core::format_number(plan.settle_steps_max, 3) +
+                            " steps of " + core::format_number(plan.timestep_s, 3) + " s, " +
+                            core::format_number(plan.particles * plan.settle_steps_max, 3) + " particle-steps (allowed: <= run.max_particle_steps = " +
+                            core::format_number(c.run.max_particle_steps, 3) + "; lower run.settle_max_s)");
   }
   return plan;
 }
 
 std::string EnergyCheck::message() const {
-  return "energy balance misses by " + format_number(100 * mismatch, 3) + " % of the walls' work (tolerance " +
-         format_number(100 * tolerance, 3) + " %, run.energy_balance_tolerance)";
+  return "energy balance misses by " + core::format_number(100 * mismatch, 3) + " % of the walls' work (tolerance " +
+         core::format_number(100 * tolerance, 3) + " %, run.energy_balance_tolerance)";
 }
 
-EnergyCheck check_energy_balance(const Config& c, const dem::RunRecord& r) {
+EnergyCheck check_energy_balance(const MillSpec& c, const dem::RunRecord& r) {
   EnergyCheck e;
   e.mismatch = r.energy_balance_error;
   e.tolerance = c.run.energy_balance_tolerance;
@@ -162,24 +163,24 @@ EnergyCheck check_energy_balance(const Config& c, const dem::RunRecord& r) {
   return e;
 }
 
-void check_run_plan(const Config& config) {
+void check_run_plan(const MillSpec& config) {
   if (const RunPlan plan = plan_run(config, build_mill_case(config)); !plan.problems.empty()) throw core::InputError(plan.problems);
 }
 
-std::vector<std::string> layout_problems(const Config& config) {
+std::vector<std::string> layout_problems(const MillSpec& config) {
   std::vector<std::string> problems;
   for (const auto& f : geometry::check_validity(config.mill_geometry(), config.validity_limits()).findings)
     if (f.severity == geometry::Severity::error) problems.push_back(config.path + ": invalid layout [" + f.rule + "]: " + f.message);
   return problems;
 }
 
-Evaluation evaluate_config(const Config& config, bool show_progress, int picture_frames) {
+Evaluation evaluate_config(const MillSpec& config, bool show_progress, int picture_frames) {
   ProgressOptions p;
   p.mode = show_progress ? ProgressOptions::Mode::automatic : ProgressOptions::Mode::none;
   return evaluate_config(config, p, picture_frames);
 }
 
-Evaluation evaluate_config(const Config& config, const ProgressOptions& progress, int picture_frames) {
+Evaluation evaluate_config(const MillSpec& config, const ProgressOptions& progress, int picture_frames) {
   // An invalid layout is never simulated.
   if (auto problems = layout_problems(config); !problems.empty()) throw core::InputError(problems);
   Evaluation e;
@@ -193,7 +194,7 @@ Evaluation evaluate_config(const Config& config, const ProgressOptions& progress
   RunScale scale;
   scale.particles = plan.particles;
   scale.timestep_s = plan.timestep_s;
-  const ProgressReporter reporter(progress, stderr_is_terminal(), scale);
+  const ProgressReporter reporter(progress, core::stderr_is_terminal(), scale);
   e.run = dem::simulate(e.mill_case.scene, e.mill_case.settings, e.mill_case.seed, reporter.progress());
   reporter.finish();
   e.objectives = objectives::compute_objectives(e.run, e.mill_case.scene);
@@ -202,7 +203,7 @@ Evaluation evaluate_config(const Config& config, const ProgressOptions& progress
   return e;
 }
 
-nlohmann::json evaluation_json(const Config& c, const Evaluation& e) {
+nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
   const dem::RunRecord& r = e.run;
   const objectives::MillObjectives& o = e.objectives;
   nlohmann::json j;
@@ -282,19 +283,19 @@ nlohmann::json evaluation_json(const Config& c, const Evaluation& e) {
   return j;
 }
 
-std::string evaluation_report(const Config& c, const Evaluation& e) {
+std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   const dem::RunRecord& r = e.run;
   const objectives::MillObjectives& o = e.objectives;
   std::ostringstream os;
   os << "liftopt evaluate " << c.path << "\n  " << describe_mill(c, r.particles) << "\n";
-  os << "  time step " << format_number(r.timestep_s, 3) << " s";
-  if (r.rayleigh_time_s > 0) os << " (" << format_number(r.timestep_s / r.rayleigh_time_s, 2) << " of the Rayleigh time)";
-  os << ", " << r.steps << " steps, " << format_number(r.particle_steps_per_second / 1e6, 3)
-     << " M particle-steps/s on " << r.threads << " thread(s), wall time " << format_number(r.wall_seconds, 3) << " s\n";
-  os << "  measured " << format_number(r.measured_time_s, 3) << " s (" << c.run.measured_revolutions
+  os << "  time step " << core::format_number(r.timestep_s, 3) << " s";
+  if (r.rayleigh_time_s > 0) os << " (" << core::format_number(r.timestep_s / r.rayleigh_time_s, 2) << " of the Rayleigh time)";
+  os << ", " << r.steps << " steps, " << core::format_number(r.particle_steps_per_second / 1e6, 3)
+     << " M particle-steps/s on " << r.threads << " thread(s), wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
+  os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << c.run.measured_revolutions
      << " revolutions after " << c.run.spinup_revolutions << " of spin-up); ± is one standard error over revolutions\n\n";
   auto row = [&](const std::string& name, const dem::Estimate& x, const std::string& unit, int digits = 4) {
-    os << "  " << std::left << std::setw(34) << name << std::setw(24) << format_estimate(x.mean, x.stderr_, digits) << unit << "\n";
+    os << "  " << std::left << std::setw(34) << name << std::setw(24) << core::format_estimate(x.mean, x.stderr_, digits) << unit << "\n";
   };
   row("net power (torque x omega)", o.net_power_W, "W");
   row("net power (work of the walls)", o.net_power_work_W, "W");
@@ -310,37 +311,37 @@ std::string evaluation_report(const Config& c, const Evaluation& e) {
   row("toe angle", o.toe_angle_deg, "deg ccw from 3 o'clock");
   if (c.lifters.count > 0) row("relative lifting height", o.relative_lifting_height, "x lifter height");
   row("dissipation rate", r.dissipation_W, "W");
-  os << "  " << std::left << std::setw(34) << "contacts begun" << format_number(o.contacts_per_s, 4) << " per s\n";
+  os << "  " << std::left << std::setw(34) << "contacts begun" << core::format_number(o.contacts_per_s, 4) << " per s\n";
   os << "  " << std::left << std::setw(34) << "regime" << objectives::regime_name(o.regime) << "  (" << o.regime_reason << ")\n";
-  os << "\n  energy balance over the window: wall work " << format_number(r.wall_work_J, 4) << " J = dissipated "
-     << format_number(r.dissipated_total_J, 4) << " J + change of mechanical energy "
-     << format_number(r.delta_mechanical_energy_J, 3) << " J (mismatch " << format_number(100 * r.energy_balance_error, 2)
-     << " % of the work; tolerance " << format_number(100 * c.run.energy_balance_tolerance, 3) << " %)\n";
+  os << "\n  energy balance over the window: wall work " << core::format_number(r.wall_work_J, 4) << " J = dissipated "
+     << core::format_number(r.dissipated_total_J, 4) << " J + change of mechanical energy "
+     << core::format_number(r.delta_mechanical_energy_J, 3) << " J (mismatch " << core::format_number(100 * r.energy_balance_error, 2)
+     << " % of the work; tolerance " << core::format_number(100 * c.run.energy_balance_tolerance, 3) << " %)\n";
   if (const EnergyCheck energy = check_energy_balance(c, e.run); !energy.ok)
     os << "  ENERGY BALANCE FAILED: " << energy.message() << ": the run is numerically suspect (a time step too long for "
        << "the contacts, or lost contacts); do not use its figures"
        << (energy.allowed ? " (run.allow_energy_mismatch = true: a search keeps it)" : "") << "\n";
-  os << "  drive power " << format_number(o.net_power_W.mean, 4) << " W against dissipation rate "
-     << format_number(r.dissipation_W.mean, 4) << " W\n";
+  os << "  drive power " << core::format_number(o.net_power_W.mean, 4) << " W against dissipation rate "
+     << core::format_number(r.dissipation_W.mean, 4) << " W\n";
   const auto& bb = o.forces_ball_ball;
   const auto& bw = o.forces_ball_wall;
-  os << "  contact forces ball-ball: mean " << format_number(bb.mean_normal_N, 3) << " N, p95 " << format_number(bb.p95_normal_N, 3)
-     << " N, p99 " << format_number(bb.p99_normal_N, 3) << " N, Ft/Fn " << format_number(bb.tangential_over_normal, 3) << "\n";
-  os << "  contact forces ball-wall: mean " << format_number(bw.mean_normal_N, 3) << " N, p95 " << format_number(bw.p95_normal_N, 3)
-     << " N, p99 " << format_number(bw.p99_normal_N, 3) << " N, Ft/Fn " << format_number(bw.tangential_over_normal, 3) << "\n";
+  os << "  contact forces ball-ball: mean " << core::format_number(bb.mean_normal_N, 3) << " N, p95 " << core::format_number(bb.p95_normal_N, 3)
+     << " N, p99 " << core::format_number(bb.p99_normal_N, 3) << " N, Ft/Fn " << core::format_number(bb.tangential_over_normal, 3) << "\n";
+  os << "  contact forces ball-wall: mean " << core::format_number(bw.mean_normal_N, 3) << " N, p95 " << core::format_number(bw.p95_normal_N, 3)
+     << " N, p99 " << core::format_number(bw.p99_normal_N, 3) << " N, Ft/Fn " << core::format_number(bw.tangential_over_normal, 3) << "\n";
   if (const EmpiricalPower emp = empirical_power(c, e); emp.ok) {
-    os << "  empirical estimates (not DEM; blind to lifters): seed 002 eq 1 " << format_number(emp.low_speed_W, 3)
-       << " W, seed 004 eq 12 " << format_number(emp.torque_arm_W, 3) << " W (both with the DEM's charge angle "
-       << format_number(emp.centroid_angle_deg, 3) << " deg from vertical, bulk fill " << format_number(100 * emp.bulk_fill, 3)
-       << " %), Bond " << format_number(emp.bond.power_W, 3) << " W" << (emp.bond.within_validity ? "" : " (outside its validity range)")
+    os << "  empirical estimates (not DEM; blind to lifters): seed 002 eq 1 " << core::format_number(emp.low_speed_W, 3)
+       << " W, seed 004 eq 12 " << core::format_number(emp.torque_arm_W, 3) << " W (both with the DEM's charge angle "
+       << core::format_number(emp.centroid_angle_deg, 3) << " deg from vertical, bulk fill " << core::format_number(100 * emp.bulk_fill, 3)
+       << " %), Bond " << core::format_number(emp.bond.power_W, 3) << " W" << (emp.bond.within_validity ? "" : " (outside its validity range)")
        << "\n";
   }
   if (!o.lifters.empty()) {
     double mean = 0, peak = 0, wear = 0;
     for (const auto& l : o.lifters) mean += l.mean_force_N / o.lifters.size(), peak = std::max(peak, l.peak_force_N),
                                    wear += l.impact_power_per_face_area_W_m2 / o.lifters.size();
-    os << "  lifter loads: mean force " << format_number(mean, 3) << " N per lifter, peak " << format_number(peak, 3)
-       << " N, impact power " << format_number(wear, 3) << " W/m2 of face\n";
+    os << "  lifter loads: mean force " << core::format_number(mean, 3) << " N per lifter, peak " << core::format_number(peak, 3)
+       << " N, impact power " << core::format_number(wear, 3) << " W/m2 of face\n";
   }
   return os.str();
 }
@@ -357,4 +358,4 @@ std::string time_series_csv(const Evaluation& e) {
   return os.str();
 }
 
-}  // namespace liftopt::app
+}  // namespace liftopt::study

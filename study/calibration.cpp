@@ -1,4 +1,4 @@
-#include "app/calibration.hpp"
+#include "study/calibration.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -10,15 +10,16 @@
 #include <sstream>
 #include <thread>
 
-#include "app/config.hpp"
-#include "app/evaluation.hpp"
-#include "app/output.hpp"
+#include "study/spec.hpp"
+#include "study/evaluation.hpp"
+#include "core/files.hpp"
+#include "core/text.hpp"
 #include "core/error.hpp"
 #include "optimizer/archive.hpp"
 #include "optimizer/local_minimise.hpp"
 #include "optimizer/search.hpp"
 
-namespace liftopt::app {
+namespace liftopt::study {
 namespace {
 
 namespace opt = liftopt::optimizer;
@@ -90,7 +91,7 @@ std::string fittable_list() {
 }
 
 /// The config's value of materials.NAME.FIELD (NaN when the field is unset).
-double material_value(const MaterialConfig& m, const std::string& field) {
+double material_value(const MaterialSpec& m, const std::string& field) {
   const auto opt_or_nan = [](const std::optional<double>& v) { return v ? *v : std::numeric_limits<double>::quiet_NaN(); };
   if (field == "friction") return m.friction;
   if (field == "restitution") return m.restitution;
@@ -106,7 +107,7 @@ double material_value(const MaterialConfig& m, const std::string& field) {
 
 std::string design_key(const std::vector<double>& values) {
   std::string k;
-  for (double v : values) k += number_literal(v) + ";";
+  for (double v : values) k += core::number_literal(v) + ";";
   return k;
 }
 
@@ -339,9 +340,8 @@ std::vector<MeasuredSetup> read_measured_csv(const std::string& path) {
   return setups;
 }
 
-std::vector<FitParameter> parse_fit_parameters(const std::vector<std::string>& items, const std::string& base_config_path,
-                                               const std::vector<std::string>& base_overrides) {
-  const Config base = load_config(base_config_path, base_overrides);
+std::vector<FitParameter> parse_fit_parameters(const std::vector<std::string>& items, const MillSpec& base) {
+  const std::string& base_config_path = base.path;
   std::vector<std::string> problems;
   std::vector<FitParameter> out;
   for (const std::string& item : items) {
@@ -452,7 +452,7 @@ std::vector<std::string> setup_overrides(const CalibrationProblem& problem, std:
   const auto& s = problem.setups[setup].overrides;
   ov.insert(ov.end(), s.begin(), s.end());
   for (std::size_t i = 0; i < problem.parameters.size(); ++i)
-    for (const auto& k : problem.parameters[i].keys) ov.push_back(k + "=" + number_literal(values[i]));
+    for (const auto& k : problem.parameters[i].keys) ov.push_back(k + "=" + core::number_literal(values[i]));
   return ov;
 }
 
@@ -467,7 +467,7 @@ SetupPrediction predict_setups(const CalibrationProblem& problem, const std::vec
   auto worker = [&] {
     for (std::size_t i; (i = next++) < n;) {
       try {
-        Config c = load_config(problem.config_path, setup_overrides(problem, i, values, seed));
+        MillSpec c = problem.load_spec(setup_overrides(problem, i, values, seed));
         c.run.seed = seed;  // all 64 bits (a --set would be limited to TOML's signed range)
         if (c.run.threads == 0) c.run.threads = threads_per_run;
         p.power_W[i] = evaluate_config(c, false).objectives.net_power_W;
@@ -655,4 +655,4 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
   return result;
 }
 
-}  // namespace liftopt::app
+}  // namespace liftopt::study

@@ -5,7 +5,7 @@
 
 /// Progress of a DEM run on stderr: a line redrawn in place on a terminal, or one plain line per interval
 /// elsewhere (batch jobs, notebooks, `2>log`), where carriage returns would pile up in the log.
-namespace liftopt::app {
+namespace liftopt::study {
 
 /// How a run shows its progress.
 struct ProgressOptions {
@@ -46,4 +46,4 @@ class ProgressReporter {
   bool redraw_ = false;
 };
 
-}  // namespace liftopt::app
+}  // namespace liftopt::study

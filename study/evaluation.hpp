@@ -2,14 +2,14 @@
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 
-#include "app/config.hpp"
-#include "app/mill_case.hpp"
-#include "app/progress.hpp"
+#include "study/spec.hpp"
+#include "study/mill_case.hpp"
+#include "study/progress.hpp"
 #include "dem/run_record.hpp"
 #include "objectives/mill_objectives.hpp"
 
 /// One design, simulated and measured: shared by evaluate, sweep, optimize and calibrate.
-namespace liftopt::app {
+namespace liftopt::study {
 
 struct Evaluation {
   MillCase mill_case;
@@ -33,10 +33,10 @@ struct RunPlan {
 
 /// Plans the run of `mill_case` (built from `config`): fills the media as the run will (no time stepping) and
 /// asks the DEM for its critical time step. Counts are doubles, so no step count can overflow.
-RunPlan plan_run(const Config& config, const MillCase& mill_case);
+RunPlan plan_run(const MillSpec& config, const MillCase& mill_case);
 
 /// Throws core::InputError with plan_run's problems for `config` (a command's check before its first run).
-void check_run_plan(const Config& config);
+void check_run_plan(const MillSpec& config);
 
 /// A duration for a message: "12 s", "3.4 min", "2.1 h", "8.7 days".
 std::string format_duration(double seconds);
@@ -53,26 +53,26 @@ struct EnergyCheck {
 
 /// Checks the run's energy balance: a mismatch beyond the tolerance (or one that is not a number) means the
 /// run went numerically wrong (a step too long for the contacts, lost contacts), whatever its figures say.
-EnergyCheck check_energy_balance(const Config& config, const dem::RunRecord& run);
+EnergyCheck check_energy_balance(const MillSpec& config, const dem::RunRecord& run);
 
 /// Every error of the config's lifter layout (geometry validity rules), as messages naming the rule.
-std::vector<std::string> layout_problems(const Config& config);
+std::vector<std::string> layout_problems(const MillSpec& config);
 
 /// Runs the DEM for a config (after checking its layout; an invalid one throws core::InputError) and computes its objectives. `show_progress`: progress on stderr
 /// (ProgressOptions::Mode::automatic).
 /// `picture_frames` > 0 also records that many particle frames over the last revolution (RunRecord::frames).
-Evaluation evaluate_config(const Config& config, bool show_progress, int picture_frames = 0);
+Evaluation evaluate_config(const MillSpec& config, bool show_progress, int picture_frames = 0);
 
-/// The same, with progress shown as `progress` says (app/progress.hpp).
-Evaluation evaluate_config(const Config& config, const ProgressOptions& progress, int picture_frames = 0);
+/// The same, with progress shown as `progress` says (study/progress.hpp).
+Evaluation evaluate_config(const MillSpec& config, const ProgressOptions& progress, int picture_frames = 0);
 
 /// The evaluation under fixed keys (README: "JSON output"), e.g. net_power_W, net_power_stderr_W, ...
-nlohmann::json evaluation_json(const Config& config, const Evaluation& e);
+nlohmann::json evaluation_json(const MillSpec& config, const Evaluation& e);
 
 /// The human-readable report of an evaluation.
-std::string evaluation_report(const Config& config, const Evaluation& e);
+std::string evaluation_report(const MillSpec& config, const Evaluation& e);
 
 /// The time series as CSV: time, torque, power, kinetic energy, contacts.
 std::string time_series_csv(const Evaluation& e);
 
-}  // namespace liftopt::app
+}  // namespace liftopt::study

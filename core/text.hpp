@@ -1,0 +1,26 @@
+#pragma once
+#include <string>
+#include <string_view>
+
+/// Numbers and text as liftopt prints them: one formatter for every report, message and label.
+namespace liftopt::core {
+
+/// "12.3" style fixed formatting with `digits` significant digits; "n/a" for NaN.
+std::string format_number(double value, int digits = 4);
+
+/// "12.3 ± 0.4" with the standard error, or "12.3" when the error is unknown.
+std::string format_estimate(double mean, double stderr_value, int digits = 4);
+
+/// A number as --set takes it, with 17 significant digits (round-trips exactly).
+std::string number_literal(double value);
+
+/// The offset of the first byte of `text` that does not belong to well-formed UTF-8 (overlong forms, surrogates
+/// and code points beyond U+10FFFF count as malformed), or std::string::npos when it is all well formed.
+/// JSON and the archive hold UTF-8 only, so such a name or label would fail only when the results are written.
+std::size_t invalid_utf8_at(std::string_view text);
+
+/// `text` for an error message: control characters and bytes outside well-formed UTF-8 as \xNN, so the
+/// message stays on one line and prints on any terminal.
+std::string printable(std::string_view text);
+
+}  // namespace liftopt::core

@@ -1,0 +1,13 @@
+# study: the mill problem. The typed, checked mill specification, the mill -> DEM scene mapping, one design's
+# evaluation (run + objectives), and calibration against measured power. Knows nothing of TOML or the command line.
+add_library(liftopt_study STATIC
+  spec.cpp
+  identity.cpp
+  mill_case.cpp
+  evaluation.cpp
+  progress.cpp
+  calibration.cpp
+)
+add_library(liftopt::study ALIAS liftopt_study)
+target_link_libraries(liftopt_study
+  PUBLIC liftopt::optimizer liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json)

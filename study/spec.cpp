@@ -1,0 +1,46 @@
+#include "study/spec.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/units.hpp"
+
+namespace liftopt::study {
+
+double MillSpec::largest_ball_diameter_m() const {
+  double d = 0;
+  for (const auto& m : media)
+    if (!m.count || *m.count > 0) d = std::max(d, m.diameter_m);  // a class left out (count 0) sets no scale
+  return d;
+}
+
+double MillSpec::bulk_fill_fraction() const {
+  const double mill_volume_m3 = core::pi * mill.diameter_m * mill.diameter_m / 4 * mill.length_m;
+  double bulk = 0;
+  for (const auto& m : media)
+    bulk += m.count ? *m.count * core::pi / 6 * std::pow(m.diameter_m, 3) / mill_volume_m3 / (1 - bed_porosity)
+                    : m.fill_fraction.value_or(0);
+  return bulk;
+}
+
+geometry::ValidityLimits MillSpec::validity_limits() const {
+  geometry::ValidityLimits limits;
+  limits.max_ball_diameter_m = largest_ball_diameter_m();
+  limits.max_height_fraction = lifters.max_height_fraction_of_radius;
+  return limits;
+}
+
+geometry::MillGeometry MillSpec::mill_geometry() const {
+  geometry::MillGeometry g;
+  g.diameter_m = mill.diameter_m;
+  g.length_m = mill.length_m;
+  g.periodic_axial = mill.periodic_axial;
+  g.lifters.count = lifters.count;
+  g.lifters.profile = lifters.shape;
+  g.lifters.helical_pitch_m = lifters.helical_pitch_m;
+  g.lifters.first_lifter_angle_rad = lifters.first_lifter_angle_rad;
+  if (auto it = materials.find(lifters.material); it != materials.end()) g.lifters.density_kg_m3 = it->second.density_kg_m3;
+  return g;
+}
+
+}  // namespace liftopt::study

@@ -1,0 +1,142 @@
+#pragma once
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/profiles.hpp"
+#include "geometry/validity.hpp"
+
+/// The mill study: the typed, checked specification of a mill, its charge, the run and the search, independent of
+/// the file format it was read from (app/config.cpp reads it from TOML).
+namespace liftopt::study {
+
+/// Bed porosity used to turn a bulk fill fraction (the industry's "mill filling", seed 003 Table 2) into the
+/// solid ball volume the filler places: solid = bulk x (1 - 0.4), the usual random-packing assumption.
+inline constexpr double bed_porosity = 0.4;
+
+/// One material, with the parameters of both contact models (only the chosen model's are required).
+struct MaterialSpec {
+  std::string name;
+  double density_kg_m3 = 0;
+  std::optional<double> kn_N_m, ks_N_m;           ///< linear (PFC) model stiffnesses
+  std::optional<double> youngs_modulus_Pa;        ///< Hertz-Mindlin (given, or derived from shear modulus)
+  std::optional<double> shear_modulus_Pa;
+  std::optional<double> poisson_ratio;
+  double restitution = 0.5;
+  double friction = 0.5;
+  double rolling_friction = 0.0;
+};
+
+/// One size class of grinding media.
+struct MediaSpec {
+  std::string name;
+  double diameter_m = 0;
+  std::optional<int> count;               ///< exactly one of count and fill_fraction
+  std::optional<double> fill_fraction;    ///< bulk volume fraction of the mill the class fills
+  std::string material;
+};
+
+struct DrumSpec {
+  double diameter_m = 0;
+  double length_m = 0;
+  double speed_rpm = 0;                ///< resolved from either key
+  double speed_fraction_critical = 0;  ///< resolved from either key (critical speed uses the largest ball)
+  bool periodic_axial = false;
+  std::string shell_material, lid_material;
+};
+
+struct LiftersSpec {
+  int count = 0;
+  std::string profile = "rectangular";
+  geometry::LifterProfile shape = geometry::Rectangular{};
+  double helical_pitch_m = std::numeric_limits<double>::infinity();
+  double first_lifter_angle_rad = 0;
+  std::string material;
+  double max_height_fraction_of_radius = 0.25;
+};
+
+struct ContactSpec {
+  std::string model = "hertz_mindlin";  ///< "linear" or "hertz_mindlin"
+  bool rolling_friction = true;
+};
+
+struct RunSpec {
+  double spinup_revolutions = 1;
+  double measured_revolutions = 3;
+  std::optional<double> timestep_s;     ///< absent: automatic
+  double timestep_safety_factor = 0.2;  ///< fraction of the critical time step
+  /// Seed of the DEM run's random placement; TOML integers are signed 64-bit, so a file holds 0 .. 2^63-1, and a
+  /// search sets any 64-bit value directly.
+  std::uint64_t seed = 1;
+  int threads = 0;                      ///< 0: all cores
+  int samples_per_revolution = 100;
+  double overlap_limit_fraction = 0.5;  ///< of the smaller radius; beyond it the run stops with an error
+  double settle_max_s = 3.0;
+  /// A run whose spin-up and window take more particle-steps than this (or whose settling could, at most
+  /// settle_max_s) is refused before it starts, with its expected wall time: 1e10 is about 11 min on one thread
+  /// at the rate_particle_steps_per_s_per_thread below, some 30 lab-mill runs (2.7e8 each); the shipped
+  /// li2018_slice and bian_573 take 6.9e9 and 5.1e9.
+  double max_particle_steps = 1e10;
+  /// Largest |energy-balance mismatch| at the end of a run, as a fraction of the walls' work over the window.
+  /// Runs of the shipped configs close to 0.2 % (README) and the DEM's own mill test asks for 2 %; 5 % is far
+  /// outside that and is what a step beyond the stability limit or lost contacts produce.
+  double energy_balance_tolerance = 0.05;
+  /// true: a run beyond energy_balance_tolerance is still flagged but does not fail an evaluation of a search.
+  bool allow_energy_mismatch = false;
+};
+
+/// The speed the run-length estimate assumes: particle-steps per second on one thread (the README measures
+/// 1.5e7-2.3e7 on the lab mill; the lower figure, so that the estimate errs long).
+inline constexpr double rate_particle_steps_per_s_per_thread = 1.5e7;
+
+/// A design variable of the search: a continuous or integer range, or a list of choices.
+struct SearchVariable {
+  std::string key;                    ///< e.g. "lifters.height_m"
+  enum class Kind { continuous, integer, categorical } kind = Kind::continuous;
+  double min = 0, max = 0;            ///< for continuous and integer
+  std::vector<std::string> choices;   ///< for categorical: TOML-literal values as --set would take them
+};
+
+/// An objective and its direction, e.g. "net_power:min".
+struct ObjectiveSpec {
+  std::string name;
+  bool maximize = false;
+};
+
+struct SearchSpec {
+  std::vector<SearchVariable> variables;
+  std::vector<ObjectiveSpec> objectives;
+  int initial_designs = 8;
+  int batch = 2;
+  int budget = 24;
+  /// Hypervolume reference point, one value per objective in its own unit and direction (a maximised
+  /// objective's value is its worst acceptable one); empty: fixed from the initial design.
+  std::vector<double> reference_point;
+};
+
+/// A whole mill study, checked: the mill, its lifters and charge, the contact model, the run and the search.
+struct MillSpec {
+  std::string path;  ///< the file it was read from (for messages)
+  DrumSpec mill;
+  LiftersSpec lifters;
+  std::vector<MediaSpec> media;
+  std::map<std::string, MaterialSpec> materials;
+  ContactSpec contact;
+  RunSpec run;
+  SearchSpec search;
+  std::vector<std::string> warnings;  ///< legal but suspicious values
+
+  /// The mill's walls as the geometry layer sees them (lifter density from the lifter material).
+  geometry::MillGeometry mill_geometry() const;
+  double largest_ball_diameter_m() const;
+  /// Bulk fill of the charge: solid ball volume over the mill volume pi R^2 L, divided by 1 - bed_porosity
+  /// (fill_fraction media count as given).
+  double bulk_fill_fraction() const;
+  /// The limits the layout is checked against: largest ball, lifters.max_height_fraction_of_radius.
+  geometry::ValidityLimits validity_limits() const;
+};
+
+}  // namespace liftopt::study
