@@ -12,6 +12,8 @@
 #include "app/config.hpp"
 #include "study/identity.hpp"
 #include "study/evaluation.hpp"
+#include "study/read_spec.hpp"
+#include "study/search_space.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
 #include "app/plot.hpp"
@@ -40,90 +42,16 @@ Objective objective_from_archive_name(const std::string& s) {
   const auto colon = s.rfind(':');
   o.name = s.substr(0, colon);
   o.maximize = colon != std::string::npos && s.substr(colon + 1) == "max";
-  for (const auto& [n, u] : known_objectives())
+  for (const auto& [n, u] : study::known_objectives())
     if (n == o.name) o.unit = u;
   return o;
-}
-
-/// A choice's label without the TOML quotes it is stored with ("rectangular" or 'rectangular').
-std::string strip_quotes(const std::string& s) {
-  const bool quoted = s.size() >= 2 && s.front() == s.back() && (s.front() == '"' || s.front() == '\'');
-  return quoted ? s.substr(1, s.size() - 2) : s;
-}
-
-/// The search space of a config's [search] table, with the conditions the mill implies: a profile's own keys
-/// only when that profile is chosen, and no lifter keys at all when the count is 0.
-struct MillSpace {
-  opt::DesignSpace space;
-  std::vector<study::SearchVariable> variables;  ///< in space order
-};
-
-MillSpace mill_space(const study::MillSpec& c, const std::function<std::string(const opt::Design&)>& constraint) {
-  std::vector<study::SearchVariable> vars = c.search.variables;
-  if (vars.empty())
-    throw core::InputError(c.path + ": [search]: no design variables (add e.g. \"lifters.count\" = { min = 0, max = 8 })");
-  auto rank = [](const study::SearchVariable& v) { return v.key == "lifters.count" ? 0 : v.key == "lifters.profile" ? 1 : 2; };
-  std::stable_sort(vars.begin(), vars.end(), [&](auto& a, auto& b) { return rank(a) < rank(b); });
-  const study::SearchVariable* count = nullptr;
-  const study::SearchVariable* profile = nullptr;
-  for (const auto& v : vars) {
-    if (v.key == "lifters.count") count = &v;
-    if (v.key == "lifters.profile") profile = &v;
-  }
-  std::vector<std::string> problems;
-  std::vector<opt::Variable> out;
-  for (const auto& v : vars) {
-    opt::Variable ov;
-    ov.name = v.key;
-    if (v.kind == study::SearchVariable::Kind::continuous) ov.domain = opt::Continuous{v.min, v.max};
-    else if (v.kind == study::SearchVariable::Kind::integer) ov.domain = opt::Integer{static_cast<long>(v.min), static_cast<long>(v.max)};
-    else {
-      // the labels people and the archive see are the bare choices ("rectangular"); design_overrides turns
-      // an index back into the TOML literal of v.choices
-      std::vector<std::string> labels;
-      for (const auto& ch : v.choices) labels.push_back(strip_quotes(ch));
-      ov.domain = opt::Categorical{labels};
-    }
-    const std::vector<std::string> users = profiles_using_key(v.key);
-    if (!users.empty()) {
-      if (profile) {
-        std::vector<std::string> when;
-        for (const auto& ch : profile->choices)
-          if (std::find(users.begin(), users.end(), strip_quotes(ch)) != users.end()) when.push_back(strip_quotes(ch));
-        if (when.empty()) problems.push_back(c.path + ": search.\"" + v.key + "\": used by none of the searched profiles");
-        ov.active_when = opt::WhenChoice{"lifters.profile", when};
-      } else if (std::find(users.begin(), users.end(), c.lifters.profile) == users.end()) {
-        problems.push_back(c.path + ": search.\"" + v.key + "\": not used by profile '" + c.lifters.profile + "'");
-      }
-    } else if (count && count->min <= 0 && v.key != "lifters.count" && v.key.rfind("lifters.", 0) == 0) {
-      ov.active_when = opt::WhenNonZero{"lifters.count"};
-    }
-    out.push_back(ov);
-  }
-  if (!problems.empty()) throw core::InputError(problems);
-  return {opt::DesignSpace(out, constraint), vars};
-}
-
-/// The --set overrides that make a design: one per active variable.
-std::vector<std::string> design_overrides(const MillSpace& s, const opt::Design& d) {
-  const std::vector<bool> active = s.space.active(d);
-  std::vector<std::string> ov;
-  for (std::size_t i = 0; i < s.variables.size(); ++i) {
-    if (!active[i]) continue;
-    const study::SearchVariable& v = s.variables[i];
-    const double x = d.values[i];
-    if (v.kind == study::SearchVariable::Kind::categorical) ov.push_back(v.key + "=" + v.choices.at(static_cast<std::size_t>(x)));
-    else if (v.kind == study::SearchVariable::Kind::integer) ov.push_back(v.key + "=" + std::to_string(std::lround(x)));
-    else ov.push_back(v.key + "=" + core::number_literal(x));
-  }
-  return ov;
 }
 
 /// A human-readable value of variable i in design d ("-" when inactive).
 std::string design_cell(const std::vector<std::string>& labels_json_keys, const nlohmann::json& design, std::size_t i) {
   const auto it = design.find(labels_json_keys[i]);
   if (it == design.end()) return "-";
-  if (it->is_string()) return strip_quotes(it->get<std::string>());
+  if (it->is_string()) return study::choice_label(it->get<std::string>());
   if (it->is_number()) return core::format_number(it->get<double>(), 4);
   return it->dump();
 }
@@ -133,7 +61,7 @@ std::string design_cell(const std::vector<std::string>& labels_json_keys, const 
 std::string csv_cell(const std::vector<std::string>& keys, const nlohmann::json& design, std::size_t i) {
   const auto it = design.find(keys[i]);
   if (it == design.end()) return "";
-  if (it->is_string()) return strip_quotes(it->get<std::string>());
+  if (it->is_string()) return study::choice_label(it->get<std::string>());
   if (it->is_number_float()) return nlohmann::json(it->get<double>()).dump();  // shortest round-trip text
   return it->dump();  // an integer as it is ("4", not "4.0")
 }
@@ -295,7 +223,9 @@ int run_optimize(const OptimizeOptions& o) {
     return run_test_problem(o);
   }
   if (o.config.empty()) throw core::InputError("optimize: a CONFIG (or --problem zdt1|zdt2|zdt3|dtlz2) is required");
-  const study::MillSpec base = load_config(o.config, o.overrides);
+  // The file is read once; every design is its typed settings on top of it.
+  const auto source = std::make_shared<const study::SpecSource>(load_config_source(o.config, o.overrides));
+  const study::MillSpec base = study::read_spec(*source);
   for (const auto& w : base.warnings) std::cerr << "liftopt: " << w << '\n';
   check_front_outputs(o.csv_path, o.json_path, o.plot_path);
   // A time step or run length refused for the base config would be refused for every design.
@@ -307,32 +237,23 @@ int run_optimize(const OptimizeOptions& o) {
 
   // The validity of a design: its config must load and its layout must pass the geometry rules. Cached, since
   // the search asks about many candidates.
-  std::shared_ptr<MillSpace> space_ptr;
+  std::shared_ptr<study::MillSpace> space_ptr;
   std::mutex cache_mutex;
   std::unordered_map<std::string, std::string> cache;
   auto constraint = [&](const opt::Design& d) -> std::string {
-    std::vector<std::string> ov = o.overrides;
-    const auto dov = design_overrides(*space_ptr, d);
-    ov.insert(ov.end(), dov.begin(), dov.end());
     std::string key;
-    for (const auto& x : dov) key += x + ";";
+    for (const auto& v : study::design_values(*space_ptr, d)) key += v.text() + ";";
     {
       std::lock_guard<std::mutex> lock(cache_mutex);
       if (auto it = cache.find(key); it != cache.end()) return it->second;
     }
-    std::string reason;
-    try {
-      const study::MillSpec c = load_config(o.config, ov);
-      for (const auto& p : study::layout_problems(c)) reason += (reason.empty() ? "" : "; ") + p;
-    } catch (const core::InputError& e) {
-      for (const auto& p : e.problems()) reason += (reason.empty() ? "" : "; ") + p;
-    }
+    const std::string reason = study::design_problems(*source, *space_ptr, d);
     std::lock_guard<std::mutex> lock(cache_mutex);
     cache[key] = reason;
     return reason;
   };
-  space_ptr = std::make_shared<MillSpace>(mill_space(base, constraint));
-  const MillSpace& space = *space_ptr;
+  space_ptr = std::make_shared<study::MillSpace>(study::mill_space(base, constraint));
+  const study::MillSpace& space = *space_ptr;
 
   opt::SearchSpec spec;
   spec.space = space.space;
@@ -363,28 +284,9 @@ int run_optimize(const OptimizeOptions& o) {
   if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
 
   const int threads_each = study::threads_per_job(o.jobs);
-  const std::vector<std::string> base_overrides = o.overrides;
-  const std::string config_path = o.config;
-  opt::Evaluator evaluator = [space_ptr, objectives, base_overrides, config_path, threads_each](const opt::Design& d, std::uint64_t seed) {
-    std::vector<std::string> ov = base_overrides;
-    const auto dov = design_overrides(*space_ptr, d);
-    ov.insert(ov.end(), dov.begin(), dov.end());
-    study::MillSpec c = load_config(config_path, ov);
-    c.run.seed = seed;  // all 64 bits (a --set would be limited to TOML's signed range)
-    if (c.run.threads == 0) c.run.threads = threads_each;
-    const study::Evaluation e = study::evaluate_config(c, false);
-    // A run whose energy books do not close went numerically wrong: its figures would mislead the surrogate.
-    if (const study::EnergyCheck energy = study::check_energy_balance(c, e.run); !energy.ok && !energy.allowed)
-      throw core::RunError(energy.message() + "; set run.allow_energy_mismatch = true to keep such runs");
-    opt::Evaluation out;
-    for (const auto& ob : objectives) {
-      const dem::Estimate x = objectives::objective_by_name(e.objectives, ob.name);
-      if (!std::isfinite(x.mean)) throw core::RunError("objective " + ob.name + " is undefined for this design (no data in the window)");
-      out.means.push_back(ob.maximize ? -x.mean : x.mean);
-      out.stderrs.push_back(std::isfinite(x.stderr_) ? x.stderr_ : 0.0);
-    }
-    out.extra_json = study::evaluation_json(c, e).dump();
-    return out;
+  const std::vector<study::ObjectiveSpec> searched = base.search.objectives;
+  opt::Evaluator evaluator = [source, space_ptr, searched, threads_each](const opt::Design& d, std::uint64_t seed) {
+    return study::evaluate_design(*source, *space_ptr, d, searched, seed, threads_each);
   };
 
   std::cout << "liftopt optimize " << o.config << ": " << space.variables.size() << " design variables, "
@@ -400,7 +302,7 @@ int run_optimize(const OptimizeOptions& o) {
     if (design.is_object())
       for (auto it = design.begin(); it != design.end(); ++it)
         line << (it.key().rfind("lifters.", 0) == 0 ? it.key().substr(8) : it.key()) << "="
-             << (it->is_string() ? strip_quotes(it->get<std::string>()) : it->is_number() ? core::format_number(it->get<double>(), 4) : it->dump()) << " ";
+             << (it->is_string() ? study::choice_label(it->get<std::string>()) : it->is_number() ? core::format_number(it->get<double>(), 4) : it->dump()) << " ";
     if (r.status == opt::Status::ok) {
       line << "->";
       for (std::size_t k = 0; k < objectives.size(); ++k)

@@ -2,6 +2,10 @@
 # evaluation (run + objectives), and calibration against measured power. Knows nothing of TOML or the command line.
 add_library(liftopt_study STATIC
   spec.cpp
+  document.cpp
+  keys.cpp
+  read_spec.cpp
+  search_space.cpp
   identity.cpp
   mill_case.cpp
   evaluation.cpp

@@ -43,4 +43,11 @@ geometry::MillGeometry MillSpec::mill_geometry() const {
   return g;
 }
 
+const std::vector<std::pair<std::string, std::string>>& known_objectives() {
+  static const std::vector<std::pair<std::string, std::string>> k = {
+      {"net_power", "W"}, {"kinetic_energy", "J"}, {"milling_rate", "J/contact"},
+      {"cataracting_fraction", "-"}, {"impact_energy_rate", "W"}};
+  return k;
+}
+
 }  // namespace liftopt::study

@@ -4,10 +4,12 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "geometry/profiles.hpp"
 #include "geometry/validity.hpp"
+#include "study/document.hpp"
 
 /// The mill study: the typed, checked specification of a mill, its charge, the run and the search, independent of
 /// the file format it was read from (app/config.cpp reads it from TOML).
@@ -97,7 +99,8 @@ struct SearchVariable {
   std::string key;                    ///< e.g. "lifters.height_m"
   enum class Kind { continuous, integer, categorical } kind = Kind::continuous;
   double min = 0, max = 0;            ///< for continuous and integer
-  std::vector<std::string> choices;   ///< for categorical: TOML-literal values as --set would take them
+  std::vector<std::string> choices;   ///< for categorical: the values as config text ("rectangular" quoted)
+  std::vector<Node> choice_values;    ///< for categorical: the typed values a design sets
 };
 
 /// An objective and its direction, e.g. "net_power:min".
@@ -138,5 +141,8 @@ struct MillSpec {
   /// The limits the layout is checked against: largest ball, lifters.max_height_fraction_of_radius.
   geometry::ValidityLimits validity_limits() const;
 };
+
+/// The objective names liftopt knows, with their units.
+const std::vector<std::pair<std::string, std::string>>& known_objectives();
 
 }  // namespace liftopt::study

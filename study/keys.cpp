@@ -1,0 +1,183 @@
+#include "study/keys.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "geometry/profiles.hpp"
+
+namespace liftopt::study {
+namespace {
+
+KeyInfo number(std::string_view path, std::string_view unit, double lo, double hi, bool lo_open, bool hi_open,
+               std::string_view description, std::vector<std::string_view> profiles = {}) {
+  KeyInfo k;
+  k.path = path, k.type = KeyType::number, k.unit = unit, k.min = lo, k.max = hi, k.min_open = lo_open, k.max_open = hi_open;
+  k.description = description, k.profiles = std::move(profiles);
+  return k;
+}
+
+KeyInfo integer(std::string_view path, double lo, double hi, std::string_view description,
+                std::vector<std::string_view> profiles = {}) {
+  KeyInfo k;
+  k.path = path, k.type = KeyType::integer, k.min = lo, k.max = hi, k.description = description, k.profiles = std::move(profiles);
+  return k;
+}
+
+KeyInfo text(std::string_view path, std::vector<std::string_view> choices, std::string_view description) {
+  KeyInfo k;
+  k.path = path, k.type = KeyType::text, k.choices = std::move(choices), k.description = description;
+  return k;
+}
+
+KeyInfo boolean(std::string_view path, std::string_view description) {
+  KeyInfo k;
+  k.path = path, k.type = KeyType::boolean, k.description = description;
+  return k;
+}
+
+std::string shown(double x) {
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  std::ostringstream os;
+  os.precision(10);
+  os << x;
+  return os.str();
+}
+
+std::vector<KeyInfo> make_table() {
+  // The profiles of each dimension key: every profile with a base width has width_m and height_width_ratio.
+  const std::vector<std::string_view> widths = {"rectangular", "trapezoidal", "triangular", "ladder", "tilted_roof"};
+  std::vector<std::string_view> profile_choices;
+  for (auto n : geometry::profile_names()) profile_choices.push_back(n);
+  return {
+      // [mill]
+      number("mill.diameter_m", "m", 0.02, 20, false, false, "inside diameter of the shell"),
+      number("mill.length_m", "m", 0, 50, true, false, "inside length (between the lids, or of the periodic slice)"),
+      // 0 would be a mill at rest: no revolution ends, so the measured window would have no length
+      number("mill.speed_rpm", "rpm", 0, 1000, true, false, "rotation speed (or give speed_fraction_critical)"),
+      number("mill.speed_fraction_critical", "", 0, 5, true, false,
+             "speed as a fraction of the critical speed 42.3 / sqrt(D - d) rpm, d the largest ball"),
+      text("mill.axial_boundary", {"lids", "periodic"}, "flat end lids, or a periodic slice of a long mill"),
+      text("mill.shell_material", {}, "material of the shell"),
+      text("mill.lid_material", {}, "material of the lids (default: the shell's)"),
+      // [lifters]
+      integer("lifters.count", 0, 360, "lifter bars, evenly spaced (0: a plain shell)"),
+      text("lifters.profile", profile_choices, "cross-section of a bar"),
+      number("lifters.helical_pitch_m", "m", -1e6, 1e6, false, false,
+             "axial length of one turn of a helical bar (inf or absent: straight; sign: handedness)"),
+      number("lifters.first_lifter_angle_deg", "deg", -360, 360, false, false, "angular position of the first bar"),
+      text("lifters.material", {}, "material of the bars"),
+      number("lifters.max_height_fraction_of_radius", "", 0, 1, true, false,
+             "the highest bar the layout check allows, as a fraction of the mill radius"),
+      number("lifters.height_m", "m", 0, 10, true, false, "height of a bar above the shell"),
+      number("lifters.width_m", "m", 0, 10, true, false, "width of a bar's base along the shell (or height_width_ratio)", widths),
+      number("lifters.height_width_ratio", "", 0, 1000, true, false, "height over base width (or width_m)", widths),
+      integer("lifters.step_count", 1, 50, "steps of a ladder bar (default 2)", {"ladder"}),
+      number("lifters.base_height_m", "m", 0, 10, true, false, "height of the upright base of a tilted-roof bar", {"tilted_roof"}),
+      number("lifters.base_height_fraction", "", 0, 1, true, true,
+             "base height as a fraction of the total (default 0.5; or base_height_m)", {"tilted_roof"}),
+      number("lifters.tilted_height_m", "m", 0, 10, true, false, "height of the tilted roof above the base (or height_m)",
+             {"tilted_roof"}),
+      number("lifters.top_width_m", "m", 0, 10, false, false, "width of the top face (or face_angle_deg)", {"trapezoidal"}),
+      number("lifters.face_angle_deg", "deg", 0, 90, false, true, "lean of each face from the radial direction (or top_width_m)",
+             {"trapezoidal"}),
+      // [materials.NAME]
+      number("materials.*.density_kg_m3", "kg/m3", 0, 1e5, true, false, "density"),
+      number("materials.*.kn_N_m", "N/m", 0, 1e15, true, false, "normal stiffness (linear model)"),
+      number("materials.*.ks_N_m", "N/m", 0, 1e15, true, false, "tangential stiffness (linear model)"),
+      number("materials.*.youngs_modulus_Pa", "Pa", 0, 1e13, true, false, "Young's modulus (Hertz-Mindlin; or shear_modulus_Pa)"),
+      number("materials.*.shear_modulus_Pa", "Pa", 0, 1e13, true, false, "shear modulus (Hertz-Mindlin; or youngs_modulus_Pa)"),
+      number("materials.*.poisson_ratio", "", -1, 0.5, true, true, "Poisson's ratio (Hertz-Mindlin)"),
+      number("materials.*.restitution", "", 0, 1, true, false, "coefficient of restitution (default 0.5)"),
+      number("materials.*.friction", "", 0, 10, false, false, "sliding friction coefficient (default 0.5)"),
+      number("materials.*.rolling_friction", "", 0, 1, false, false, "rolling friction coefficient (default 0)"),
+      // [[media]]
+      text("media.*.name", {}, "name of the size class (default mediaINDEX)"),
+      number("media.*.diameter_m", "m", 0, 1, true, false, "ball diameter"),
+      // 0 leaves the class out (e.g. seed 000 Table 3's "big balls only" setups)
+      integer("media.*.count", 0, 5'000'000, "balls of the class (or fill_fraction)"),
+      number("media.*.fill_fraction", "", 0, 0.6, true, false, "bulk volume fraction of the mill the class fills (or count)"),
+      text("media.*.material", {}, "material of the balls"),
+      // [contact]
+      text("contact.model", {"linear", "hertz_mindlin"}, "contact model (default hertz_mindlin)"),
+      boolean("contact.rolling_friction", "rolling friction on (default true)"),
+      // [run]
+      number("run.spinup_revolutions", "rev", 0, 1000, false, false, "revolutions run before measuring (default 1)"),
+      number("run.measured_revolutions", "rev", 0, 10000, true, false, "revolutions measured (default 3)"),
+      number("run.timestep_s", "s", 0, 1e-2, true, false, "fixed time step (default: automatic)"),
+      number("run.timestep_safety_factor", "", 0, 1, true, false, "automatic step as a fraction of the critical step (default 0.2)"),
+      // TOML integers are signed 64-bit: a file reaches 0 .. 2^63-1 (a search sets the full 64-bit range directly)
+      integer("run.seed", 0, 9223372036854775807.0, "seed of the random placement (default 1)"),
+      integer("run.threads", 0, 1024, "threads of one DEM run (default 0: every core)"),
+      integer("run.samples_per_revolution", 4, 100000, "time-series samples per revolution"),
+      number("run.overlap_limit_fraction", "", 0, 1, true, false,
+             "largest overlap, as a fraction of the smaller radius, before the run stops with an error"),
+      number("run.settle_max_s", "s", 0, 1000, true, false, "longest settling before spin-up"),
+      number("run.max_particle_steps", "", 1e3, 1e15, false, false, "refuse a run longer than this many particle-steps (default 1e10)"),
+      number("run.energy_balance_tolerance", "", 0, 1, true, false,
+             "largest energy-balance mismatch, as a fraction of the walls' work (default 0.05)"),
+      boolean("run.allow_energy_mismatch", "a run beyond the tolerance is flagged but not a failed evaluation (default false)"),
+  };
+}
+
+}  // namespace
+
+std::string KeyInfo::allowed() const {
+  switch (type) {
+    case KeyType::boolean: return "true or false";
+    case KeyType::text: {
+      std::string s;
+      for (auto c : choices) s += (s.empty() ? "" : ", ") + std::string(c);
+      return s.empty() ? "any text" : s;
+    }
+    case KeyType::integer:
+      // 2^63 itself is not a long long: the largest TOML integer is written out
+      return std::to_string(static_cast<long long>(min)) + " to " +
+             (max >= 9.2233720368547e18 ? std::string("9223372036854775807") : std::to_string(static_cast<long long>(max)));
+    case KeyType::number: break;
+  }
+  return std::string(min_open ? "(" : "[") + shown(min) + ", " + shown(max) + (max_open ? ")" : "]") +
+         (unit.empty() ? "" : " " + std::string(unit));
+}
+
+bool KeyInfo::in_range(double x) const {
+  const bool below = min_open ? !(x > min) : !(x >= min);
+  const bool above = max_open ? !(x < max) : !(x <= max);
+  return std::isfinite(x) && !below && !above;
+}
+
+const std::vector<KeyInfo>& key_table() {
+  static const std::vector<KeyInfo> table = make_table();
+  return table;
+}
+
+const KeyInfo* find_key(std::string_view key) {
+  std::string k(key);
+  // media[0].count and media.0.count, materials.steel.friction: the table's wildcard forms
+  if (k.rfind("media[", 0) == 0) {
+    const auto close = k.find("].");
+    if (close != std::string::npos) k = "media.*." + k.substr(close + 2);
+  } else if (k.rfind("media.", 0) == 0 || k.rfind("materials.", 0) == 0) {
+    const auto first = k.find('.'), last = k.rfind('.');
+    if (first != last) k = k.substr(0, first) + ".*" + k.substr(last);
+  }
+  for (const KeyInfo& info : key_table())
+    if (info.path == k) return &info;
+  return nullptr;
+}
+
+std::vector<std::string> section_fields(std::string_view section) {
+  std::vector<std::string> fields;
+  for (const KeyInfo& info : key_table())
+    if (info.section() == section) fields.emplace_back(info.field());
+  return fields;
+}
+
+std::vector<std::string> profiles_using_key(const std::string& key) {
+  const KeyInfo* info = key.rfind("lifters.", 0) == 0 ? find_key(key) : nullptr;
+  if (!info) return {};
+  return {info->profiles.begin(), info->profiles.end()};
+}
+
+}  // namespace liftopt::study

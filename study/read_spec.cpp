@@ -1,0 +1,691 @@
+#include "study/read_spec.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/error.hpp"
+#include "core/units.hpp"
+#include "study/keys.hpp"
+
+namespace liftopt::study {
+namespace {
+
+std::string join(const std::vector<std::string>& v, const std::string& sep = ", ") {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
+  return s;
+}
+
+std::string fmt_double(double x) {
+  std::ostringstream os;
+  os.precision(10);
+  os << x;
+  return os.str();
+}
+
+/// "got X; allowed ..." for an integer beyond +-2^53 where a number is read.
+std::string inexact_integer_message(const Node& n) {
+  return "integer out of range for a number (got " + n.literal() + "; allowed: integers within +-2^53 = +-" +
+         std::to_string(max_exact_integer) + ", or a decimal such as 1.5e16)";
+}
+
+/// Collects problems while reading one file; every message carries its position.
+class Reader {
+ public:
+  Reader(std::string file, std::map<std::string, std::string> set_by)
+      : file_(std::move(file)), set_by_(std::move(set_by)) {}
+
+  std::string where(const Node* n, const std::string& key) const {
+    if (auto it = set_by_.find(key); it != set_by_.end()) return it->second;
+    if (n && n->where().line > 0)
+      return file_ + ":" + std::to_string(n->where().line) + ":" + std::to_string(n->where().column);
+    return file_;
+  }
+  void problem(const Node* n, const std::string& key, const std::string& what) {
+    problems.push_back(where(n, key) + ": " + key + ": " + what);
+  }
+  void warning(const Node* n, const std::string& key, const std::string& what) {
+    warnings.push_back(where(n, key) + ": warning: " + key + ": " + what);
+  }
+
+  /// Unknown keys are errors: a typo can waste hours of DEM time. The message points at the key itself.
+  void reject_unknown(const Node& t, const std::string& prefix, const std::vector<std::string>& known) {
+    for (auto&& [k, v] : *t.as_table()) {
+      const std::string& key = k;
+      if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+      const std::string full = prefix + key, what = "unknown key (known: " + join(known) + ")";
+      if (set_by_.count(full) || v.key_where().line == 0) problem(&v, full, what);
+      else
+        problems.push_back(file_ + ":" + std::to_string(v.key_where().line) + ":" +
+                           std::to_string(v.key_where().column) + ": " + full + ": " + what);
+    }
+  }
+
+  const Node* table(const Node& parent, const std::string& name, const std::string& prefix,
+                           bool required) {
+    const Node* n = parent.get(name);
+    if (!n) {
+      if (required) problems.push_back(file_ + ": [" + prefix + name + "]: missing required table");
+      return nullptr;
+    }
+    if (!n->is_table()) {
+      problem(n, prefix + name, "must be a table (got " + n->type_name() + ")");
+      return nullptr;
+    }
+    return n;
+  }
+
+  /// A number in [lo, hi] (open ends when lo_open/hi_open). Integers are accepted where numbers are.
+  std::optional<double> number(const Node& t, const std::string& prefix, const std::string& key,
+                               bool required, double lo, double hi, bool lo_open = false, bool hi_open = false,
+                               const std::string& unit = "") {
+    const Node* n = t.get(key);
+    const std::string full = prefix + key;
+    if (!n) {
+      if (required) problems.push_back(file_ + ": " + full + ": missing required key" + (unit.empty() ? "" : " [" + unit + "]"));
+      return std::nullopt;
+    }
+    if (!n->is_number()) {
+      problem(n, full, "must be a number (got " + n->type_name() + " " + n->shown() + ")");
+      return std::nullopt;
+    }
+    const std::optional<double> exact = n->as_double();
+    if (!exact) {
+      problem(n, full, inexact_integer_message(*n));
+      return std::nullopt;
+    }
+    const double x = *exact;
+    const bool below = lo_open ? !(x > lo) : !(x >= lo);
+    const bool above = hi_open ? !(x < hi) : !(x <= hi);
+    if (!std::isfinite(x) || below || above) {
+      std::string allowed = (lo_open ? "(" : "[") + fmt_double(lo) + ", " +
+                            (std::isinf(hi) ? std::string("inf") : fmt_double(hi)) + (hi_open ? ")" : "]");
+      problem(n, full, "out of range (got " + n->shown() + "; allowed " + allowed + (unit.empty() ? "" : " " + unit) + ")");
+      return std::nullopt;
+    }
+    return x;
+  }
+
+  std::optional<long long> integer(const Node& t, const std::string& prefix, const std::string& key,
+                                   bool required, long long lo, long long hi) {
+    const Node* n = t.get(key);
+    const std::string full = prefix + key;
+    if (!n) {
+      if (required) problems.push_back(file_ + ": " + full + ": missing required key");
+      return std::nullopt;
+    }
+    if (!n->is_integer()) {
+      problem(n, full, "must be an integer (got " + n->type_name() + " " + n->shown() + ")");
+      return std::nullopt;
+    }
+    const long long x = *n->as_integer();
+    if (x < lo || x > hi) {
+      problem(n, full, "out of range (got " + n->shown() + "; allowed " + std::to_string(lo) + " to " + std::to_string(hi) + ")");
+      return std::nullopt;
+    }
+    return x;
+  }
+
+  std::optional<std::string> string(const Node& t, const std::string& prefix, const std::string& key,
+                                    bool required, const std::vector<std::string>& choices) {
+    const Node* n = t.get(key);
+    const std::string full = prefix + key;
+    if (!n) {
+      if (required) problems.push_back(file_ + ": " + full + ": missing required key");
+      return std::nullopt;
+    }
+    if (!n->is_string()) {
+      problem(n, full, "must be a string (got " + n->type_name() + " " + n->shown() + ")");
+      return std::nullopt;
+    }
+    std::string s = *n->as_string();
+    if (!choices.empty() && std::find(choices.begin(), choices.end(), s) == choices.end()) {
+      problem(n, full, "unknown value (got \"" + s + "\"; allowed: " + join(choices) + ")");
+      return std::nullopt;
+    }
+    return s;
+  }
+
+  /// A setting of the key table (study/keys.hpp): its range, unit and choices come from there.
+  std::optional<double> number(const Node& t, const std::string& prefix, const std::string& key, bool required) {
+    const KeyInfo& k = info(prefix + key);
+    return number(t, prefix, key, required, k.min, k.max, k.min_open, k.max_open, std::string(k.unit));
+  }
+  std::optional<long long> integer(const Node& t, const std::string& prefix, const std::string& key, bool required) {
+    const KeyInfo& k = info(prefix + key);
+    return integer(t, prefix, key, required, static_cast<long long>(k.min),
+                   k.max >= 9.2233720368547e18 ? std::numeric_limits<long long>::max() : static_cast<long long>(k.max));
+  }
+  std::optional<std::string> string(const Node& t, const std::string& prefix, const std::string& key, bool required) {
+    const KeyInfo& k = info(prefix + key);
+    return string(t, prefix, key, required, std::vector<std::string>(k.choices.begin(), k.choices.end()));
+  }
+
+  std::optional<bool> boolean(const Node& t, const std::string& prefix, const std::string& key) {
+    const Node* n = t.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_boolean()) {
+      problem(n, prefix + key, "must be true or false (got " + n->type_name() + " " + n->shown() + ")");
+      return std::nullopt;
+    }
+    return *n->as_boolean();
+  }
+
+  /// Exactly one of two alternative keys.
+  bool exactly_one(const Node& t, const std::string& prefix, const std::string& a, const std::string& b) {
+    const bool has_a = t.contains(a), has_b = t.contains(b);
+    if (has_a && has_b) {
+      problem(t.get(b), prefix + b, "give either " + prefix + a + " or " + prefix + b + ", not both");
+      return false;
+    }
+    if (!has_a && !has_b) {
+      problems.push_back(file_ + ": " + prefix + a + ": missing required key (or give " + prefix + b + ")");
+      return false;
+    }
+    return true;
+  }
+
+  const std::string& file() const { return file_; }
+
+  /// The key table's entry of a key the reader reads (every such key is in the table: a missing one is a bug).
+  static const KeyInfo& info(const std::string& key) {
+    const KeyInfo* k = find_key(key);
+    if (!k) throw std::logic_error("config key " + key + " is not in the key table (study/keys.cpp)");
+    return *k;
+  }
+  std::vector<std::string> problems, warnings;
+
+ private:
+  std::string file_;
+  std::map<std::string, std::string> set_by_;
+};
+
+// ---------------------------------------------------------------------------------------------------------
+
+const std::vector<std::string> kLifterCommon = {"count", "profile", "helical_pitch_m", "first_lifter_angle_deg",
+                                                "material", "max_height_fraction_of_radius"};
+
+/// The lifter profiles that use a lifters key, in name order ("" for every profile).
+std::vector<std::string> users_of(const std::string& field) {
+  std::vector<std::string> users = profiles_using_key("lifters." + field);
+  std::sort(users.begin(), users.end());
+  return users;
+}
+
+void read_mill(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "mill", "", true);
+  if (!t) return;
+  const std::string p = "mill.";
+  r.reject_unknown(*t, p, section_fields("mill"));
+  c.mill.diameter_m = r.number(*t, p, "diameter_m", true).value_or(0);
+  c.mill.length_m = r.number(*t, p, "length_m", true).value_or(0);
+  if (r.exactly_one(*t, p, "speed_rpm", "speed_fraction_critical")) {
+    if (t->contains("speed_rpm"))
+      // 0 would be a mill at rest: no revolution ends, so the measured window would have no length
+      c.mill.speed_rpm = r.number(*t, p, "speed_rpm", true).value_or(0);
+    else
+      c.mill.speed_fraction_critical = r.number(*t, p, "speed_fraction_critical", true).value_or(0);
+  }
+  c.mill.periodic_axial = r.string(*t, p, "axial_boundary", false).value_or("lids") == "periodic";
+  c.mill.shell_material = r.string(*t, p, "shell_material", true).value_or("");
+  c.mill.lid_material = r.string(*t, p, "lid_material", false).value_or(c.mill.shell_material);
+}
+
+void read_lifters(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "lifters", "", false);
+  if (!t) return;
+  const std::string p = "lifters.";
+  r.reject_unknown(*t, p, section_fields("lifters"));
+  LiftersSpec& L = c.lifters;
+  L.count = static_cast<int>(r.integer(*t, p, "count", true).value_or(0));
+  if (const Node* n = t->get("helical_pitch_m"); n && n->is_floating_point() && std::isinf(*n->as_double())) {
+    L.helical_pitch_m = std::numeric_limits<double>::infinity();  // "inf" = straight, so a search can choose it
+  } else if (auto pitch = r.number(*t, p, "helical_pitch_m", false)) {
+    if (*pitch == 0) r.problem(t->get("helical_pitch_m"), p + "helical_pitch_m", "must not be 0 (got 0; omit the key for straight lifters)");
+    else L.helical_pitch_m = *pitch;
+  }
+  L.first_lifter_angle_rad = core::deg_to_rad(r.number(*t, p, "first_lifter_angle_deg", false).value_or(0));
+  L.max_height_fraction_of_radius = r.number(*t, p, "max_height_fraction_of_radius", false).value_or(0.25);
+  const bool active = L.count > 0;
+  L.material = r.string(*t, p, "material", active).value_or("");
+  const auto profile = r.string(*t, p, "profile", active);
+  if (!profile) return;
+  L.profile = *profile;
+  for (const auto& k : section_fields("lifters")) {
+    const std::vector<std::string> users = users_of(k);
+    if (t->contains(k) && !users.empty() && std::find(users.begin(), users.end(), L.profile) == users.end())
+      r.problem(t->get(k), p + k, "not used by profile '" + L.profile + "' (used by: " + join(users) + ")");
+  }
+  auto height = [&] { return r.number(*t, p, "height_m", active); };
+  auto width = [&](std::optional<double> h) -> std::optional<double> {
+    if (!active && !t->contains("width_m") && !t->contains("height_width_ratio")) return std::nullopt;
+    if (!r.exactly_one(*t, p, "width_m", "height_width_ratio")) return std::nullopt;
+    if (t->contains("width_m")) return r.number(*t, p, "width_m", true);
+    auto ratio = r.number(*t, p, "height_width_ratio", true);
+    if (ratio && h) return *h / *ratio;
+    return std::nullopt;
+  };
+  using namespace geometry;
+  if (L.profile == "rectangular") {
+    auto h = height();
+    auto w = width(h);
+    L.shape = Rectangular{h.value_or(0), w.value_or(0)};
+  } else if (L.profile == "triangular") {
+    auto h = height();
+    auto w = width(h);
+    L.shape = Triangular{h.value_or(0), w.value_or(0)};
+  } else if (L.profile == "ladder") {
+    auto h = height();
+    auto w = width(h);
+    auto steps = r.integer(*t, p, "step_count", false).value_or(2);
+    L.shape = Ladder{h.value_or(0), w.value_or(0), static_cast<int>(steps)};
+  } else if (L.profile == "semicircle") {
+    L.shape = Semicircle{height().value_or(0)};
+  } else if (L.profile == "trapezoidal") {
+    auto h = height();
+    auto w = width(h);
+    double top = 0;
+    if (r.exactly_one(*t, p, "top_width_m", "face_angle_deg")) {
+      if (t->contains("top_width_m")) {
+        top = r.number(*t, p, "top_width_m", true).value_or(0);
+      } else if (auto a = r.number(*t, p, "face_angle_deg", true); a && h && w) {
+        // face angle from the radial direction: each face leans inward by h tan(a)
+        top = *w - 2 * *h * std::tan(core::deg_to_rad(*a));
+      }
+    }
+    L.shape = Trapezoidal{h.value_or(0), w.value_or(0), top};
+  } else if (L.profile == "tilted_roof") {
+    // Total height and base height: height_m or tilted_height_m, and base_height_m or base_height_fraction
+    // (of the total; default 0.5, seed 000 Figure 6's "4 + 4 mm" and "6 + 6 mm" designs).
+    std::optional<double> total, base, tilted;
+    if (t->contains("base_height_m") && t->contains("base_height_fraction"))
+      r.problem(t->get("base_height_fraction"), p + "base_height_fraction", "give either base_height_m or base_height_fraction, not both");
+    const auto fraction = r.number(*t, p, "base_height_fraction", false);
+    if (t->contains("height_m") && t->contains("tilted_height_m"))
+      r.problem(t->get("tilted_height_m"), p + "tilted_height_m", "give either height_m or tilted_height_m, not both");
+    if (t->contains("tilted_height_m")) {
+      tilted = r.number(*t, p, "tilted_height_m", true);
+      base = r.number(*t, p, "base_height_m", active);
+      if (tilted && base) total = *tilted + *base;
+    } else {
+      total = height();
+      if (t->contains("base_height_m")) base = r.number(*t, p, "base_height_m", true);
+      else if (total) base = *total * fraction.value_or(0.5);
+      if (total && base) {
+        if (*base >= *total)
+          r.problem(t->get("base_height_m"), p + "base_height_m",
+                    "must be below height_m (got " + fmt_double(*base) + " m; height_m = " + fmt_double(*total) + " m)");
+        else
+          tilted = *total - *base;
+      }
+    }
+    auto w = width(total);
+    L.shape = TiltedRoof{base.value_or(0), tilted.value_or(0), w.value_or(0)};
+  }
+}
+
+void read_materials(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "materials", "", true);
+  if (!t) return;
+  for (auto&& [k, v] : *t->as_table()) {
+    const std::string& name = k;
+    const std::string p = "materials." + name + ".";
+    if (!v.is_table()) {
+      r.problem(&v, "materials." + name, "must be a table [materials." + name + "] (got " + v.type_name() + ")");
+      continue;
+    }
+    const Node& m = v;
+    r.reject_unknown(m, p, section_fields("materials.*"));
+    MaterialSpec mc;
+    mc.name = name;
+    mc.density_kg_m3 = r.number(m, p, "density_kg_m3", true).value_or(0);
+    mc.kn_N_m = r.number(m, p, "kn_N_m", false);
+    mc.ks_N_m = r.number(m, p, "ks_N_m", false);
+    mc.poisson_ratio = r.number(m, p, "poisson_ratio", false);
+    if (m.contains("youngs_modulus_Pa") && m.contains("shear_modulus_Pa"))
+      r.problem(m.get("shear_modulus_Pa"), p + "shear_modulus_Pa", "give either youngs_modulus_Pa or shear_modulus_Pa, not both");
+    mc.youngs_modulus_Pa = r.number(m, p, "youngs_modulus_Pa", false);
+    mc.shear_modulus_Pa = r.number(m, p, "shear_modulus_Pa", false);
+    if (mc.shear_modulus_Pa && mc.poisson_ratio && !mc.youngs_modulus_Pa)
+      mc.youngs_modulus_Pa = 2 * *mc.shear_modulus_Pa * (1 + *mc.poisson_ratio);
+    if (mc.youngs_modulus_Pa && mc.poisson_ratio && !mc.shear_modulus_Pa)
+      mc.shear_modulus_Pa = *mc.youngs_modulus_Pa / (2 * (1 + *mc.poisson_ratio));
+    mc.restitution = r.number(m, p, "restitution", false).value_or(0.5);
+    mc.friction = r.number(m, p, "friction", false).value_or(0.5);
+    mc.rolling_friction = r.number(m, p, "rolling_friction", false).value_or(0.0);
+    c.materials[name] = mc;
+  }
+}
+
+void read_media(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* n = doc.get("media");
+  if (!n) {
+    r.problems.push_back(r.file() + ": [[media]]: missing: at least one size class of grinding media is required");
+    return;
+  }
+  const Array* arr = n->as_array();
+  if (!arr || arr->empty()) {
+    r.problem(n, "media", "must be an array of tables [[media]] (got " + n->type_name() + ")");
+    return;
+  }
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const Node* e = &(*arr)[i];
+    const std::string p = "media[" + std::to_string(i) + "].";
+    if (!e->is_table()) {
+      r.problem(e, "media[" + std::to_string(i) + "]", "must be a table (got " + e->type_name() + ")");
+      continue;
+    }
+    const Node& m = *e;
+    r.reject_unknown(m, p, section_fields("media.*"));
+    MediaSpec mc;
+    mc.name = r.string(m, p, "name", false).value_or("media" + std::to_string(i));
+    mc.diameter_m = r.number(m, p, "diameter_m", true).value_or(0);
+    if (r.exactly_one(m, p, "count", "fill_fraction")) {
+      if (m.contains("count")) {
+        // 0 leaves the class out (e.g. seed 000 Table 3's "big balls only" setups, --set media.small.count=0)
+        if (auto k = r.integer(m, p, "count", true)) mc.count = static_cast<int>(*k);
+      } else {
+        mc.fill_fraction = r.number(m, p, "fill_fraction", true);
+      }
+    }
+    mc.material = r.string(m, p, "material", true).value_or("");
+    c.media.push_back(mc);
+  }
+}
+
+void read_contact(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "contact", "", false);
+  if (!t) return;
+  const std::string p = "contact.";
+  r.reject_unknown(*t, p, section_fields("contact"));
+  c.contact.model = r.string(*t, p, "model", false).value_or("hertz_mindlin");
+  c.contact.rolling_friction = r.boolean(*t, p, "rolling_friction").value_or(true);
+}
+
+void read_run(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "run", "", false);
+  if (!t) return;
+  const std::string p = "run.";
+  r.reject_unknown(*t, p, section_fields("run"));
+  RunSpec& R = c.run;
+  R.spinup_revolutions = r.number(*t, p, "spinup_revolutions", false).value_or(R.spinup_revolutions);
+  R.measured_revolutions = r.number(*t, p, "measured_revolutions", false).value_or(R.measured_revolutions);
+  R.timestep_s = r.number(*t, p, "timestep_s", false);
+  R.timestep_safety_factor = r.number(*t, p, "timestep_safety_factor", false).value_or(R.timestep_safety_factor);
+  // TOML integers are signed 64-bit: a file reaches 0 .. 2^63-1 (a search sets the full 64-bit range directly)
+  R.seed = static_cast<std::uint64_t>(
+      r.integer(*t, p, "seed", false).value_or(static_cast<long long>(R.seed)));
+  R.threads = static_cast<int>(r.integer(*t, p, "threads", false).value_or(R.threads));
+  R.samples_per_revolution = static_cast<int>(r.integer(*t, p, "samples_per_revolution", false).value_or(R.samples_per_revolution));
+  R.overlap_limit_fraction = r.number(*t, p, "overlap_limit_fraction", false).value_or(R.overlap_limit_fraction);
+  R.settle_max_s = r.number(*t, p, "settle_max_s", false).value_or(R.settle_max_s);
+  R.max_particle_steps = r.number(*t, p, "max_particle_steps", false).value_or(R.max_particle_steps);
+  R.energy_balance_tolerance = r.number(*t, p, "energy_balance_tolerance", false).value_or(R.energy_balance_tolerance);
+  R.allow_energy_mismatch = r.boolean(*t, p, "allow_energy_mismatch").value_or(R.allow_energy_mismatch);
+  if (R.timestep_safety_factor > 0.35)
+    r.warning(t->get("timestep_safety_factor"), p + "timestep_safety_factor",
+              "above 0.35 of the critical time step; results may depend on the step (got " + fmt_double(R.timestep_safety_factor) + ")");
+}
+
+/// Levenshtein distance (insertions, deletions, substitutions), for "did you mean".
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// Every key a design variable may name, as --set takes it: the fixed tables' keys, and those of each material
+/// and media class the config defines (media by name and by index).
+std::vector<std::string> design_keys(const MillSpec& c) {
+  std::vector<std::string> keys;
+  for (const auto& k : section_fields("mill")) keys.push_back("mill." + k);
+  for (const auto& k : section_fields("lifters")) keys.push_back("lifters." + k);
+  for (const auto& [name, _] : c.materials)
+    for (const auto& k : section_fields("materials.*")) keys.push_back("materials." + name + "." + k);
+  for (std::size_t i = 0; i < c.media.size(); ++i)
+    for (const auto& k : section_fields("media.*")) {
+      if (k == "name") continue;
+      keys.push_back("media." + c.media[i].name + "." + k);
+      keys.push_back("media." + std::to_string(i) + "." + k);
+    }
+  for (const auto& k : section_fields("contact")) keys.push_back("contact." + k);
+  for (const auto& k : section_fields("run")) keys.push_back("run." + k);
+  return keys;
+}
+
+/// Checks that a design variable names a real key: a misspelt one would make every design fail to load, or
+/// (for a table the reader does not check) be silently ignored, only once the search runs.
+bool check_design_key(Reader& r, const Node& v, const std::string& vkey, const std::string& key, const MillSpec& c) {
+  const std::vector<std::string> keys = design_keys(c);
+  if (std::find(keys.begin(), keys.end(), key) != keys.end()) return true;
+  std::vector<std::string> near;
+  std::size_t best = 3;  // a near miss: at most 2 edits
+  for (const auto& k : keys) {
+    const std::size_t d = edit_distance(key, k);
+    if (d < best) best = d, near.clear();
+    if (d == best) near.push_back("\"" + k + "\"");
+  }
+  std::string what = "unknown design key \"" + key + "\"";
+  if (!near.empty()) {
+    what += " (did you mean " + join(near, " or ") + "?)";
+  } else {
+    const std::string section = key.substr(0, key.find('.') + 1);
+    std::vector<std::string> same;
+    for (const auto& k : keys)
+      if (k.rfind(section, 0) == 0 && (section != "media." || !std::isdigit(static_cast<unsigned char>(k[6])))) same.push_back(k);
+    what += same.empty() ? " (allowed: keys of [mill], [lifters], [materials.NAME], [[media]] as media.NAME.key, [contact], [run])"
+                         : " (allowed: " + join(same) + ")";
+  }
+  r.problem(&v, vkey, what);
+  return false;
+}
+
+void read_search(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "search", "", false);
+  if (!t) return;
+  const std::string p = "search.";
+  SearchSpec& S = c.search;
+  S.initial_designs = static_cast<int>(r.integer(*t, p, "initial_designs", false, 1, 10000).value_or(S.initial_designs));
+  S.batch = static_cast<int>(r.integer(*t, p, "batch", false, 1, 256).value_or(S.batch));
+  S.budget = static_cast<int>(r.integer(*t, p, "budget", false, 1, 100000).value_or(S.budget));
+  std::vector<std::string> objective_names;
+  for (const auto& [n, _] : known_objectives()) objective_names.push_back(n);
+  for (auto&& [k, v] : *t->as_table()) {
+    const std::string& key = k;
+    if (key == "initial_designs" || key == "batch" || key == "budget") continue;
+    if (key == "reference_point") {
+      const Array* arr = v.as_array();
+      bool good = arr && !arr->empty();
+      if (arr)
+        for (const Node& e : *arr) good = good && e.is_number() && std::isfinite(*e.as_double());
+      if (!good) {
+        r.problem(&v, p + key, "must be a non-empty array of finite numbers, one per objective in its own unit (got " + v.shown() + ")");
+        continue;
+      }
+      for (const Node& e : *arr) S.reference_point.push_back(*e.as_double());
+      continue;
+    }
+    if (key == "objectives") {
+      const Array* arr = v.as_array();
+      if (!arr || arr->empty()) {
+        r.problem(&v, p + key, "must be a non-empty array of \"name:min\" or \"name:max\" strings");
+        continue;
+      }
+      for (const Node& e : *arr) {
+        const std::string* s = e.as_string();
+        const auto colon = s ? s->find(':') : std::string::npos;
+        const std::string name = s ? s->substr(0, colon) : "";
+        const std::string dir = (s && colon != std::string::npos) ? s->substr(colon + 1) : "";
+        if (!s || std::find(objective_names.begin(), objective_names.end(), name) == objective_names.end() ||
+            (dir != "min" && dir != "max")) {
+          r.problem(&e, p + key, "bad objective (got " + e.shown() + "; allowed NAME:min or NAME:max with NAME one of " +
+                                     join(objective_names) + ")");
+          continue;
+        }
+        S.objectives.push_back({name, dir == "max"});
+      }
+      continue;
+    }
+    // A design variable: "section.key" = { min, max } (integer bounds make it an integer) or [choices].
+    const std::string vkey = p + "\"" + key + "\"";
+    if (key.find('.') == std::string::npos) {
+      r.problem(&v, p + key, "unknown key (known: objectives, reference_point, initial_designs, batch, budget, or a quoted design key "
+                             "such as \"lifters.height_m\")");
+      continue;
+    }
+    if (!check_design_key(r, v, vkey, key, c)) continue;
+    SearchVariable var;
+    var.key = key;
+    if (const Node* range = v.is_table() ? &v : nullptr) {
+      r.reject_unknown(*range, vkey + ".", {"min", "max"});
+      const Node* lo = range->get("min");
+      const Node* hi = range->get("max");
+      if (!lo || !hi || !lo->is_number() || !hi->is_number()) {
+        r.problem(&v, vkey, "a range needs numeric min and max, e.g. { min = 4, max = 12 }");
+        continue;
+      }
+      var.kind = (lo->is_integer() && hi->is_integer()) ? SearchVariable::Kind::integer : SearchVariable::Kind::continuous;
+      const std::optional<double> lo_x = lo->as_double(), hi_x = hi->as_double();
+      if (!lo_x || !hi_x) {
+        r.problem(lo_x ? hi : lo, vkey + (lo_x ? ".max" : ".min"), inexact_integer_message(lo_x ? *hi : *lo));
+        continue;
+      }
+      if (!std::isfinite(*lo_x) || !std::isfinite(*hi_x)) {
+        r.problem(&v, vkey, "a range needs finite min and max (got min = " + lo->literal() + ", max = " + hi->literal() + ")");
+        continue;
+      }
+      var.min = *lo_x;
+      var.max = *hi_x;
+      if (!(var.min < var.max)) {
+        r.problem(&v, vkey, "min must be below max (got min = " + fmt_double(var.min) + ", max = " + fmt_double(var.max) + ")");
+        continue;
+      }
+    } else if (const Array* choices = v.as_array()) {
+      var.kind = SearchVariable::Kind::categorical;
+      for (const Node& e : *choices) {
+        var.choices.push_back(e.literal());
+        var.choice_values.push_back(Node(e.value()));
+      }
+      if (var.choices.size() < 2) {
+        r.problem(&v, vkey, "a list of choices needs at least two entries");
+        continue;
+      }
+    } else {
+      r.problem(&v, vkey, "must be a range { min = ..., max = ... } or a list of choices (got " + v.type_name() + ")");
+      continue;
+    }
+    S.variables.push_back(var);
+  }
+}
+
+void cross_check(Reader& r, MillSpec& c) {
+  auto need_material = [&](const std::string& key, const std::string& name) {
+    if (!name.empty() && !c.materials.count(name)) {
+      std::vector<std::string> known;
+      for (const auto& [n, _] : c.materials) known.push_back(n);
+      r.problems.push_back(r.file() + ": " + key + ": unknown material \"" + name + "\" (defined: " + join(known) + ")");
+      return false;
+    }
+    return !name.empty();
+  };
+  std::set<std::string> used;
+  if (need_material("mill.shell_material", c.mill.shell_material)) used.insert(c.mill.shell_material);
+  if (!c.mill.periodic_axial && need_material("mill.lid_material", c.mill.lid_material)) used.insert(c.mill.lid_material);
+  if (c.lifters.count > 0 && need_material("lifters.material", c.lifters.material)) used.insert(c.lifters.material);
+  for (std::size_t i = 0; i < c.media.size(); ++i)
+    if (need_material("media[" + std::to_string(i) + "].material", c.media[i].material)) used.insert(c.media[i].material);
+
+  // Each used material must carry the parameters of the chosen contact model.
+  for (const auto& name : used) {
+    const MaterialSpec& m = c.materials.at(name);
+    const std::string p = "materials." + name + ".";
+    if (c.contact.model == "linear") {
+      if (!m.kn_N_m) r.problems.push_back(r.file() + ": " + p + "kn_N_m: missing (required by contact.model = \"linear\")");
+      if (!m.ks_N_m) r.problems.push_back(r.file() + ": " + p + "ks_N_m: missing (required by contact.model = \"linear\")");
+    } else {
+      if (!m.youngs_modulus_Pa) r.problems.push_back(r.file() + ": " + p + "youngs_modulus_Pa: missing (or shear_modulus_Pa; required by contact.model = \"hertz_mindlin\")");
+      if (!m.poisson_ratio) r.problems.push_back(r.file() + ": " + p + "poisson_ratio: missing (required by contact.model = \"hertz_mindlin\")");
+    }
+  }
+
+  if (!c.media.empty() && std::all_of(c.media.begin(), c.media.end(), [](const MediaSpec& m) { return m.count && *m.count == 0; }))
+    r.problems.push_back(r.file() + ": media: every class has count = 0; the mill needs at least one ball");
+
+  // Resolve the speed both ways; the critical speed uses the largest ball (Nc = 42.3 / sqrt(D - d)).
+  const double d = c.largest_ball_diameter_m();
+  if (c.mill.diameter_m > 0 && d > 0) {
+    if (d >= c.mill.diameter_m / 2) {
+      r.problems.push_back(r.file() + ": media: the largest ball (" + fmt_double(d) + " m) must be smaller than the mill radius (" +
+                           fmt_double(c.mill.diameter_m / 2) + " m)");
+      return;
+    }
+    const double nc = core::critical_speed_rpm(c.mill.diameter_m, d);
+    if (c.mill.speed_rpm > 0) c.mill.speed_fraction_critical = c.mill.speed_rpm / nc;
+    else c.mill.speed_rpm = c.mill.speed_fraction_critical * nc;
+    if (c.mill.speed_fraction_critical > 1.0)
+      r.warnings.push_back(r.file() + ": warning: mill speed " + fmt_double(c.mill.speed_rpm) + " rpm is above the critical speed " +
+                           fmt_double(nc) + " rpm: the charge will centrifuge");
+  }
+  // The pitch floor. The wall query finds a helical bar's nearest slice by Newton's method on
+  // f(s) = D(s)^2 + s^2, which is unimodal for every ball (|D| up to its diameter d) only while (2 pi / p)^2 R d
+  // < 1 (geometry/validity.cpp); below |p| = 2 pi sqrt(R d) wall distances may be wrong. The floor also bounds
+  // the mesh, whose rings grow with the turns L / p: a pitch of 1e-9 m overflowed their count (the straight
+  // mill's STL came out), 1e-5 m took 2.4 GB.
+  if (c.lifters.count > 0 && std::isfinite(c.lifters.helical_pitch_m) && d > 0 && c.mill.diameter_m > 0) {
+    const double floor_m = 2 * core::pi * std::sqrt(c.mill.diameter_m / 2 * d);
+    if (!(std::abs(c.lifters.helical_pitch_m) > floor_m))
+      r.problem(nullptr, "lifters.helical_pitch_m",
+                "[helical_pitch_too_short] |pitch| = " + fmt_double(std::abs(c.lifters.helical_pitch_m)) +
+                    " m twists too fast for the wall query (allowed: |pitch| > 2 pi sqrt(R d) = " + fmt_double(floor_m) +
+                    " m for R = " + fmt_double(c.mill.diameter_m / 2) + " m and the largest ball d = " + fmt_double(d) +
+                    " m; omit the key or give inf for straight lifters)");
+  }
+  if (c.lifters.count > 0) {
+    for (const auto& problem : geometry::profile_problems(c.lifters.shape))
+      r.problems.push_back(r.file() + ": lifters: " + problem);
+  }
+}
+
+}  // namespace
+
+MillSpec read_spec(const SpecSource& source) {
+  Reader r(source.file, source.set_by);
+  const Node& doc = source.document;
+  r.reject_unknown(doc, "", {"mill", "lifters", "media", "materials", "contact", "run", "search"});
+  MillSpec c;
+  c.path = source.file;
+  read_materials(r, doc, c);
+  read_mill(r, doc, c);
+  read_lifters(r, doc, c);
+  read_media(r, doc, c);
+  read_contact(r, doc, c);
+  read_run(r, doc, c);
+  read_search(r, doc, c);
+  if (r.problems.empty()) cross_check(r, c);
+  if (!r.problems.empty()) throw core::InputError(r.problems);
+  c.warnings = r.warnings;
+  return c;
+}
+
+MillSpec read_spec_with(const SpecSource& base, const std::vector<KeyValue>& values, const std::string& set_by) {
+  if (values.empty()) return read_spec(base);
+  SpecSource source = base;
+  for (const KeyValue& v : values) set_value(source, v.key, v.value, set_by + " " + v.text());
+  return read_spec(source);
+}
+
+}  // namespace liftopt::study

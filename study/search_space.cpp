@@ -1,0 +1,127 @@
+#include "study/search_space.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "dem/estimate.hpp"
+#include "objectives/mill_objectives.hpp"
+#include "study/evaluation.hpp"
+#include "study/identity.hpp"
+#include "study/keys.hpp"
+#include "study/read_spec.hpp"
+
+namespace liftopt::study {
+
+namespace opt = liftopt::optimizer;
+
+std::string choice_label(const std::string& s) {
+  const bool quoted = s.size() >= 2 && s.front() == s.back() && (s.front() == '"' || s.front() == '\'');
+  return quoted ? s.substr(1, s.size() - 2) : s;
+}
+
+namespace {
+
+opt::Domain domain_of(const SearchVariable& v) {
+  if (v.kind == SearchVariable::Kind::continuous) return opt::Continuous{v.min, v.max};
+  if (v.kind == SearchVariable::Kind::integer) return opt::Integer{static_cast<long>(v.min), static_cast<long>(v.max)};
+  // the labels people and the archive see are the bare choices ("rectangular"); design_values turns an index
+  // back into the typed value of v.choice_values
+  std::vector<std::string> labels;
+  for (const auto& ch : v.choices) labels.push_back(choice_label(ch));
+  return opt::Categorical{labels};
+}
+
+}  // namespace
+
+MillSpace mill_space(const MillSpec& c, const std::function<std::string(const opt::Design&)>& constraint) {
+  std::vector<SearchVariable> vars = c.search.variables;
+  if (vars.empty())
+    throw core::InputError(c.path + ": [search]: no design variables (add e.g. \"lifters.count\" = { min = 0, max = 8 })");
+  auto rank = [](const SearchVariable& v) { return v.key == "lifters.count" ? 0 : v.key == "lifters.profile" ? 1 : 2; };
+  std::stable_sort(vars.begin(), vars.end(), [&](auto& a, auto& b) { return rank(a) < rank(b); });
+  const SearchVariable* count = nullptr;
+  const SearchVariable* profile = nullptr;
+  for (const auto& v : vars) {
+    if (v.key == "lifters.count") count = &v;
+    if (v.key == "lifters.profile") profile = &v;
+  }
+  std::vector<std::string> problems;
+  std::vector<opt::Variable> out;
+  for (const auto& v : vars) {
+    opt::Variable ov;
+    ov.name = v.key;
+    ov.domain = domain_of(v);
+    const std::vector<std::string> users = profiles_using_key(v.key);
+    if (!users.empty()) {
+      if (profile) {
+        std::vector<std::string> when;
+        for (const auto& ch : profile->choices)
+          if (std::find(users.begin(), users.end(), choice_label(ch)) != users.end()) when.push_back(choice_label(ch));
+        if (when.empty()) problems.push_back(c.path + ": search.\"" + v.key + "\": used by none of the searched profiles");
+        ov.active_when = opt::WhenChoice{"lifters.profile", when};
+      } else if (std::find(users.begin(), users.end(), c.lifters.profile) == users.end()) {
+        problems.push_back(c.path + ": search.\"" + v.key + "\": not used by profile '" + c.lifters.profile + "'");
+      }
+    } else if (count && count->min <= 0 && v.key != "lifters.count" && v.key.rfind("lifters.", 0) == 0) {
+      ov.active_when = opt::WhenNonZero{"lifters.count"};
+    }
+    out.push_back(ov);
+  }
+  if (!problems.empty()) throw core::InputError(problems);
+  return {opt::DesignSpace(out, constraint), vars};
+}
+
+std::vector<KeyValue> design_values(const MillSpace& s, const opt::Design& d) {
+  const std::vector<bool> active = s.space.active(d);
+  std::vector<KeyValue> values;
+  for (std::size_t i = 0; i < s.variables.size(); ++i) {
+    if (!active[i]) continue;
+    const SearchVariable& v = s.variables[i];
+    const double x = d.values[i];
+    if (v.kind == SearchVariable::Kind::categorical) {
+      values.push_back({v.key, v.choice_values.at(static_cast<std::size_t>(x))});
+    } else if (v.kind == SearchVariable::Kind::integer) {
+      values.push_back({v.key, Node::integer(std::lround(x))});
+    } else {
+      // a whole number for an integer setting is that integer (a fractional one is refused by the reader)
+      const KeyInfo* info = find_key(v.key);
+      const bool whole = info && info->type == KeyType::integer && x == std::round(x) && std::abs(x) < 9e15;
+      values.push_back({v.key, whole ? Node::integer(static_cast<std::int64_t>(x)) : Node::number(x)});
+    }
+  }
+  return values;
+}
+
+std::string design_problems(const SpecSource& base, const MillSpace& space, const opt::Design& d) {
+  std::string reason;
+  try {
+    const MillSpec c = read_spec_with(base, design_values(space, d), "design");
+    for (const auto& p : layout_problems(c)) reason += (reason.empty() ? "" : "; ") + p;
+  } catch (const core::InputError& e) {
+    for (const auto& p : e.problems()) reason += (reason.empty() ? "" : "; ") + p;
+  }
+  return reason;
+}
+
+opt::Evaluation evaluate_design(const SpecSource& base, const MillSpace& space, const opt::Design& d,
+                                const std::vector<ObjectiveSpec>& objectives, std::uint64_t seed, int threads) {
+  MillSpec c = read_spec_with(base, design_values(space, d), "design");
+  c.run.seed = seed;
+  if (c.run.threads == 0) c.run.threads = threads;
+  const Evaluation e = evaluate_config(c, false);
+  // A run whose energy books do not close went numerically wrong: its figures would mislead the surrogate.
+  if (const EnergyCheck energy = check_energy_balance(c, e.run); !energy.ok && !energy.allowed)
+    throw core::RunError(energy.message() + "; set run.allow_energy_mismatch = true to keep such runs");
+  opt::Evaluation out;
+  for (const auto& ob : objectives) {
+    const dem::Estimate x = objectives::objective_by_name(e.objectives, ob.name);
+    if (!std::isfinite(x.mean)) throw core::RunError("objective " + ob.name + " is undefined for this design (no data in the window)");
+    out.means.push_back(ob.maximize ? -x.mean : x.mean);
+    out.stderrs.push_back(std::isfinite(x.stderr_) ? x.stderr_ : 0.0);
+  }
+  out.extra_json = evaluation_json(c, e).dump();
+  return out;
+}
+
+}  // namespace liftopt::study
