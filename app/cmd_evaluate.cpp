@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "app/config.hpp"
+#include "study/read_spec.hpp"
 #include "app/commands.hpp"
 #include "study/evaluation.hpp"
 #include "app/canvas.hpp"
@@ -18,10 +19,10 @@
 
 namespace liftopt::app {
 
-std::vector<std::string> read_design_file(const std::string& path) {
+std::vector<DesignLine> read_design_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw core::InputError(path + ": cannot read the design file");
-  std::vector<std::string> overrides;
+  std::vector<DesignLine> lines;
   std::vector<std::string> problems;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
@@ -42,10 +43,15 @@ std::vector<std::string> read_design_file(const std::string& path) {
     std::string value = line.substr(eq + 1);
     const auto v0 = value.find_first_not_of(" \t"), v1 = value.find_last_not_of(" \t\r");
     value = v0 == std::string::npos ? "" : value.substr(v0, v1 - v0 + 1);
-    overrides.push_back(key + "=" + value);
+    const std::string where = path + ":" + std::to_string(number);
+    try {
+      lines.push_back({where, {key, parse_setting_value(where + ": " + key + "=" + value, value)}});
+    } catch (const core::InputError& e) {
+      for (const auto& p : e.problems()) problems.push_back(p);
+    }
   }
   if (!problems.empty()) throw core::InputError(problems);
-  return overrides;
+  return lines;
 }
 
 namespace {
@@ -97,10 +103,12 @@ void write_pictures(const EvaluateOptions& o, const study::MillSpec& c, const st
 }  // namespace
 
 int run_evaluate(const EvaluateOptions& o) {
-  std::vector<std::string> overrides;
-  if (!o.design_file.empty()) overrides = read_design_file(o.design_file);
-  overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
-  const study::MillSpec config = load_config(o.config, overrides);
+  // The design file's keys first, then every --set on top of them.
+  study::SpecSource source = load_config_source(o.config);
+  if (!o.design_file.empty())
+    for (const DesignLine& line : read_design_file(o.design_file))
+      study::set_value(source, line.value.key, line.value.value, line.where + ": " + line.value.text());
+  const study::MillSpec config = study::read_spec(apply_overrides(std::move(source), o.overrides));
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   // Output paths are checked before the run, so a typo costs no DEM time.
   core::check_output_path("--snapshot", o.snapshot_path, {".png", ".svg"});

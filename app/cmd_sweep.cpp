@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "app/config.hpp"
+#include "study/read_spec.hpp"
 #include "app/commands.hpp"
 #include "study/identity.hpp"
 #include "study/evaluation.hpp"
@@ -76,7 +77,7 @@ nlohmann::json typed_value(const std::string& v) {
 std::string cell_text(const nlohmann::json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 
 struct Point {
-  std::vector<std::string> overrides;  ///< the swept keys only, as --set takes them
+  std::vector<study::KeyValue> values;  ///< the swept keys' typed values
   std::string label;
   nlohmann::json design = nlohmann::json::object();  ///< {"lifters.count": 4, ...}: the swept keys, typed
   study::MillSpec config;
@@ -170,7 +171,7 @@ int run_sweep(const SweepOptions& o) {
     for (const Point& p : points)
       for (const auto& v : a.values) {
         Point q = p;
-        q.overrides.push_back(a.key + "=" + v);
+        q.values.push_back({a.key, parse_setting_value("--grid " + a.key + "=" + v, v)});
         q.design[a.key] = typed_value(v);
         q.label += (q.label.empty() ? "" : ", ") + a.key.substr(a.key.find('.') + 1) + "=" + cell_text(typed_value(v));
         next.push_back(q);
@@ -179,11 +180,11 @@ int run_sweep(const SweepOptions& o) {
   }
   // Check every design before any DEM time is spent: a typo in the 9th value must not waste 8 runs.
   std::vector<std::string> problems;
+  // The file is read once; every design is its typed values on top of it.
+  const study::SpecSource source = load_config_source(o.config, o.overrides);
   for (Point& p : points) {
-    std::vector<std::string> ov = o.overrides;
-    ov.insert(ov.end(), p.overrides.begin(), p.overrides.end());
     try {
-      p.config = load_config(o.config, ov);
+      p.config = study::read_spec_with(source, p.values, "--grid");
     } catch (const core::InputError& e) {
       for (const auto& x : e.problems()) problems.push_back("design [" + p.label + "]: " + x);
     }
@@ -213,7 +214,7 @@ int run_sweep(const SweepOptions& o) {
   opt::ArchiveOptions ao;
   ao.resume = o.resume;
   ao.variables = {"design_hash"};
-  ao.identity = study::evaluation_identity(load_config(o.config, o.overrides));
+  ao.identity = study::evaluation_identity(study::read_spec(source));
   ao.identity["evaluator.kind"] = "\"DEM sweep\"";
   SweepArchive archive(archive_path, definition, ao);
 
@@ -238,7 +239,7 @@ int run_sweep(const SweepOptions& o) {
 
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(todo.size())));
   for (std::size_t i : todo)
-    if (points[i].config.run.threads == 0) points[i].config.run.threads = study::threads_per_job(jobs);
+    if (points[i].config.run.settings.threads == 0) points[i].config.run.settings.threads = study::threads_per_job(jobs);
   std::cerr << "liftopt sweep: " << points.size() << " designs";
   if (stored > 0) std::cerr << " (" << stored << " already in " << archive_path << ")";
   std::cerr << ", " << todo.size() << " to simulate, " << jobs << " at a time; archive " << archive_path << "\n";

@@ -3,6 +3,8 @@
 #include <string>
 #include <vector>
 
+#include "study/document.hpp"
+
 /// The liftopt commands, one function each; main.cpp only parses the command line. Each returns the exit status
 /// and throws core::InputError for what the user can fix (exit 2) or core::RunError for a run gone wrong (exit 3).
 namespace liftopt::app {
@@ -36,8 +38,13 @@ struct EvaluateOptions {
 };
 int run_evaluate(const EvaluateOptions& o);
 
-/// Reads a design file: one `section.key = value` per line (TOML value syntax), # comments; returns overrides.
-std::vector<std::string> read_design_file(const std::string& path);
+/// Reads a design file: one `section.key = value` per line (TOML value syntax), # comments; returns each line
+/// with its position (file:line, for messages) and its typed value.
+struct DesignLine {
+  std::string where;        ///< "design.toml:3"
+  study::KeyValue value;
+};
+std::vector<DesignLine> read_design_file(const std::string& path);
 
 }  // namespace liftopt::app
 

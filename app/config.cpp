@@ -39,8 +39,9 @@ study::Node to_node(const toml::node& n, study::SourcePosition key_where = {}) {
   return study::Node(os.str(), where, key_where);
 }
 
-/// The value of `--set KEY=TEXT`: TOML value syntax, or a bare word taken as a string.
-study::Node parse_override_value(const std::string& spec, const std::string& text) {
+}  // namespace
+
+study::Node parse_setting_value(const std::string& spec, const std::string& text) {
   try {
     const toml::table t = toml::parse("v = " + text);
     study::Node n = to_node(*t.get("v"));
@@ -56,6 +57,8 @@ study::Node parse_override_value(const std::string& spec, const std::string& tex
     return study::Node::text(text);  // a bare word, e.g. --set lifters.profile=trapezoidal
   }
 }
+
+namespace {
 
 /// Applies one `--set KEY=VALUE` to the settings.
 void apply_override(study::SpecSource& source, const std::string& spec) {
@@ -75,7 +78,7 @@ void apply_override(study::SpecSource& source, const std::string& spec) {
   if (eq == std::string::npos || eq == 0)
     throw core::InputError("--set " + spec + ": expected section.key=value (e.g. --set lifters.count=8)");
   const std::string key = spec.substr(0, eq), value_text = spec.substr(eq + 1);
-  study::set_value(source, key, parse_override_value(spec, value_text), "--set " + spec);
+  study::set_value(source, key, parse_setting_value(spec, value_text), "--set " + spec);
 }
 
 }  // namespace
@@ -97,6 +100,10 @@ study::SpecSource load_config_source(const std::string& path, const std::vector<
     throw core::InputError(path + ":" + std::to_string(e.source().begin.line) + ":" +
                            std::to_string(e.source().begin.column) + ": malformed TOML: " + std::string(e.description()));
   }
+  return apply_overrides(std::move(source), overrides);
+}
+
+study::SpecSource apply_overrides(study::SpecSource source, const std::vector<std::string>& overrides) {
   for (const auto& o : overrides) apply_override(source, o);
   return source;
 }

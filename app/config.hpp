@@ -20,4 +20,12 @@ study::MillSpec load_config(const std::string& path, const std::vector<std::stri
 /// be read or an override that cannot be applied.
 study::SpecSource load_config_source(const std::string& path, const std::vector<std::string>& overrides = {});
 
+/// `source` with `overrides` ("KEY=VALUE" as --set takes them) applied in order.
+study::SpecSource apply_overrides(study::SpecSource source, const std::vector<std::string>& overrides);
+
+/// A setting's value given as text on the command line (`--set`, `--grid`, a measured setup's cell): TOML value
+/// syntax (8, 0.012, inf, "text", true), or a bare word taken as a string (rectangular). Throws core::InputError
+/// starting with `spec` for something that starts like a number and is not one.
+study::Node parse_setting_value(const std::string& spec, const std::string& text);
+
 }  // namespace liftopt::app

@@ -3,7 +3,8 @@
 #include <string>
 #include <vector>
 
-/// How a run is carried out (numerics, phases, probes). Defaults suit the lab mill.
+/// How a run is carried out (numerics, phases, probes). These defaults are the config's: run.* keys that a
+/// config leaves out keep them (study/spec.hpp).
 namespace liftopt::dem {
 
 /// Run settings. A run is: fill (if Scene::media) -> settle (mill at rest) -> spin-up (discarded) -> measured
@@ -30,7 +31,7 @@ struct Settings {
   /// OpenMP threads. The results do not depend on this, bit for bit: every sum runs over fixed blocks of
   /// particles (below) in a fixed order, and a thread takes whole blocks. 0 = automatic: one thread below
   /// auto_threads_min_particles, all cores from there on.
-  int threads = 1;
+  int threads = 0;
   /// Particles per block of the fixed-order sums (the particle count / this, 1 to 64 blocks). It sets the order
   /// of the force and energy sums, so a different value gives a run that differs by round-off (and then by the
   /// charge's chaos); a run uses at most as many threads as there are blocks. Each block beyond the first costs one thread time
@@ -48,18 +49,20 @@ struct Settings {
   bool settle_given_particles = false;
   double settle_kinetic_energy_per_particle_J = 1e-6;  ///< settled when mean KE per particle falls below this
   double settle_min_s = 0.1;        ///< settle at least this long
-  double settle_max_s = 8.0;        ///< RunError if not settled by then
+  double settle_max_s = 3.0;        ///< RunError if not settled by then
   // --- rotating mill: phases in revolutions
   double spinup_revolutions = 1;    ///< discarded
   double measured_revolutions = 3;  ///< measured window; one batch per whole revolution (under 1: one batch)
-  int samples_per_revolution = 72;
+  int samples_per_revolution = 100;  ///< time-series samples (torque, power, energy) per revolution
   // --- mill at rest: phases in seconds
   double spinup_s = 0;
   double measured_s = 0;
   double sample_interval_s = 0;     ///< 0 = every step
   int batches = 4;                  ///< batch count of the measured window (batch means)
   // --- safety
-  double overlap_limit_fraction = 0.25;  ///< RunError if an overlap exceeds this fraction of the smaller radius
+  /// RunError if an overlap exceeds this fraction of the smaller radius: far beyond the 0.1-1 % a stable run
+  /// keeps, so it catches a run that has gone wrong without stopping a hard impact.
+  double overlap_limit_fraction = 0.5;
   // --- probes (cheap, optional)
   int snapshot_every_samples = 0;   ///< particle snapshots every k samples of the window (0 = none)
   /// Picture frames: this many snapshots evenly spaced over the last revolution of the window (the whole window

@@ -469,7 +469,7 @@ SetupPrediction predict_setups(const CalibrationProblem& problem, const std::vec
       try {
         MillSpec c = problem.load_spec(setup_overrides(problem, i, values, seed));
         c.run.seed = seed;  // all 64 bits (a --set would be limited to TOML's signed range)
-        if (c.run.threads == 0) c.run.threads = threads_per_run;
+        if (c.run.settings.threads == 0) c.run.settings.threads = threads_per_run;
         p.power_W[i] = evaluate_config(c, false).objectives.net_power_W;
       } catch (const std::exception& e) {
         errors[i] = e.what();

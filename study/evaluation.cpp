@@ -113,9 +113,9 @@ RunPlan plan_run(const MillSpec& c, const MillCase& mc) {
   plan.particle_steps = plan.particles * (plan.spinup_steps + plan.window_steps);
   plan.expected_wall_s = plan.particle_steps / rate_particle_steps_per_s_per_thread;
 
-  if (c.run.timestep_s) {
-    const double ratio = *c.run.timestep_s / plan.critical_timestep_s;
-    const std::string what = "run.timestep_s: " + core::format_number(*c.run.timestep_s, 3) + " s is " + core::format_number(ratio, 3) +
+  if (c.run.settings.timestep_s > 0) {
+    const double ratio = c.run.settings.timestep_s / plan.critical_timestep_s;
+    const std::string what = "run.timestep_s: " + core::format_number(c.run.settings.timestep_s, 3) + " s is " + core::format_number(ratio, 3) +
                              " of the critical time step " + core::format_number(plan.critical_timestep_s, 3) + " s (" +
                              (std::holds_alternative<dem::HertzMindlin>(mc.scene.contact) ? "Rayleigh time of the smallest ball"
                                                                                            : "sqrt(m_min / k_max)") + ")";
@@ -128,14 +128,14 @@ RunPlan plan_run(const MillSpec& c, const MillCase& mc) {
       plan.warnings.push_back(at + "warning: " + what + ", above 0.35 of it: results may depend on the step");
   }
   if (!(plan.window_steps >= 1))
-    plan.problems.push_back(at + "run.measured_revolutions: the measured window of " + core::format_number(c.run.measured_revolutions, 3) +
+    plan.problems.push_back(at + "run.measured_revolutions: the measured window of " + core::format_number(c.run.settings.measured_revolutions, 3) +
                             " revolutions is " + core::format_number(plan.window_steps, 3) + " time steps (allowed: at least 1 step)");
   if (!(plan.particle_steps <= c.run.max_particle_steps)) {
     std::ostringstream os;
     os << at << "run.max_particle_steps: the run would take " << core::format_number(plan.particle_steps, 3) << " particle-steps ("
        << plan.particles << " balls x " << core::format_number(plan.spinup_steps + plan.window_steps, 3) << " steps of "
-       << core::format_number(plan.timestep_s, 3) << " s for " << core::format_number(c.run.spinup_revolutions, 3) << " + "
-       << core::format_number(c.run.measured_revolutions, 3) << " revolutions, before settling), about "
+       << core::format_number(plan.timestep_s, 3) << " s for " << core::format_number(c.run.settings.spinup_revolutions, 3) << " + "
+       << core::format_number(c.run.settings.measured_revolutions, 3) << " revolutions, before settling), about "
        << format_duration(plan.expected_wall_s) << " on one thread at " << core::format_number(rate_particle_steps_per_s_per_thread, 2)
        << " particle-steps/s (allowed: <= " << core::format_number(c.run.max_particle_steps, 3)
        << "; raise run.max_particle_steps to run it anyway)";
@@ -292,8 +292,8 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   if (r.rayleigh_time_s > 0) os << " (" << core::format_number(r.timestep_s / r.rayleigh_time_s, 2) << " of the Rayleigh time)";
   os << ", " << r.steps << " steps, " << core::format_number(r.particle_steps_per_second / 1e6, 3)
      << " M particle-steps/s on " << r.threads << " thread(s), wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
-  os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << c.run.measured_revolutions
-     << " revolutions after " << c.run.spinup_revolutions << " of spin-up); ± is one standard error over revolutions\n\n";
+  os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << c.run.settings.measured_revolutions
+     << " revolutions after " << c.run.settings.spinup_revolutions << " of spin-up); ± is one standard error over revolutions\n\n";
   auto row = [&](const std::string& name, const dem::Estimate& x, const std::string& unit, int digits = 4) {
     os << "  " << std::left << std::setw(34) << name << std::setw(24) << core::format_estimate(x.mean, x.stderr_, digits) << unit << "\n";
   };

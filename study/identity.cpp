@@ -111,15 +111,15 @@ json resolved_config_json(const MillSpec& c) {
   j["materials"] = materials;
   j["contact"] = {{"model", c.contact.model}, {"rolling_friction", c.contact.rolling_friction}};
   const auto& R = c.run;
-  j["run"] = {{"spinup_revolutions", number(R.spinup_revolutions)},
-              {"measured_revolutions", number(R.measured_revolutions)},
-              {"timestep_s", optional(R.timestep_s)},
-              {"timestep_safety_factor", number(R.timestep_safety_factor)},
+  j["run"] = {{"spinup_revolutions", number(R.settings.spinup_revolutions)},
+              {"measured_revolutions", number(R.settings.measured_revolutions)},
+              {"timestep_s", R.settings.timestep_s > 0 ? json(R.settings.timestep_s) : json(nullptr)},  // null: automatic
+              {"timestep_safety_factor", number(R.settings.timestep_fraction)},
               {"seed", R.seed},
-              {"threads", R.threads},
-              {"samples_per_revolution", R.samples_per_revolution},
-              {"overlap_limit_fraction", number(R.overlap_limit_fraction)},
-              {"settle_max_s", number(R.settle_max_s)}};
+              {"threads", R.settings.threads},
+              {"samples_per_revolution", R.settings.samples_per_revolution},
+              {"overlap_limit_fraction", number(R.settings.overlap_limit_fraction)},
+              {"settle_max_s", number(R.settings.settle_max_s)}};
   const auto& S = c.search;
   json vars = json::object();
   for (const auto& v : S.variables) {

@@ -109,7 +109,7 @@ std::vector<KeyInfo> make_table() {
       number("run.timestep_safety_factor", "", 0, 1, true, false, "automatic step as a fraction of the critical step (default 0.2)"),
       // TOML integers are signed 64-bit: a file reaches 0 .. 2^63-1 (a search sets the full 64-bit range directly)
       integer("run.seed", 0, 9223372036854775807.0, "seed of the random placement (default 1)"),
-      integer("run.threads", 0, 1024, "threads of one DEM run (default 0: every core)"),
+      integer("run.threads", 0, 1024, "threads of one DEM run (default 0: automatic, one thread below 2,000 balls and every core from there)"),
       integer("run.samples_per_revolution", 4, 100000, "time-series samples per revolution"),
       number("run.overlap_limit_fraction", "", 0, 1, true, false,
              "largest overlap, as a fraction of the smaller radius, before the run stops with an error"),

@@ -47,14 +47,7 @@ MillCase build_mill_case(const MillSpec& c) {
   s.rolling_friction = c.contact.rolling_friction;
 
   dem::Settings& st = mc.settings;
-  st.timestep_s = c.run.timestep_s.value_or(0.0);
-  st.timestep_fraction = c.run.timestep_safety_factor;
-  st.spinup_revolutions = c.run.spinup_revolutions;
-  st.measured_revolutions = c.run.measured_revolutions;
-  st.samples_per_revolution = c.run.samples_per_revolution;
-  st.threads = c.run.threads;  // 0: the engine chooses once the mill is filled (dem/settings.hpp)
-  st.overlap_limit_fraction = c.run.overlap_limit_fraction;
-  st.settle_max_s = c.run.settle_max_s;
+  st = c.run.settings;  // threads 0: the engine chooses once the mill is filled (dem/settings.hpp)
   // Snapshots feed the free-flight and shoulder/toe analyses: every second sample, thinned so that they stay
   // under about 200 MB for big mills (44 bytes per particle per snapshot).
   std::int64_t balls = 0;

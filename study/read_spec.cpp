@@ -413,23 +413,23 @@ void read_run(Reader& r, const Node& doc, MillSpec& c) {
   const std::string p = "run.";
   r.reject_unknown(*t, p, section_fields("run"));
   RunSpec& R = c.run;
-  R.spinup_revolutions = r.number(*t, p, "spinup_revolutions", false).value_or(R.spinup_revolutions);
-  R.measured_revolutions = r.number(*t, p, "measured_revolutions", false).value_or(R.measured_revolutions);
-  R.timestep_s = r.number(*t, p, "timestep_s", false);
-  R.timestep_safety_factor = r.number(*t, p, "timestep_safety_factor", false).value_or(R.timestep_safety_factor);
+  R.settings.spinup_revolutions = r.number(*t, p, "spinup_revolutions", false).value_or(R.settings.spinup_revolutions);
+  R.settings.measured_revolutions = r.number(*t, p, "measured_revolutions", false).value_or(R.settings.measured_revolutions);
+  R.settings.timestep_s = r.number(*t, p, "timestep_s", false).value_or(0.0);  // 0: automatic
+  R.settings.timestep_fraction = r.number(*t, p, "timestep_safety_factor", false).value_or(R.settings.timestep_fraction);
   // TOML integers are signed 64-bit: a file reaches 0 .. 2^63-1 (a search sets the full 64-bit range directly)
   R.seed = static_cast<std::uint64_t>(
       r.integer(*t, p, "seed", false).value_or(static_cast<long long>(R.seed)));
-  R.threads = static_cast<int>(r.integer(*t, p, "threads", false).value_or(R.threads));
-  R.samples_per_revolution = static_cast<int>(r.integer(*t, p, "samples_per_revolution", false).value_or(R.samples_per_revolution));
-  R.overlap_limit_fraction = r.number(*t, p, "overlap_limit_fraction", false).value_or(R.overlap_limit_fraction);
-  R.settle_max_s = r.number(*t, p, "settle_max_s", false).value_or(R.settle_max_s);
+  R.settings.threads = static_cast<int>(r.integer(*t, p, "threads", false).value_or(R.settings.threads));
+  R.settings.samples_per_revolution = static_cast<int>(r.integer(*t, p, "samples_per_revolution", false).value_or(R.settings.samples_per_revolution));
+  R.settings.overlap_limit_fraction = r.number(*t, p, "overlap_limit_fraction", false).value_or(R.settings.overlap_limit_fraction);
+  R.settings.settle_max_s = r.number(*t, p, "settle_max_s", false).value_or(R.settings.settle_max_s);
   R.max_particle_steps = r.number(*t, p, "max_particle_steps", false).value_or(R.max_particle_steps);
   R.energy_balance_tolerance = r.number(*t, p, "energy_balance_tolerance", false).value_or(R.energy_balance_tolerance);
   R.allow_energy_mismatch = r.boolean(*t, p, "allow_energy_mismatch").value_or(R.allow_energy_mismatch);
-  if (R.timestep_safety_factor > 0.35)
+  if (R.settings.timestep_fraction > 0.35)
     r.warning(t->get("timestep_safety_factor"), p + "timestep_safety_factor",
-              "above 0.35 of the critical time step; results may depend on the step (got " + fmt_double(R.timestep_safety_factor) + ")");
+              "above 0.35 of the critical time step; results may depend on the step (got " + fmt_double(R.settings.timestep_fraction) + ")");
 }
 
 /// Levenshtein distance (insertions, deletions, substitutions), for "did you mean".

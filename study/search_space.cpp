@@ -108,7 +108,7 @@ opt::Evaluation evaluate_design(const SpecSource& base, const MillSpace& space, 
                                 const std::vector<ObjectiveSpec>& objectives, std::uint64_t seed, int threads) {
   MillSpec c = read_spec_with(base, design_values(space, d), "design");
   c.run.seed = seed;
-  if (c.run.threads == 0) c.run.threads = threads;
+  if (c.run.settings.threads == 0) c.run.settings.threads = threads;
   const Evaluation e = evaluate_config(c, false);
   // A run whose energy books do not close went numerically wrong: its figures would mislead the surrogate.
   if (const EnergyCheck energy = check_energy_balance(c, e.run); !energy.ok && !energy.allowed)

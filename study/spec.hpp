@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "geometry/profiles.hpp"
+#include "dem/settings.hpp"
 #include "geometry/validity.hpp"
 #include "study/document.hpp"
 
@@ -66,17 +67,13 @@ struct ContactSpec {
 };
 
 struct RunSpec {
-  double spinup_revolutions = 1;
-  double measured_revolutions = 3;
-  std::optional<double> timestep_s;     ///< absent: automatic
-  double timestep_safety_factor = 0.2;  ///< fraction of the critical time step
+  /// The DEM's run settings, with the DEM's own defaults (dem/settings.hpp): the config's run.timestep_s (0:
+  /// automatic), timestep_safety_factor (timestep_fraction), spinup_revolutions, measured_revolutions, threads,
+  /// samples_per_revolution, overlap_limit_fraction and settle_max_s read straight into it.
+  dem::Settings settings;
   /// Seed of the DEM run's random placement; TOML integers are signed 64-bit, so a file holds 0 .. 2^63-1, and a
   /// search sets any 64-bit value directly.
   std::uint64_t seed = 1;
-  int threads = 0;                      ///< 0: all cores
-  int samples_per_revolution = 100;
-  double overlap_limit_fraction = 0.5;  ///< of the smaller radius; beyond it the run stops with an error
-  double settle_max_s = 3.0;
   /// A run whose spin-up and window take more particle-steps than this (or whose settling could, at most
   /// settle_max_s) is refused before it starts, with its expected wall time: 1e10 is about 11 min on one thread
   /// at the rate_particle_steps_per_s_per_thread below, some 30 lab-mill runs (2.7e8 each); the shipped

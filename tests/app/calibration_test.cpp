@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <unistd.h>
 #include <fstream>
 #include <iostream>
 
@@ -17,7 +18,7 @@ namespace {
 std::string lab_mill() { return std::string(LIFTOPT_SOURCE_DIR) + "/configs/tehran_lab_mill.toml"; }
 
 std::string write_file(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "liftopt_calibration_test";
+  const auto dir = std::filesystem::temp_directory_path() / ("liftopt_calibration_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto path = (dir / name).string();
   std::ofstream(path) << text;

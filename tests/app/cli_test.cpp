@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <unistd.h>
 #include <fstream>
 #include <sys/wait.h>
 
@@ -17,7 +18,7 @@ Result liftopt(const std::string& args) { return cli_testing::run(args); }
 std::string config(const std::string& name) { return std::string(LIFTOPT_SOURCE_DIR) + "/configs/" + name; }
 
 std::filesystem::path scratch() {
-  auto d = std::filesystem::temp_directory_path() / "liftopt_cli_test";
+  auto d = std::filesystem::temp_directory_path() / ("liftopt_cli_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(d);
   return d;
 }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <unistd.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -23,7 +24,7 @@ std::vector<std::string> shipped_configs() {
 }
 
 std::filesystem::path scratch(const std::string& config, const std::string& what) {
-  auto d = std::filesystem::temp_directory_path() / "liftopt_shipped_configs_test";
+  auto d = std::filesystem::temp_directory_path() / ("liftopt_shipped_configs_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(d);
   const auto p = d / (std::filesystem::path(config).stem().string() + "_" + what);
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(p.string() + suffix);

@@ -26,7 +26,7 @@ using namespace std::chrono_literals;
 std::string config(const std::string& name) { return std::string(LIFTOPT_SOURCE_DIR) + "/configs/" + name; }
 
 std::filesystem::path scratch() {
-  auto d = std::filesystem::temp_directory_path() / "liftopt_sweep_test";
+  auto d = std::filesystem::temp_directory_path() / ("liftopt_sweep_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(d);
   return d;
 }
