@@ -8,6 +8,7 @@ add_library(liftopt_optimizer
   pareto.cpp
   regression.cpp
   local_minimise.cpp
+  nlopt_minimise.cpp
   search.cpp
   test_problems.cpp)
 add_library(liftopt::optimizer ALIAS liftopt_optimizer)

@@ -3,10 +3,12 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <span>
 #include <vector>
 
 #include <Eigen/LU>
-#include <nlopt.hpp>
+
+#include "optimizer/nlopt_minimise.hpp"
 
 namespace liftopt::optimizer {
 namespace {
@@ -43,33 +45,30 @@ double factorise(Eigen::MatrixXd& k, Eigen::LLT<Eigen::MatrixXd>& llt, double sc
   return -1;
 }
 
+// The log marginal likelihood and its gradient for NLopt, keeping the best finite value seen over every start.
+// Hyperparameters at which it is not finite (an unfactorisable kernel) get a hugely negative value and a zero
+// gradient, so L-BFGS backs away from them.
 struct FitData {
   const GaussianProcess* gp;
   double best = -std::numeric_limits<double>::infinity();
   std::vector<double> best_x;
-};
 
-double nlopt_objective(const std::vector<double>& x, std::vector<double>& grad, void* data) noexcept {
-  auto* fd = static_cast<FitData*>(data);
-  try {
+  double operator()(std::span<const double> x, std::span<double> grad) {
     Eigen::Map<const Eigen::VectorXd> theta(x.data(), static_cast<Eigen::Index>(x.size()));
     Eigen::VectorXd g;
-    const double f = fd->gp->log_marginal_likelihood(theta, grad.empty() ? nullptr : &g);
+    const double f = gp->log_marginal_likelihood(theta, grad.empty() ? nullptr : &g);
     if (!std::isfinite(f)) {
       for (auto& v : grad) v = 0;
       return -1e30;
     }
     for (std::size_t i = 0; i < grad.size(); ++i) grad[i] = std::isfinite(g[i]) ? g[i] : 0.0;
-    if (f > fd->best) {
-      fd->best = f;
-      fd->best_x = x;
+    if (f > best) {
+      best = f;
+      best_x.assign(x.begin(), x.end());
     }
     return f;
-  } catch (...) {
-    for (auto& v : grad) v = 0;
-    return -1e30;
   }
-}
+};
 
 }  // namespace
 
@@ -216,20 +215,18 @@ GaussianProcess GaussianProcess::fit(Eigen::MatrixXd x, Eigen::VectorXd y, Eigen
   starts.resize(static_cast<std::size_t>(std::max(o.starts, 1)));
 
   FitData data{&gp, -std::numeric_limits<double>::infinity(), starts.front()};
+  NloptSettings settings;
+  settings.algorithm = NloptAlgorithm::lbfgs;
+  settings.maximise = true;
+  settings.lower = lo;
+  settings.upper = hi;
+  settings.max_evaluations = o.max_evaluations;
+  settings.ftol_rel = 1e-7;
+  settings.xtol_rel = 1e-5;
   for (auto& start : starts) {
-    nlopt::opt opt(nlopt::LD_LBFGS, dim);
-    opt.set_lower_bounds(lo);
-    opt.set_upper_bounds(hi);
-    opt.set_max_objective(nlopt_objective, &data);
-    opt.set_maxeval(o.max_evaluations);
-    opt.set_ftol_rel(1e-7);
-    opt.set_xtol_rel(1e-5);
-    double f = 0;
-    try {
-      opt.optimize(start, f);
-    } catch (const std::exception&) {
-      // roundoff or a failed line search: data.best_x still holds the best point seen
-    }
+    // Whatever the status (roundoff or a failed line search end some starts), data.best_x holds the best
+    // hyperparameters seen.
+    optimise_with_nlopt(std::ref(data), settings, start);
   }
   Eigen::Map<const Eigen::VectorXd> best(data.best_x.data(), dim);
   gp.h_ = GpHyperparameters::unpack(best);

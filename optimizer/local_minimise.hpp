@@ -15,7 +15,7 @@ struct LocalMinimum {
 
 /// Minimises `f` over the box [lower, upper] from `start`, with at most `max_evaluations` calls of `f` (each call
 /// may be a whole set of DEM runs). The initial step is a quarter of each side. `f` may throw; the exception
-/// propagates after NLopt has stopped.
+/// propagates after NLopt has stopped. Runs through optimise_with_nlopt (optimizer/nlopt_minimise.hpp).
 LocalMinimum minimise_bounded(const std::function<double(const std::vector<double>&)>& f,
                               const std::vector<double>& lower, const std::vector<double>& upper,
                               std::vector<double> start, int max_evaluations);

@@ -6,12 +6,12 @@
 #include <deque>
 #include <limits>
 #include <map>
+#include <span>
 #include <unordered_set>
-
-#include <nlopt.hpp>
 
 #include "core/error.hpp"
 #include "optimizer/acquisition.hpp"
+#include "optimizer/nlopt_minimise.hpp"
 
 namespace liftopt::optimizer {
 namespace {
@@ -122,62 +122,52 @@ Acquisition make_ei(const GaussianProcess& model, double best) {
   return a;
 }
 
-struct PolishData {
-  const DesignSpace* space;
-  const Acquisition* acq;
-  Design base;
-  std::vector<std::size_t> vars;
-};
-
-double polish_objective(const std::vector<double>& z, std::vector<double>&, void* data) noexcept {
-  try {
-    auto* p = static_cast<PolishData*>(data);
-    Design d = p->base;
-    for (std::size_t i = 0; i < p->vars.size(); ++i) {
-      const auto& c = std::get<Continuous>(p->space->variables()[p->vars[i]].domain);
-      d.values[p->vars[i]] = c.lower + std::clamp(z[i], 0.0, 1.0) * (c.upper - c.lower);
-    }
-    d = p->space->canonical(std::move(d));
-    if (!p->space->invalid_reason(d).empty()) return -1.0;  // every acquisition value here is >= 0
-    const double v = p->acq->single(p->space->encode(d));
-    return std::isfinite(v) ? v : -1.0;
-  } catch (...) {
-    return -1.0;
-  }
-}
-
 // Moves the active continuous variables of `d` to a local maximum of the acquisition (BOBYQA, Powell 2009).
 Design polish(const DesignSpace& space, const Acquisition& acq, const Design& d, int evaluations) {
-  PolishData data{&space, &acq, d, {}};
+  std::vector<std::size_t> vars;
   const auto on = space.active(d);
   for (auto i : space.continuous_indices())
-    if (on[i]) data.vars.push_back(i);
-  const auto n = static_cast<unsigned>(data.vars.size());
+    if (on[i]) vars.push_back(i);
+  const auto n = vars.size();
   if (n == 0 || evaluations <= 0) return d;
+  // The design with its polished variables at z (each scaled to [0, 1] over its range).
+  auto at = [&](std::span<const double> z) {
+    Design out = d;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& c = std::get<Continuous>(space.variables()[vars[i]].domain);
+      out.values[vars[i]] = c.lower + std::clamp(z[i], 0.0, 1.0) * (c.upper - c.lower);
+    }
+    return space.canonical(std::move(out));
+  };
+  const auto objective = [&](std::span<const double> z, std::span<double>) {
+    // A point the constraint or the acquisition cannot score ranks below every other (each acquisition value
+    // here is >= 0), as an invalid one does: polishing refines a candidate, it is no reason to stop the search.
+    try {
+      const Design p = at(z);
+      if (!space.invalid_reason(p).empty()) return -1.0;
+      const double v = acq.single(space.encode(p));
+      return std::isfinite(v) ? v : -1.0;
+    } catch (...) {
+      return -1.0;
+    }
+  };
   std::vector<double> z(n);
-  for (unsigned i = 0; i < n; ++i) {
-    const auto& c = std::get<Continuous>(space.variables()[data.vars[i]].domain);
-    z[i] = (d.values[data.vars[i]] - c.lower) / (c.upper - c.lower);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& c = std::get<Continuous>(space.variables()[vars[i]].domain);
+    z[i] = (d.values[vars[i]] - c.lower) / (c.upper - c.lower);
   }
-  nlopt::opt opt(n >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_COBYLA, n);
-  opt.set_lower_bounds(std::vector<double>(n, 0.0));
-  opt.set_upper_bounds(std::vector<double>(n, 1.0));
-  opt.set_max_objective(polish_objective, &data);
-  opt.set_maxeval(evaluations);
-  opt.set_xtol_rel(1e-6);
-  opt.set_initial_step(std::vector<double>(n, 0.05));
-  double f = 0;
-  try {
-    opt.optimize(z, f);
-  } catch (const std::exception&) {
-    // roundoff: z is the best point found
-  }
-  Design out = d;
-  for (unsigned i = 0; i < n; ++i) {
-    const auto& c = std::get<Continuous>(space.variables()[data.vars[i]].domain);
-    out.values[data.vars[i]] = c.lower + std::clamp(z[i], 0.0, 1.0) * (c.upper - c.lower);
-  }
-  return space.canonical(std::move(out));
+  NloptSettings s;
+  s.algorithm = n >= 2 ? NloptAlgorithm::bobyqa : NloptAlgorithm::cobyla;
+  s.maximise = true;
+  s.lower.assign(n, 0.0);
+  s.upper.assign(n, 1.0);
+  s.max_evaluations = evaluations;
+  s.xtol_rel = 1e-6;
+  s.initial_step.assign(n, 0.05);
+  // NLopt's end point, also after a roundoff-limited stop (its best point found); after a failure it is still
+  // a design, and the caller scores it against the unpolished candidate.
+  const NloptResult r = optimise_with_nlopt(objective, s, std::move(z));
+  return at(r.x);
 }
 
 std::optional<Design> random_new_design(const DesignSpace& space, const DesignSet& seen, std::mt19937_64& rng) {
