@@ -103,14 +103,19 @@ int run_evaluate(const EvaluateOptions& o) {
   const study::MillSpec config = load_config(o.config, overrides);
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   // Output paths are checked before the run, so a typo costs no DEM time.
-  core::check_output_path("--snapshot", o.snapshot_path, {".png", ".svg"});
+  // Several frames go to FILE-000.EXT, FILE-001.EXT, ...: those are the files that must be writable.
+  if (!o.snapshot_path.empty())
+    for (const auto& path : frame_paths(o.snapshot_path, o.snapshots)) core::check_output_path("--snapshot", path, {".png", ".svg"});
   core::check_output_path("--json", o.json_path, {".json"});
   core::check_output_path("--csv", o.csv_path, {".csv"});
-  core::prepare_output_folder("--plots", o.plots_dir);
-  core::prepare_output_folder("--vtk", o.vtk_dir);
+  core::check_output_folder("--plots", o.plots_dir);
+  core::check_output_folder("--vtk", o.vtk_dir);
   const bool frames = !o.snapshot_path.empty() || !o.vtk_dir.empty();
   if (o.snapshots > 1 && !frames)
     throw core::InputError("--snapshots " + std::to_string(o.snapshots) + ": no frames are drawn without --snapshot FILE or --vtk DIR");
+  // Every output checked: only now are the folders made, so a refused one leaves none behind.
+  core::prepare_output_folder("--plots", o.plots_dir);
+  core::prepare_output_folder("--vtk", o.vtk_dir);
   // Progress goes to stderr off a terminal too (batch jobs, notebooks), as plain lines a log can hold.
   study::ProgressOptions progress;
   progress.mode = o.quiet ? study::ProgressOptions::Mode::none : o.progress ? study::ProgressOptions::Mode::lines : study::ProgressOptions::Mode::automatic;

@@ -15,7 +15,14 @@ void write_file_atomically(const std::string& path, const std::string& content);
 /// Throws core::InputError naming the option, the path and what is allowed. An empty path is fine (no output).
 void check_output_path(const std::string& option, const std::string& path, const std::vector<std::string>& allowed_extensions);
 
-/// Creates the output folder `dir` (and its parents) before any DEM time is spent; core::InputError on failure.
+/// Checks, without creating anything, that the output folder `dir` of `option` exists and is writable or can be
+/// created (its nearest existing ancestor is a writable folder). Throws core::InputError naming the option and
+/// the folder. An empty `dir` is fine (no output). Check every output before preparing any, so that a refused
+/// one leaves no folder behind.
+void check_output_folder(const std::string& option, const std::string& dir);
+
+/// Creates the output folder `dir` (and its parents) before any DEM time is spent, after check_output_folder;
+/// core::InputError on failure.
 void prepare_output_folder(const std::string& option, const std::string& dir);
 
 /// True when standard error is a terminal (progress lines are shown only there).
