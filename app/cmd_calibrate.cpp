@@ -147,6 +147,9 @@ int run_calibrate(const CalibrateOptions& o) {
   if (!o.coefficient_only) problem.parameters = study::parse_fit_parameters(o.fit, load_config(o.config, o.overrides));
   core::check_output_path("--json", o.json_path, {".json"});
   core::check_output_path("--csv", o.csv_path, {".csv"});
+  const std::string archive_path =
+      o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".calibrate.db" : o.archive_path;
+  if (!o.coefficient_only) core::check_output_path("--archive", archive_path, {});  // a fit stores every set there
 
   // Every setup must load and have a valid layout before any DEM time is spent (at the config's parameter values),
   // and load at both ends of every fitted range (a range the config refuses would fail only mid-fit). A column
@@ -204,7 +207,7 @@ int run_calibrate(const CalibrateOptions& o) {
     co.method = o.method == "surrogate" ? study::CalibrationOptions::Method::surrogate
                 : o.method == "direct"  ? study::CalibrationOptions::Method::direct
                                         : study::CalibrationOptions::Method::automatic;
-    co.archive_path = o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".calibrate.db" : o.archive_path;
+    co.archive_path = archive_path;
     co.resume = o.resume;
     co.overwrite = o.overwrite;
     co.allow_version_change = o.allow_version_change;

@@ -261,6 +261,7 @@ void check_front_outputs(const std::string& csv_path, const std::string& json_pa
 
 int run_test_problem(const OptimizeOptions& o) {
   core::check_output_path("--json", o.json_path, {".json"});
+  core::check_output_path("--archive", o.archive_path, {});  // empty: the archive stays in memory
   opt::TestRunOptions t;
   t.problem = o.problem;
   t.budget = o.budget > 0 ? o.budget : 100;
@@ -345,6 +346,7 @@ int run_optimize(const OptimizeOptions& o) {
   so.initial_designs = o.initial_designs > 0 ? o.initial_designs : base.search.initial_designs;
   so.seed = o.seed;
   so.archive_path = o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".search.db" : o.archive_path;
+  core::check_output_path("--archive", so.archive_path, {});  // before the archive's lock file is made
   so.resume = o.resume;
   so.overwrite = o.overwrite;
   so.allow_version_change = o.allow_version_change;
