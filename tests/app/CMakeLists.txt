@@ -15,3 +15,5 @@ target_link_libraries(app_tests PRIVATE PkgConfig::CAIRO EXPAT::EXPAT)
 # the archive, one writer at a time, damaged and foreign files (the tests damage archives with SQLite itself)
 target_sources(app_tests PRIVATE archive_cli_test.cpp)
 target_link_libraries(app_tests PRIVATE SQLite::SQLite3)
+# every output option of every command, pointed where it cannot write: exit 2 before any DEM time, nothing written
+target_sources(app_tests PRIVATE output_paths_test.cpp)
