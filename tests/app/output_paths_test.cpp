@@ -205,3 +205,66 @@ TEST_P(OutputPath, IsAnInputErrorBeforeAnyRunAndWritesNothing) {
 INSTANTIATE_TEST_SUITE_P(Commands, OutputPath, testing::ValuesIn(cases()), case_name);
 
 }  // namespace
+
+namespace {
+
+/// A command whose default output goes to the working folder, and the option and file name of that default.
+struct DefaultOutput {
+  std::string name, command, option, file;
+};
+void PrintTo(const DefaultOutput& d, std::ostream* os) { *os << d.option << " " << d.file << " of `" << d.command << "`"; }
+
+std::vector<DefaultOutput> default_outputs() {
+  const std::string mill = source("configs/tehran_lab_mill.toml");
+  const std::string sweep = "sweep " + mill + " --grid lifters.count=4,6";
+  const std::string calibrate = "calibrate " + mill + " --measured " + source("configs/tehran_measured.csv") +
+                                " --fit materials.glass_small.friction --budget 4";
+  return {{"sweep_csv", sweep, "--csv", "sweep.csv"},
+          {"sweep_archive", sweep + " --csv ''", "--archive", "tehran_lab_mill.sweep.db"},
+          {"optimize_csv", "optimize " + mill, "--csv", "pareto.csv"},
+          {"optimize_plot", "optimize " + mill + " --csv ''", "--plot", "pareto.svg"},
+          {"optimize_archive", "optimize " + mill + " --csv '' --plot ''", "--archive", "tehran_lab_mill.search.db"},
+          {"pareto_csv", "pareto {archive}", "--csv", "pareto.csv"},
+          {"pareto_plot", "pareto {archive} --csv ''", "--plot", "pareto.svg"},
+          {"calibrate_archive", calibrate, "--archive", "tehran_lab_mill.calibrate.db"}};
+}
+
+class DefaultOutputPath : public testing::TestWithParam<DefaultOutput> {};
+
+// Without the option the file goes to the working folder; a read-only one is refused as a given path would be.
+TEST_P(DefaultOutputPath, InAReadOnlyWorkingFolderIsAnInputErrorBeforeAnyRun) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root writes into read-only folders";
+  const DefaultOutput& d = GetParam();
+  const fs::path base = fs::temp_directory_path() / ("liftopt_default_outputs_" + std::to_string(::getpid()) + "_" + d.name);
+  std::error_code ec;
+  fs::remove_all(base, ec);
+  const fs::path work = base / "work";
+  fs::create_directories(work);
+  std::string command = d.command;
+  if (const auto at = command.find("{archive}"); at != std::string::npos) {
+    const fs::path archive = base / "search.db";
+    const cli_testing::Result made = cli_testing::run("optimize --problem zdt1 --budget 6 --initial 6 --archive " + archive.string());
+    ASSERT_EQ(made.status, 0) << made.output;
+    command.replace(at, 9, archive.string());
+  }
+  fs::permissions(work, fs::perms(0555));
+  const fs::path cwd = fs::current_path();
+  fs::current_path(work);  // the child inherits it; each test runs in its own process under ctest
+  const auto start = std::chrono::steady_clock::now();
+  const cli_testing::Result r = cli_testing::run(command);
+  const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  fs::current_path(cwd);
+
+  EXPECT_EQ(r.status, 2) << command << "\n" << r.output;
+  EXPECT_NE(r.output.find("liftopt: error: " + d.option + " " + d.file + ": folder . is not writable"), std::string::npos)
+      << command << "\n" << r.output;
+  EXPECT_LT(elapsed_s, 5.0) << command << "\n" << r.output;
+  EXPECT_TRUE(fs::is_empty(work)) << command << "\n" << r.output;
+  fs::permissions(work, fs::perms::owner_all, ec);
+  fs::remove_all(base, ec);
+}
+
+INSTANTIATE_TEST_SUITE_P(Commands, DefaultOutputPath, testing::ValuesIn(default_outputs()),
+                         [](const testing::TestParamInfo<DefaultOutput>& i) { return i.param.name; });
+
+}  // namespace
