@@ -112,11 +112,20 @@ TEST(ArchiveCli, ConcurrentOptimizeOnOneArchiveIsRefused) {
   long first = 0;
   ASSERT_EQ(std::fscanf(p, "%ld", &first), 1);
   pclose(p);
-  // wait until it took the lock (its PID in ARCHIVE.lock) and finished an evaluation
+  // wait until it took the lock (its PID in ARCHIVE.lock) and finished an evaluation: a non-empty file is not
+  // enough, since switching to WAL writes the header before the schema and the definition are committed, and a
+  // first search killed in between leaves no search to read back
+  auto holds_an_evaluation = [&] {
+    try {
+      return !opt::read_archive(path).evaluations.empty();
+    } catch (const std::exception&) {
+      return false;
+    }
+  };
   for (int i = 0; i < 400; ++i) {
     std::ifstream lock(path + ".lock");
     long pid = 0;
-    if (lock >> pid && pid == first && fs::exists(path) && fs::file_size(path) > 0) break;
+    if (lock >> pid && pid == first && fs::exists(path) && holds_an_evaluation()) break;
     usleep(25'000);
   }
   const Result second = zdt1(path, 10, "--overwrite");
