@@ -1,7 +1,9 @@
 // Every output path of every command that writes files, given a place it cannot write to: an input error (exit 2)
 // naming the option and the path, before any DEM time is spent, with no file left behind. The base config is the
-// full Tehran lab mill (590 balls, several revolutions; optimize and calibrate several designs of it), so a check
-// that came after the simulation would take minutes, not the few seconds allowed here.
+// full Tehran lab mill (590 balls): one evaluate of it took 25 s on this 2-core machine, sweep, optimize and
+// calibrate run several designs of it, and the --problem search has a budget of 400, so a check that came after
+// the work would miss the 5 s allowed here. geometry, trajectory and pareto run no DEM: for them a late check
+// shows as a different message or a file written.
 #include <gtest/gtest.h>
 
 #include <chrono>
