@@ -119,7 +119,10 @@ json resolved_config_json(const MillSpec& c) {
               {"threads", R.settings.threads},
               {"samples_per_revolution", R.settings.samples_per_revolution},
               {"overlap_limit_fraction", number(R.settings.overlap_limit_fraction)},
-              {"settle_max_s", number(R.settings.settle_max_s)}};
+              {"settle_max_s", number(R.settings.settle_max_s)},
+              {"max_particle_steps", number(R.max_particle_steps)},
+              {"energy_balance_tolerance", number(R.energy_balance_tolerance)},
+              {"allow_energy_mismatch", R.allow_energy_mismatch}};
   const auto& S = c.search;
   json vars = json::object();
   for (const auto& v : S.variables) {
@@ -147,6 +150,7 @@ json resolved_config_json(const MillSpec& c) {
 std::map<std::string, std::string> evaluation_identity(const MillSpec& c) {
   json j = resolved_config_json(c);
   for (const char* k : {"budget", "batch", "initial_designs"}) j["search"].erase(k);
+  j["run"].erase("max_particle_steps");  // refuses a run before it starts; changes no stored result
   std::map<std::string, std::string> out;
   // an empty object or array (no reference point) flattens to one null entry, so it is compared too
   const json flat = j.flatten();

@@ -16,7 +16,8 @@ nlohmann::json resolved_config_json(const MillSpec& c);
 
 /// The settings that decide a DEM evaluation's result, flattened to "config.mill.speed_rpm" -> "71" (JSON
 /// text): resolved_config_json without search.budget, search.batch and search.initial_designs (how long a
-/// search runs and how it starts may change when it is resumed).
+/// search runs and how it starts may change when it is resumed) and run.max_particle_steps (a limit checked before
+/// a run starts).
 std::map<std::string, std::string> evaluation_identity(const MillSpec& c);
 
 }  // namespace liftopt::study
