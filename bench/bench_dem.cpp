@@ -119,6 +119,7 @@ dem::Scene config_lab_mill(bool hertz, double lifter_height_m) {
 
 void run(const char* name, const dem::Scene& scene, int threads, double spinup, double measured) {
   dem::Settings st;
+  st.samples_per_revolution = 72;  // the sampling docs/performance.md's figures were measured with
   st.threads = threads;
   st.spinup_revolutions = spinup;
   st.measured_revolutions = measured;
