@@ -1,6 +1,14 @@
 # geometry: profiles, layouts, validity, wall distance queries, STL export. CGAL stays inside validity.cpp.
 add_library(liftopt_geometry
-  profiles.cpp
+  outline.cpp
+  profile_registry.cpp
+  profiles/common.cpp
+  profiles/rectangular.cpp
+  profiles/trapezoidal.cpp
+  profiles/triangular.cpp
+  profiles/ladder.cpp
+  profiles/semicircle.cpp
+  profiles/tilted_roof.cpp
   exposed.cpp
   wall_query.cpp
   properties.cpp

@@ -21,4 +21,7 @@ struct Outline {
   std::vector<OutlineEdge> edges;
 };
 
+/// Area enclosed by a CCW outline (Green's theorem, arcs exact), m^2; equals profile_area_m2 for profile outlines.
+double outline_area_m2(const Outline& o);
+
 }  // namespace liftopt::geometry

@@ -6,65 +6,21 @@
 #include <variant>
 #include <vector>
 
-#include "geometry/outline.hpp"
+#include "geometry/profiles/ladder.hpp"
+#include "geometry/profiles/rectangular.hpp"
+#include "geometry/profiles/semicircle.hpp"
+#include "geometry/profiles/tilted_roof.hpp"
+#include "geometry/profiles/trapezoidal.hpp"
+#include "geometry/profiles/triangular.hpp"
 
-/// Lifter cross-section profiles (DESIGN.md section 2). Each is a small named struct with `name`, `problems()`
-/// (empty when the dimensions make sense) and `outline()`. Add a profile: one struct here, one line in
-/// LifterProfile. All lengths in m, angles in rad.
+/// Lifter cross-section profiles (DESIGN.md section 2). Each profile is one struct in its own file under
+/// geometry/profiles/ (its fields, outline, checks, name and description; see geometry/profiles/profile.hpp for
+/// what it must provide). Add a profile: its file, one alternative in LifterProfile below and one line in the
+/// registry table (geometry/profile_registry.cpp). The functions here dispatch through that table.
+/// All lengths in m, angles in rad.
 namespace liftopt::geometry {
 
-/// Rectangular bar, seeds 000 and 001.
-struct Rectangular {
-  static constexpr std::string_view name = "rectangular";
-  double height_m = 0, width_m = 0;
-  std::vector<std::string> problems() const;
-  Outline outline() const;
-};
-
-/// Trapezoidal bar (seeds 001, 003): flat top of top_width_m, both faces leaning inward symmetrically.
-struct Trapezoidal {
-  static constexpr std::string_view name = "trapezoidal";
-  double height_m = 0, width_m = 0, top_width_m = 0;
-  std::vector<std::string> problems() const;
-  Outline outline() const;
-};
-
-/// Isosceles triangle (seed 001): apex at height_m above the middle of the base.
-struct Triangular {
-  static constexpr std::string_view name = "triangular";
-  double height_m = 0, width_m = 0;
-  std::vector<std::string> problems() const;
-  Outline outline() const;
-};
-
-/// Ladder / stepped (Hi-Lo) bar (seeds 001, 004): step_count equal steps rising towards the leading (+u) face;
-/// the leading face is the full height, the trailing side descends in steps.
-struct Ladder {
-  static constexpr std::string_view name = "ladder";
-  double height_m = 0, width_m = 0;
-  int step_count = 2;
-  std::vector<std::string> problems() const;
-  Outline outline() const;
-};
-
-/// Semicircular (hemispherical) bar (seed 001): a half disc of radius_m, so height = radius, width = 2 radius.
-struct Semicircle {
-  static constexpr std::string_view name = "semicircle";
-  double radius_m = 0;
-  std::vector<std::string> problems() const;
-  Outline outline() const;
-};
-
-/// Seed 000's "quadratic cubic base with two tilted parts": a rectangular base of base_height_m, topped by a
-/// symmetric roof (two tilted faces) rising tilted_height_m to a ridge over the middle.
-struct TiltedRoof {
-  static constexpr std::string_view name = "tilted_roof";
-  double base_height_m = 0, tilted_height_m = 0, width_m = 0;
-  std::vector<std::string> problems() const;
-  Outline outline() const;
-};
-
-/// The closed family of profiles. Add new profiles here.
+/// The closed family of profiles, in the order configs and error messages list them.
 using LifterProfile = std::variant<Rectangular, Trapezoidal, Triangular, Ladder, Semicircle, TiltedRoof>;
 
 /// Short names of every profile, in LifterProfile order (for error messages and configs).
@@ -81,8 +37,10 @@ Outline profile_outline(const LifterProfile& p);
 std::vector<std::string> profile_problems(const LifterProfile& p);
 /// Closed-form area of the whole cross-section (including the part buried in the shell), m^2.
 double profile_area_m2(const LifterProfile& p);
-/// Area enclosed by a CCW outline (Green's theorem, arcs exact), m^2; equals profile_area_m2 for profile outlines.
-double outline_area_m2(const Outline& o);
+/// Leading and trailing face angles (geometry/profiles/profile.hpp), rad.
+FaceAngles profile_face_angles(const LifterProfile& p);
+/// The profile's fields by name, in the order its struct declares them (a design's identity lists them).
+std::vector<ProfileDimension> profile_dimensions(const LifterProfile& p);
 
 /// Lifters evenly spaced round the shell.
 struct LifterLayout {

@@ -6,39 +6,6 @@
 #include "geometry/exposed.hpp"
 
 namespace liftopt::geometry {
-namespace {
-
-struct FaceAngles {
-  double leading, trailing;
-};
-
-FaceAngles face_angles(const LifterProfile& p) {
-  struct V {
-    FaceAngles operator()(const Rectangular&) const { return {0, 0}; }
-    FaceAngles operator()(const Trapezoidal& x) const {
-      const double a = std::atan2(0.5 * (x.width_m - x.top_width_m), x.height_m);
-      return {a, a};
-    }
-    FaceAngles operator()(const Triangular& x) const {
-      const double a = std::atan2(0.5 * x.width_m, x.height_m);
-      return {a, a};
-    }
-    // The leading face is vertical; the trailing side's chord runs from (-w/2, 0) to the top step's trailing
-    // corner (w/2 - w/n, h).
-    FaceAngles operator()(const Ladder& x) const {
-      const int n = x.step_count < 1 ? 1 : x.step_count;
-      return {0, std::atan2(x.width_m * (n - 1) / n, x.height_m)};
-    }
-    FaceAngles operator()(const Semicircle&) const { return {core::pi / 4, core::pi / 4}; }
-    FaceAngles operator()(const TiltedRoof& x) const {
-      const double a = std::atan2(0.5 * x.width_m, x.base_height_m + x.tilted_height_m);
-      return {a, a};
-    }
-  };
-  return std::visit(V{}, p);
-}
-
-}  // namespace
 
 MillProperties mill_properties(const MillGeometry& mill) {
   MillProperties r;
@@ -60,7 +27,7 @@ MillProperties mill_properties(const MillGeometry& mill) {
   r.mass_per_lifter_kg = rho * r.exposed_area_m2 * L;
   r.mass_per_length_kg_m = rho * n * r.exposed_area_m2;
   r.total_lifter_mass_kg = r.mass_per_lifter_kg * n;
-  const FaceAngles fa = face_angles(prof);
+  const FaceAngles fa = profile_face_angles(prof);
   r.leading_face_angle_rad = fa.leading;
   r.trailing_face_angle_rad = fa.trailing;
   const ExposedBoundary ex = exposed_boundary(o, R);

@@ -19,7 +19,8 @@ struct MillProperties {
   double mass_per_length_kg_m = 0;  ///< all lifters, per metre of mill length
   double total_lifter_mass_kg = 0;  ///< all lifters over the mill length
   /// Angle from the radial direction of the chord from the face's base corner to the top of that face (where it
-  /// reaches the lifter's full height on that side, or the ridge), > 0 leaning towards the centre line.
+  /// reaches the lifter's full height on that side, or the ridge), > 0 leaning towards the centre line
+  /// (FaceAngles, geometry/profiles/profile.hpp).
   double leading_face_angle_rad = 0;
   double trailing_face_angle_rad = 0;
   double footprint_angle_rad = 0;   ///< angle at the mill axis spanned by one lifter where it meets the shell

@@ -18,32 +18,10 @@ json optional(const std::optional<T>& x) {
 }
 
 json shape_json(const geometry::LifterProfile& shape) {
-  return std::visit(
-      [](const auto& s) -> json {
-        using S = std::decay_t<decltype(s)>;
-        json j{{"profile", std::string(S::name)}};
-        if constexpr (std::is_same_v<S, geometry::Rectangular> || std::is_same_v<S, geometry::Triangular>) {
-          j["height_m"] = number(s.height_m);
-          j["width_m"] = number(s.width_m);
-        } else if constexpr (std::is_same_v<S, geometry::Trapezoidal>) {
-          j["height_m"] = number(s.height_m);
-          j["width_m"] = number(s.width_m);
-          j["top_width_m"] = number(s.top_width_m);
-        } else if constexpr (std::is_same_v<S, geometry::Ladder>) {
-          j["height_m"] = number(s.height_m);
-          j["width_m"] = number(s.width_m);
-          j["step_count"] = s.step_count;
-        } else if constexpr (std::is_same_v<S, geometry::Semicircle>) {
-          j["radius_m"] = number(s.radius_m);
-        } else {
-          static_assert(std::is_same_v<S, geometry::TiltedRoof>, "a new profile needs its dimensions here");
-          j["base_height_m"] = number(s.base_height_m);
-          j["tilted_height_m"] = number(s.tilted_height_m);
-          j["width_m"] = number(s.width_m);
-        }
-        return j;
-      },
-      shape);
+  json j{{"profile", std::string(geometry::profile_name(shape))}};
+  for (const geometry::ProfileDimension& d : geometry::profile_dimensions(shape))
+    j[std::string(d.key)] = d.is_count ? json(static_cast<int>(d.value)) : number(d.value);
+  return j;
 }
 
 const char* kind_name(SearchVariable::Kind k) {
