@@ -7,6 +7,7 @@ add_library(liftopt_study STATIC
   evaluation.cpp
   progress.cpp
   calibration.cpp
+  calibration/loss.cpp
 )
 add_library(liftopt::study ALIAS liftopt_study)
 target_link_libraries(liftopt_study

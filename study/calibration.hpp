@@ -12,6 +12,8 @@
 
 /// Calibration from measured power draws (seed 000 section 3): measured setups read from CSV, material
 /// parameters fitted so that the DEM's net power matches them, and the linear calibration coefficient.
+/// The pieces live in study/calibration/: measured_data.cpp (the CSV), parameters.cpp (--fit), loss.cpp,
+/// predict.cpp (simulating the setups), emulators.cpp (per-setup GP emulators) and fit.cpp (calibrate).
 namespace liftopt::study {
 
 /// One measured mill configuration: the config keys that differ from the base config and its net power.
@@ -50,7 +52,7 @@ std::vector<FitParameter> parse_fit_parameters(const std::vector<std::string>& i
 struct SetupPrediction {
   std::vector<dem::Estimate> power_W;      ///< per setup, batch-means estimate
   double loss = 0;                         ///< mean over setups of ((predicted - measured) / measured)^2
-  double loss_stderr = 0;                  ///< from the setups' standard errors (second order, see calibration.cpp)
+  double loss_stderr = 0;                  ///< from the setups' standard errors (second order, see calibration/loss.cpp)
   double wall_s = 0;
 };
 
