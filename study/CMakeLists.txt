@@ -7,6 +7,8 @@ add_library(liftopt_study STATIC
   evaluation.cpp
   progress.cpp
   calibration.cpp
+  calibration/measured_data.cpp
+  calibration/parameters.cpp
   calibration/loss.cpp
 )
 add_library(liftopt::study ALIAS liftopt_study)

@@ -18,109 +18,21 @@
 #include "optimizer/archive.hpp"
 #include "optimizer/local_minimise.hpp"
 #include "optimizer/search.hpp"
+#include "study/calibration/detail.hpp"
 
 namespace liftopt::study {
+
+using calibration_detail::coordinates_of;
+using calibration_detail::values_of;
+
 namespace {
 
 namespace opt = liftopt::optimizer;
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
-}
-
-/// Splits one CSV line; double-quoted fields may hold commas and "" for a quote. Returns false on an unclosed quote.
-bool split_csv(const std::string& line, std::vector<std::string>& fields) {
-  fields.clear();
-  std::string cur;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') cur += '"', ++i;
-      else if (c == '"') quoted = false;
-      else cur += c;
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      fields.push_back(trim(cur));
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  fields.push_back(trim(cur));
-  return !quoted;
-}
-
-bool parse_double(const std::string& s, double& v) {
-  try {
-    std::size_t used = 0;
-    v = std::stod(s, &used);
-    return used == s.size() && std::isfinite(v);
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
-/// Fields of a material that a calibration may fit, with their default search range. Stiffnesses and moduli
-/// default to a decade either side of the config's value (on a log scale); the rest to physical ranges.
-struct FittableField {
-  const char* field;
-  bool log_scale;
-  double lower, upper;      ///< absolute bounds, or factors of the base value when relative
-  bool relative;
-};
-constexpr FittableField fittable_fields[] = {
-    {"friction", false, 0.05, 1.0, false},
-    {"restitution", false, 0.1, 0.95, false},
-    {"rolling_friction", false, 0.0, 0.1, false},
-    {"poisson_ratio", false, 0.1, 0.45, false},
-    {"kn_N_m", true, 0.1, 10.0, true},
-    {"ks_N_m", true, 0.1, 10.0, true},
-    {"youngs_modulus_Pa", true, 0.1, 10.0, true},
-    {"shear_modulus_Pa", true, 0.1, 10.0, true},
-    {"density_kg_m3", false, 0.5, 2.0, true},
-};
-
-std::string fittable_list() {
-  std::string s;
-  for (const auto& f : fittable_fields) s += (s.empty() ? "" : ", ") + std::string(f.field);
-  return s;
-}
-
-/// The config's value of materials.NAME.FIELD (NaN when the field is unset).
-double material_value(const MaterialSpec& m, const std::string& field) {
-  const auto opt_or_nan = [](const std::optional<double>& v) { return v ? *v : std::numeric_limits<double>::quiet_NaN(); };
-  if (field == "friction") return m.friction;
-  if (field == "restitution") return m.restitution;
-  if (field == "rolling_friction") return m.rolling_friction;
-  if (field == "poisson_ratio") return opt_or_nan(m.poisson_ratio);
-  if (field == "kn_N_m") return opt_or_nan(m.kn_N_m);
-  if (field == "ks_N_m") return opt_or_nan(m.ks_N_m);
-  if (field == "youngs_modulus_Pa") return opt_or_nan(m.youngs_modulus_Pa);
-  if (field == "shear_modulus_Pa") return opt_or_nan(m.shear_modulus_Pa);
-  if (field == "density_kg_m3") return m.density_kg_m3;
-  return std::numeric_limits<double>::quiet_NaN();
-}
 
 std::string design_key(const std::vector<double>& values) {
   std::string k;
   for (double v : values) k += core::number_literal(v) + ";";
   return k;
-}
-
-std::vector<double> coordinates_of(const std::vector<FitParameter>& ps, const std::vector<double>& values) {
-  std::vector<double> c;
-  for (std::size_t i = 0; i < ps.size(); ++i) c.push_back(ps[i].coordinate(values[i]));
-  return c;
-}
-
-std::vector<double> values_of(const std::vector<FitParameter>& ps, const std::vector<double>& coordinates) {
-  std::vector<double> v;
-  for (std::size_t i = 0; i < ps.size(); ++i) v.push_back(ps[i].value(coordinates[i]));
-  return v;
 }
 
 nlohmann::json prediction_json(const SetupPrediction& p) {
@@ -265,170 +177,6 @@ std::vector<double> emulated_optimum(const CalibrationProblem& problem, const st
 }
 
 }  // namespace
-
-std::string FitParameter::name() const {
-  std::string s;
-  for (const auto& k : keys) s += (s.empty() ? "" : "+") + k;
-  return s;
-}
-
-std::vector<MeasuredSetup> read_measured_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw core::InputError(path + ": cannot open the measured-power file");
-  std::vector<std::string> problems, header, fields;
-  std::vector<MeasuredSetup> setups;
-  int measured_col = -1, reference_col = -1, label_col = -1;
-  int line_no = 0;
-  for (std::string line; std::getline(in, line);) {
-    ++line_no;
-    const std::string t = trim(line);
-    if (t.empty() || t[0] == '#') continue;
-    if (!split_csv(t, fields)) {
-      problems.push_back(path + ":" + std::to_string(line_no) + ": unclosed double quote");
-      continue;
-    }
-    if (header.empty()) {
-      header = fields;
-      if (!header.empty() && header[0].rfind("\xEF\xBB\xBF", 0) == 0) header[0] = header[0].substr(3);  // a spreadsheet's UTF-8 mark
-      for (std::size_t c = 0; c < header.size(); ++c)
-        for (std::size_t k = 0; k < c; ++k)
-          if (header[c] == header[k])
-            problems.push_back(path + ":" + std::to_string(line_no) + ": column " + std::to_string(c + 1) + " '" + header[c] +
-                               "' repeats column " + std::to_string(k + 1));
-      for (int c = 0; c < static_cast<int>(header.size()); ++c) {
-        const std::string& h = header[static_cast<std::size_t>(c)];
-        if (h == "measured_net_power_W") measured_col = c;
-        else if (h == "reference_predicted_W") reference_col = c;
-        else if (h == "setup") label_col = c;
-        else if (h.empty() || h.find('.') == std::string::npos)
-          problems.push_back(path + ":" + std::to_string(line_no) + ": column " + std::to_string(c + 1) + " '" + h +
-                             "': expected a config key such as lifters.count or media.small.count, or one of setup, "
-                             "measured_net_power_W, reference_predicted_W");
-      }
-      if (measured_col < 0)
-        problems.push_back(path + ":" + std::to_string(line_no) + ": the header has no measured_net_power_W column (the measured net power in W)");
-      continue;
-    }
-    const std::string where = path + ":" + std::to_string(line_no);
-    if (fields.size() != header.size()) {
-      problems.push_back(where + ": " + std::to_string(fields.size()) + " fields, but the header has " + std::to_string(header.size()));
-      continue;
-    }
-    MeasuredSetup s;
-    s.line = line_no;
-    s.label = label_col >= 0 && !fields[static_cast<std::size_t>(label_col)].empty() ? fields[static_cast<std::size_t>(label_col)]
-                                                                                     : "row " + std::to_string(setups.size() + 1);
-    for (std::size_t c = 0; c < fields.size(); ++c) {
-      const std::string& v = fields[c];
-      const int ci = static_cast<int>(c);
-      if (ci == label_col) continue;
-      if (ci == measured_col) {
-        if (!parse_double(v, s.measured_W) || s.measured_W <= 0)
-          problems.push_back(where + ": measured_net_power_W = '" + v + "': expected a power in W greater than 0");
-      } else if (ci == reference_col) {
-        if (!v.empty() && !parse_double(v, s.reference_predicted_W))
-          problems.push_back(where + ": reference_predicted_W = '" + v + "': expected a number in W, or an empty field");
-      } else if (!v.empty()) {
-        s.overrides.push_back(header[c] + "=" + v);
-      }
-    }
-    setups.push_back(s);
-  }
-  if (header.empty()) problems.push_back(path + ": no header line (e.g. setup,lifters.count,measured_net_power_W)");
-  else if (setups.empty() && problems.empty()) problems.push_back(path + ": no measured setups after the header");
-  if (!problems.empty()) throw core::InputError(problems);
-  return setups;
-}
-
-std::vector<FitParameter> parse_fit_parameters(const std::vector<std::string>& items, const MillSpec& base) {
-  const std::string& base_config_path = base.path;
-  std::vector<std::string> problems;
-  std::vector<FitParameter> out;
-  for (const std::string& item : items) {
-    const auto eq = item.find('=');
-    FitParameter p;
-    std::stringstream keys(item.substr(0, eq));
-    for (std::string k; std::getline(keys, k, '+');) p.keys.push_back(trim(k));
-    bool bounds_given = false;
-    if (eq != std::string::npos) {
-      const std::string range = item.substr(eq + 1);
-      const auto colon = range.find(':');
-      if (colon == std::string::npos || !parse_double(range.substr(0, colon), p.lower) || !parse_double(range.substr(colon + 1), p.upper) ||
-          !(p.lower < p.upper)) {
-        problems.push_back("--fit " + item + ": bounds must be LO:HI with LO < HI, e.g. --fit materials.glass.friction=0.1:0.6");
-        continue;
-      }
-      bounds_given = true;
-    }
-    const FittableField* field = nullptr;
-    double base_value = std::numeric_limits<double>::quiet_NaN();
-    bool ok = true;
-    for (const std::string& key : p.keys) {
-      const auto first = key.find('.'), last = key.rfind('.');
-      const std::string name = first != last ? key.substr(first + 1, last - first - 1) : "";
-      const std::string fname = last != std::string::npos ? key.substr(last + 1) : "";
-      const FittableField* f = nullptr;
-      for (const auto& c : fittable_fields)
-        if (fname == c.field) f = &c;
-      if (key.rfind("materials.", 0) != 0 || first == last || !f) {
-        problems.push_back("--fit " + item + ": '" + key + "' is not a material parameter; expected materials.NAME.FIELD with FIELD one of " + fittable_list());
-        ok = false;
-        continue;
-      }
-      const auto m = base.materials.find(name);
-      if (m == base.materials.end()) {
-        std::string known;
-        for (const auto& [n, _] : base.materials) known += (known.empty() ? "" : ", ") + n;
-        problems.push_back("--fit " + item + ": " + base_config_path + " has no material '" + name + "' (it has " + known + ")");
-        ok = false;
-        continue;
-      }
-      const bool linear = base.contact.model == "linear";
-      const bool linear_only = fname == "kn_N_m" || fname == "ks_N_m";
-      const bool hertz_only = fname == "youngs_modulus_Pa" || fname == "shear_modulus_Pa" || fname == "poisson_ratio";
-      if ((linear && hertz_only) || (!linear && linear_only)) {
-        problems.push_back("--fit " + item + ": " + key + " is not used by contact.model = \"" + base.contact.model +
-                           "\"; fit " + (linear ? "kn_N_m or ks_N_m" : "youngs_modulus_Pa") + " instead");
-        ok = false;
-      }
-      if (fname == "rolling_friction" && !base.contact.rolling_friction) {
-        problems.push_back("--fit " + item + ": rolling friction is off (contact.rolling_friction = false), so " + key + " has no effect");
-        ok = false;
-      }
-      if (field && field != f) {
-        problems.push_back("--fit " + item + ": keys tied with '+' must be the same kind of parameter");
-        ok = false;
-      }
-      field = f;
-      if (!std::isfinite(base_value)) base_value = material_value(m->second, fname);
-    }
-    if (!ok) continue;
-    p.log_scale = field->log_scale;
-    if (!bounds_given) {
-      if (field->relative) {
-        if (!(std::isfinite(base_value) && base_value > 0)) {
-          problems.push_back("--fit " + item + ": the config sets no value to range around; give bounds, e.g. " + p.name() + "=LO:HI");
-          continue;
-        }
-        p.lower = base_value * field->lower;
-        p.upper = base_value * field->upper;
-      } else {
-        p.lower = field->lower;
-        p.upper = field->upper;
-      }
-    }
-    if (p.log_scale && p.lower <= 0) {
-      problems.push_back("--fit " + item + ": " + p.name() + " is searched on a log scale; its lower bound must be > 0");
-      continue;
-    }
-    for (const auto& q : out)
-      for (const auto& k : q.keys)
-        if (std::find(p.keys.begin(), p.keys.end(), k) != p.keys.end()) problems.push_back("--fit " + item + ": " + k + " is fitted twice");
-    out.push_back(p);
-  }
-  if (!problems.empty()) throw core::InputError(problems);
-  return out;
-}
 
 std::vector<std::string> setup_overrides(const CalibrationProblem& problem, std::size_t setup,
                                          const std::vector<double>& values, std::uint64_t seed) {
