@@ -10,6 +10,7 @@ add_library(liftopt_study STATIC
   calibration/measured_data.cpp
   calibration/parameters.cpp
   calibration/loss.cpp
+  calibration/predict.cpp
 )
 add_library(liftopt::study ALIAS liftopt_study)
 target_link_libraries(liftopt_study

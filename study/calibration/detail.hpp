@@ -1,4 +1,5 @@
 #pragma once
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -17,5 +18,9 @@ bool parse_double(const std::string& s, double& v);
 // parameters.cpp
 std::vector<double> coordinates_of(const std::vector<FitParameter>& ps, const std::vector<double>& values);
 std::vector<double> values_of(const std::vector<FitParameter>& ps, const std::vector<double>& coordinates);
+
+// predict.cpp: a prediction as stored in an evaluation's extra JSON, and read back.
+nlohmann::json prediction_json(const SetupPrediction& p);
+SetupPrediction prediction_from_json(const std::string& text);
 
 }  // namespace liftopt::study::calibration_detail
