@@ -11,6 +11,7 @@ add_library(liftopt_study STATIC
   calibration/parameters.cpp
   calibration/loss.cpp
   calibration/predict.cpp
+  calibration/emulators.cpp
 )
 add_library(liftopt::study ALIAS liftopt_study)
 target_link_libraries(liftopt_study

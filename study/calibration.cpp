@@ -1,35 +1,28 @@
 #include "study/calibration.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
-#include <thread>
 
-#include "study/spec.hpp"
-#include "study/evaluation.hpp"
-#include "core/files.hpp"
-#include "core/text.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "optimizer/archive.hpp"
 #include "optimizer/local_minimise.hpp"
 #include "optimizer/search.hpp"
 #include "study/calibration/detail.hpp"
+#include "study/mill_case.hpp"
 
 namespace liftopt::study {
 
-using calibration_detail::coordinates_of;
-using calibration_detail::prediction_from_json;
-using calibration_detail::prediction_json;
-using calibration_detail::values_of;
+using namespace calibration_detail;
 
 namespace {
-
-namespace opt = liftopt::optimizer;
 
 std::string design_key(const std::vector<double>& values) {
   std::string k;
@@ -56,102 +49,6 @@ std::string calibration_definition(const CalibrationProblem& p, std::uint64_t se
     os << " measured " << s.measured_W << " W\n";
   }
   return os.str();
-}
-
-
-/// One GP per setup on its simulated net power over the (unit-scaled) parameter space. Emulating the powers, which
-/// vary smoothly and nearly linearly with a material parameter, and not the loss, whose square makes a narrow
-/// valley a GP of a few points misplaces, is the usual way of calibrating expensive simulators (Kennedy &
-/// O'Hagan 2001).
-struct PowerEmulators {
-  std::vector<std::vector<double>> unit;     ///< the simulated parameter sets, scaled to [0, 1]
-  std::vector<SetupPrediction> simulated;    ///< what the DEM gave there
-  std::vector<opt::GaussianProcess> gp;      ///< per setup
-  const CalibrationProblem* problem = nullptr;
-
-  /// The loss of the emulators' posterior-mean powers at unit point u.
-  double loss(const std::vector<double>& u) const {
-    const Eigen::Map<const Eigen::VectorXd> q(u.data(), static_cast<Eigen::Index>(u.size()));
-    double l = 0;
-    for (std::size_t s = 0; s < gp.size(); ++s) {
-      const double m = problem->setups[s].measured_W;
-      const double r = (gp[s].predict(q).mean - m) / m;
-      l += r * r / static_cast<double>(gp.size());
-    }
-    return l;
-  }
-};
-
-std::vector<double> to_unit(const std::vector<opt::Variable>& variables, const std::vector<double>& coords) {
-  std::vector<double> u(coords.size());
-  for (std::size_t k = 0; k < coords.size(); ++k) {
-    const auto& c = std::get<opt::Continuous>(variables[k].domain);
-    u[k] = (coords[k] - c.lower) / (c.upper - c.lower);
-  }
-  return u;
-}
-
-std::vector<double> from_unit(const std::vector<opt::Variable>& variables, const std::vector<double>& u) {
-  std::vector<double> coords(u.size());
-  for (std::size_t k = 0; k < u.size(); ++k) {
-    const auto& c = std::get<opt::Continuous>(variables[k].domain);
-    coords[k] = c.lower + u[k] * (c.upper - c.lower);
-  }
-  return coords;
-}
-
-PowerEmulators fit_emulators(const CalibrationProblem& problem, const std::vector<opt::Variable>& variables,
-                             const std::vector<opt::EvaluationRecord>& records, std::uint64_t seed) {
-  PowerEmulators e;
-  e.problem = &problem;
-  const std::size_t d = variables.size(), n_setups = problem.setups.size();
-  for (const auto& r : records) {
-    if (r.status != opt::Status::ok) continue;
-    SetupPrediction p = prediction_from_json(r.extra_json);
-    if (p.power_W.size() != n_setups) continue;
-    bool finite = true;
-    for (const auto& x : p.power_W) finite = finite && std::isfinite(x.mean);
-    if (!finite) continue;
-    e.unit.push_back(to_unit(variables, r.design.values));
-    e.simulated.push_back(p);
-  }
-  if (e.unit.size() < 2) throw core::RunError("calibrate: fewer than 2 parameter sets simulated successfully; each failed set's error is on its progress line");
-  const auto n = static_cast<Eigen::Index>(e.unit.size());
-  Eigen::MatrixXd x(n, static_cast<Eigen::Index>(d));
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (std::size_t k = 0; k < d; ++k) x(i, static_cast<Eigen::Index>(k)) = e.unit[static_cast<std::size_t>(i)][k];
-  for (std::size_t s = 0; s < n_setups; ++s) {
-    Eigen::VectorXd y(n), noise(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const dem::Estimate& est = e.simulated[static_cast<std::size_t>(i)].power_W[s];
-      y[i] = est.mean;
-      noise[i] = std::isfinite(est.stderr_) ? est.stderr_ * est.stderr_ : 0.0;
-    }
-    opt::GpFitOptions g;
-    g.seed = seed + s;
-    e.gp.push_back(opt::GaussianProcess::fit(x, y, noise, g));
-  }
-  return e;
-}
-
-/// The loss minimum of the emulated powers, minimised with NLopt from the best evaluated points and the centre.
-std::vector<double> emulated_optimum(const CalibrationProblem& problem, const std::vector<opt::Variable>& variables,
-                                     const std::vector<opt::EvaluationRecord>& stored, std::uint64_t seed) {
-  const PowerEmulators e = fit_emulators(problem, variables, stored, seed);
-  const std::size_t d = variables.size();
-  std::vector<std::size_t> order(e.unit.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return e.simulated[a].loss < e.simulated[b].loss; });
-  std::vector<std::vector<double>> starts = {std::vector<double>(d, 0.5)};
-  for (std::size_t i = 0; i < std::min<std::size_t>(3, order.size()); ++i) starts.push_back(e.unit[order[i]]);
-  opt::LocalMinimum best;
-  best.value = std::numeric_limits<double>::infinity();
-  const std::function<double(const std::vector<double>&)> f = [&](const std::vector<double>& u) { return e.loss(u); };
-  for (const auto& s : starts) {
-    const opt::LocalMinimum m = opt::minimise_bounded(f, std::vector<double>(d, 0.0), std::vector<double>(d, 1.0), s, 200);
-    if (m.value < best.value) best = m;
-  }
-  return from_unit(variables, best.x);
 }
 
 }  // namespace
