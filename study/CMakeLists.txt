@@ -6,12 +6,12 @@ add_library(liftopt_study STATIC
   mill_case.cpp
   evaluation.cpp
   progress.cpp
-  calibration.cpp
   calibration/measured_data.cpp
   calibration/parameters.cpp
   calibration/loss.cpp
   calibration/predict.cpp
   calibration/emulators.cpp
+  calibration/fit.cpp
 )
 add_library(liftopt::study ALIAS liftopt_study)
 target_link_libraries(liftopt_study
