@@ -10,6 +10,7 @@
 #include "study/calibration.hpp"
 #include "app/commands.hpp"
 #include "app/config.hpp"
+#include "study/read_spec.hpp"
 #include "study/evaluation.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
@@ -137,14 +138,15 @@ int run_calibrate(const CalibrateOptions& o) {
   study::CalibrationProblem problem;
   problem.config_path = o.config;
   problem.base_overrides = o.overrides;
-  problem.load_spec = [path = o.config](const std::vector<std::string>& overrides) { return load_config(path, overrides); };
+  problem.base = load_config_source(o.config, o.overrides);  // the file is read once; every setup is typed values on it
+  problem.measured_path = o.measured_path;
   check_measured_file(o.measured_path);
   problem.setups = study::read_measured_csv(o.measured_path);
   if (!o.coefficient_only && o.fit.empty())
     throw core::InputError("calibrate: say what to fit (--fit materials.NAME.FIELD[=LO:HI], repeatable) or give --coefficient-only");
   if (o.coefficient_only && !o.fit.empty())
     throw core::InputError("calibrate: --coefficient-only simulates the setups as configured; it cannot be combined with --fit");
-  if (!o.coefficient_only) problem.parameters = study::parse_fit_parameters(o.fit, load_config(o.config, o.overrides));
+  if (!o.coefficient_only) problem.parameters = study::parse_fit_parameters(o.fit, study::read_spec(problem.base));
   core::check_output_path("--json", o.json_path, {".json"});
   core::check_output_path("--csv", o.csv_path, {".csv"});
   const std::string archive_path =
@@ -167,10 +169,8 @@ int run_calibrate(const CalibrateOptions& o) {
         if (std::find(p.keys.begin(), p.keys.end(), key) != p.keys.end())
           problems.push_back(where + "column " + key + " is fitted (--fit " + p.name() + "); drop the column or the --fit");
     }
-    std::vector<std::string> ov = o.overrides;
-    ov.insert(ov.end(), s.overrides.begin(), s.overrides.end());
     try {
-      const study::MillSpec c = load_config(o.config, ov);
+      const study::MillSpec c = study::setup_spec(problem, i, {});
       const auto layout = study::layout_problems(c);
       for (const auto& p : layout) problems.push_back(where + p);
       if (layout.empty()) study::check_run_plan(c);  // run length and time step
@@ -180,7 +180,7 @@ int run_calibrate(const CalibrateOptions& o) {
     for (const auto* bound : {&lower, &upper}) {
       if (problem.parameters.empty()) break;
       try {
-        load_config(o.config, study::setup_overrides(problem, i, *bound, o.seed));
+        study::setup_spec(problem, i, *bound);
       } catch (const core::InputError& e) {
         for (const auto& p : e.problems())
           problems.push_back(where + "at the " + (bound == &lower ? "lower" : "upper") + " end of the --fit ranges: " + p);
@@ -191,7 +191,7 @@ int run_calibrate(const CalibrateOptions& o) {
   const bool with_reference = std::all_of(problem.setups.begin(), problem.setups.end(),
                                           [](const study::MeasuredSetup& s) { return std::isfinite(s.reference_predicted_W); });
 
-  std::cout << "liftopt study::calibrate " << o.config << ": " << problem.setups.size() << " measured setups from " << o.measured_path << "\n";
+  std::cout << "liftopt calibrate " << o.config << ": " << problem.setups.size() << " measured setups from " << o.measured_path << "\n";
   nlohmann::json out = {{"config", o.config}, {"measured", o.measured_path}};
   study::SetupPrediction prediction;
   if (o.coefficient_only) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dem/estimate.hpp"
+#include "study/document.hpp"
 #include "study/spec.hpp"
 #include "optimizer/regression.hpp"
 
@@ -19,7 +20,8 @@ namespace liftopt::study {
 /// One measured mill configuration: the config keys that differ from the base config and its net power.
 struct MeasuredSetup {
   std::string label;                       ///< the `setup` column, or "row N"
-  std::vector<std::string> overrides;      ///< "key=value" as --set takes them (empty cells are left out)
+  std::vector<KeyValue> values;            ///< the setup's config keys, typed by the key table (empty cells are left out)
+  std::vector<std::string> overrides;      ///< the same as "key=value" text, as the file has them (for labels)
   double measured_W = 0;                   ///< measured net power draw
   double reference_predicted_W = std::numeric_limits<double>::quiet_NaN();  ///< optional: another model's prediction
   int line = 0;                            ///< line in the file (for messages)
@@ -61,17 +63,18 @@ void compute_loss(const std::vector<MeasuredSetup>& setups, SetupPrediction& p);
 
 /// Everything a calibration needs: the base config, the measurements, what to fit and how hard to try.
 struct CalibrationProblem {
-  std::string config_path;
-  std::vector<std::string> base_overrides;
+  std::string config_path;                  ///< for the fit's identity and messages
+  std::vector<std::string> base_overrides;  ///< the --set text, for the fit's identity
+  SpecSource base;                          ///< the base config's settings, --set applied (read once)
+  std::string measured_path;                ///< the measured-power CSV, for messages
   std::vector<MeasuredSetup> setups;
   std::vector<FitParameter> parameters;
-  /// The checked spec of the base config with these overrides applied (the caller's config reader).
-  std::function<MillSpec(const std::vector<std::string>& overrides)> load_spec;
 };
 
-/// Overrides for one evaluation: base, then the setup's keys, then the parameter values (the caller sets run.seed).
-std::vector<std::string> setup_overrides(const CalibrationProblem& problem, std::size_t setup,
-                                         const std::vector<double>& values, std::uint64_t seed);
+/// The checked spec of one evaluation: the base settings, then the setup's keys, then the parameter values
+/// (`values`, one per parameter; empty: the config's own), each a typed value; the caller sets run.seed. Throws core::InputError naming the
+/// setup's file line or the --fit parameter that set a refused value.
+MillSpec setup_spec(const CalibrationProblem& problem, std::size_t setup, const std::vector<double>& values);
 
 /// Simulates every setup at `values` (one per parameter), `jobs` setups at a time (threads), each DEM run with
 /// `threads_per_run` threads (0: the engine chooses) and the same seed (common random numbers, so the loss surface is not re-drawn at

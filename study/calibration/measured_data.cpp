@@ -1,7 +1,11 @@
 #include "study/calibration.hpp"
+#include "study/keys.hpp"
 
+#include <cerrno>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <optional>
 
 #include "core/error.hpp"
 #include "study/calibration/detail.hpp"
@@ -54,6 +58,35 @@ bool split_csv(const std::string& line, std::vector<std::string>& fields) {
   }
   fields.push_back(trim(cur));
   return !quoted;
+}
+
+/// A cell as the typed value its key takes (the key table says which): nullopt when it is not one. Text may be
+/// double-quoted; numbers may be inf (a straight lifter's helical pitch).
+std::optional<Node> cell_value(const KeyInfo& info, const std::string& text) {
+  switch (info.type) {
+    case KeyType::number: {
+      if (text == "inf" || text == "+inf") return Node::number(std::numeric_limits<double>::infinity());
+      if (text == "-inf") return Node::number(-std::numeric_limits<double>::infinity());
+      double x = 0;
+      if (!parse_double(text, x)) return std::nullopt;
+      return Node::number(x);
+    }
+    case KeyType::integer: {
+      char* end = nullptr;
+      errno = 0;
+      const long long i = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || *end != '\0' || errno == ERANGE) return std::nullopt;
+      return Node::integer(i);
+    }
+    case KeyType::boolean:
+      if (text == "true" || text == "false") return Node::boolean(text == "true");
+      return std::nullopt;
+    case KeyType::text: {
+      const bool quoted = text.size() >= 2 && text.front() == '"' && text.back() == '"';
+      return Node::text(quoted ? text.substr(1, text.size() - 2) : text);
+    }
+  }
+  return std::nullopt;
 }
 
 }  // namespace
@@ -115,6 +148,20 @@ std::vector<MeasuredSetup> read_measured_csv(const std::string& path) {
         if (!v.empty() && !parse_double(v, s.reference_predicted_W))
           problems.push_back(where + ": reference_predicted_W = '" + v + "': expected a number in W, or an empty field");
       } else if (!v.empty()) {
+        const KeyInfo* info = find_key(header[c]);
+        std::optional<Node> value = info ? cell_value(*info, v) : std::nullopt;
+        if (!info)
+          problems.push_back(where + ": column " + header[c] + ": not a config key (allowed: a key such as lifters.count or " +
+                             "materials.NAME.friction, or setup, measured_net_power_W, reference_predicted_W)");
+        else if (!value)
+          problems.push_back(where + ": " + header[c] + " = '" + v + "': expected " +
+                             (info->type == KeyType::number    ? "a number"
+                              : info->type == KeyType::integer ? "an integer"
+                              : info->type == KeyType::boolean ? "true or false"
+                                                               : "text") +
+                             " (allowed: " + info->allowed() + ")");
+        else
+          s.values.push_back({header[c], *value});
         s.overrides.push_back(header[c] + "=" + v);
       }
     }

@@ -1,4 +1,5 @@
 #include "study/calibration.hpp"
+#include "study/read_spec.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -40,14 +41,15 @@ SetupPrediction prediction_from_json(const std::string& text) {
 
 }  // namespace calibration_detail
 
-std::vector<std::string> setup_overrides(const CalibrationProblem& problem, std::size_t setup,
-                                         const std::vector<double>& values, std::uint64_t seed) {
-  std::vector<std::string> ov = problem.base_overrides;
-  const auto& s = problem.setups[setup].overrides;
-  ov.insert(ov.end(), s.begin(), s.end());
-  for (std::size_t i = 0; i < problem.parameters.size(); ++i)
-    for (const auto& k : problem.parameters[i].keys) ov.push_back(k + "=" + core::number_literal(values[i]));
-  return ov;
+MillSpec setup_spec(const CalibrationProblem& problem, std::size_t setup, const std::vector<double>& values) {
+  SpecSource source = problem.base;
+  const MeasuredSetup& s = problem.setups[setup];
+  const std::string row = (problem.measured_path.empty() ? "line " : problem.measured_path + ":") + std::to_string(s.line);
+  for (const KeyValue& v : s.values) set_value(source, v.key, v.value, row + ": " + v.text());
+  for (std::size_t i = 0; i < problem.parameters.size() && i < values.size(); ++i)
+    for (const auto& k : problem.parameters[i].keys)
+      set_value(source, k, Node::number(values[i]), "--fit " + problem.parameters[i].name() + " = " + core::number_literal(values[i]));
+  return read_spec(source);
 }
 
 SetupPrediction predict_setups(const CalibrationProblem& problem, const std::vector<double>& values, int jobs,
@@ -61,8 +63,8 @@ SetupPrediction predict_setups(const CalibrationProblem& problem, const std::vec
   auto worker = [&] {
     for (std::size_t i; (i = next++) < n;) {
       try {
-        MillSpec c = problem.load_spec(setup_overrides(problem, i, values, seed));
-        c.run.seed = seed;  // all 64 bits (a --set would be limited to TOML's signed range)
+        MillSpec c = setup_spec(problem, i, values);
+        c.run.seed = seed;
         if (c.run.settings.threads == 0) c.run.settings.threads = threads_per_run;
         p.power_W[i] = evaluate_config(c, false).objectives.net_power_W;
       } catch (const std::exception& e) {

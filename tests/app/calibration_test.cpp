@@ -9,6 +9,7 @@
 
 #include "app/config.hpp"
 #include "study/calibration.hpp"
+#include "study/read_spec.hpp"
 #include "core/error.hpp"
 
 namespace study = liftopt::study;
@@ -95,14 +96,15 @@ TEST(Calibrate, RecoversAKnownDensityWithin5Percent) {
   p.config_path = lab_mill();
   p.base_overrides = {"media.big.count=0", "media.small.count=40", "mill.length_m=0.04", "lifters.count=0",
                       "run.measured_revolutions=3", "run.spinup_revolutions=0.5", "run.threads=1"};
-  p.load_spec = [path = p.config_path](const std::vector<std::string>& ov) { return liftopt::app::load_config(path, ov); };
-  p.parameters = study::parse_fit_parameters({"materials.glass_small.density_kg_m3"}, p.load_spec(p.base_overrides));
+  p.base = liftopt::app::load_config_source(p.config_path, p.base_overrides);
+  p.parameters = study::parse_fit_parameters({"materials.glass_small.density_kg_m3"}, study::read_spec(p.base));
   ASSERT_DOUBLE_EQ(p.parameters[0].lower, 1250);
   const double true_density = 2800;
-  for (const char* speed : {"mill.speed_rpm=60", "mill.speed_rpm=71", "mill.speed_rpm=85"}) {
+  for (const double rpm : {60.0, 71.0, 85.0}) {
     study::MeasuredSetup s;
-    s.label = speed;
-    s.overrides = {speed};
+    s.label = "mill.speed_rpm=" + std::to_string(rpm);
+    s.values = {{"mill.speed_rpm", study::Node::number(rpm)}};
+    s.overrides = {s.label};
     p.setups.push_back(s);
   }
   const study::SetupPrediction truth = study::predict_setups(p, {true_density}, 2, 1, 1);

@@ -92,7 +92,7 @@ TEST(Cli, CalibrateChecksEverySetupBeforeAnyRun) {
   const Result r = liftopt("calibrate " + config("tehran_lab_mill.toml") + " --measured " + csv.string() +
                            " --coefficient-only --json " + json.string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find(csv.string() + ":2: setup 'A': --set lifters.heigth_m=0.006: lifters.heigth_m: unknown key"), std::string::npos)
+  EXPECT_NE(r.output.find(csv.string() + ":2: column lifters.heigth_m: not a config key"), std::string::npos)
       << r.output;
   EXPECT_FALSE(std::filesystem::exists(json));
 }
@@ -159,7 +159,10 @@ TEST(Cli, CalibrateRefusesFittedColumnsAndRangesTheConfigRefuses) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("column materials.glass_big.restitution is fitted (--fit materials.glass_big.restitution)"), std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("at the upper end of the --fit ranges: --set materials.glass_big.restitution=1.2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("at the upper end of the --fit ranges: --fit materials.glass_big.restitution = 1.2: "
+                          "materials.glass_big.restitution: out of range (got 1.2; allowed (0, 1])"),
+            std::string::npos)
+      << r.output;
 }
 
 // Output paths are checked before the DEM runs, so a typo in a folder name costs no simulation time.
