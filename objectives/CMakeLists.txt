@@ -1,6 +1,6 @@
 # objectives: design -> DEM run -> objective values; single-ball trajectory (SUNDIALS CVODE); empirical power.
 # SUNDIALS stays PRIVATE: its headers appear only in trajectory.cpp.
-add_library(liftopt_objectives trajectory.cpp empirical_power.cpp mill_objectives.cpp charge_profile.cpp)
+add_library(liftopt_objectives trajectory.cpp empirical_power.cpp mill_objectives.cpp objective_table.cpp charge_profile.cpp)
 add_library(liftopt::objectives ALIAS liftopt_objectives)
 target_link_libraries(liftopt_objectives PUBLIC liftopt::core liftopt::geometry liftopt::dem
                       PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared)

@@ -1,5 +1,5 @@
 # tests for the objectives layer (see tests/CMakeLists.txt for liftopt_test)
-liftopt_test(objectives_tests LIBS liftopt::objectives SOURCES trajectory_test.cpp empirical_power_test.cpp)
+liftopt_test(objectives_tests LIBS liftopt::objectives SOURCES trajectory_test.cpp empirical_power_test.cpp objective_table_test.cpp)
 # Toe and shoulder of the bed on synthetic snapshots (no DEM run; fast).
 liftopt_test(objectives_bed_tests LIBS liftopt::objectives liftopt::dem SOURCES bed_test.cpp)
 # Trend tests: short DEM runs of small mills (about a minute in all on 2 cores).

@@ -1,0 +1,38 @@
+#include "objectives/objective_table.hpp"
+
+#include <array>
+
+namespace liftopt::objectives {
+namespace {
+
+constexpr std::array<ObjectiveInfo, 5> table = {{
+    {"net_power", "W", "net_power_W", "net_power_stderr_W", "net power", "net power (torque x omega)", "W", 4,
+     "power the drive puts into the charge, omega times the torque on the shell and lifters (seed 003 eq 5)",
+     [](const MillObjectives& o) { return o.net_power_W; }},
+    {"kinetic_energy", "J", "kinetic_energy_J", "kinetic_energy_stderr_J", "kinetic energy", "kinetic energy", "J", 3,
+     "time-mean translational plus rotational kinetic energy of the charge (seed 000 eq 3)",
+     [](const MillObjectives& o) { return o.kinetic_energy_J; }},
+    {"milling_rate", "J/contact", "milling_rate_J_per_contact", "milling_rate_stderr_J_per_contact", "milling rate",
+     "milling rate", "J/contact", 3,
+     "energy dissipated in contacts in the window per contact begun in it (seed 001 eq 9)",
+     [](const MillObjectives& o) { return o.milling_rate_J_per_contact; }},
+    {"cataracting_fraction", "-", "cataracting_fraction", "cataracting_fraction_stderr", "cataracting fraction",
+     "cataracting fraction", "of mass", 3, "time-mean fraction of the charge's mass in free flight",
+     [](const MillObjectives& o) { return o.cataracting_fraction; }},
+    {"impact_energy_rate", "W", "impact_energy_rate_W", "impact_energy_rate_stderr_W", "impact energy rate",
+     "impact energy rate", "W", 3,
+     "energy dissipated per second in collisions above the breakage threshold (ObjectiveSettings)",
+     [](const MillObjectives& o) { return o.impact_energy_rate_W; }},
+}};
+
+}  // namespace
+
+std::span<const ObjectiveInfo> objective_table() { return table; }
+
+const ObjectiveInfo* find_objective(std::string_view name) {
+  for (const ObjectiveInfo& row : table)
+    if (row.name == name) return &row;
+  return nullptr;
+}
+
+}  // namespace liftopt::objectives
