@@ -18,6 +18,7 @@
 #include "core/text.hpp"
 #include "app/plot.hpp"
 #include "core/error.hpp"
+#include "objectives/objective_table.hpp"
 #include "optimizer/search.hpp"
 #include "optimizer/test_problems.hpp"
 
@@ -42,8 +43,8 @@ Objective objective_from_archive_name(const std::string& s) {
   const auto colon = s.rfind(':');
   o.name = s.substr(0, colon);
   o.maximize = colon != std::string::npos && s.substr(colon + 1) == "max";
-  for (const auto& [n, u] : study::known_objectives())
-    if (n == o.name) o.unit = u;
+  // a name this liftopt does not know (an archive of another version) keeps an empty unit
+  if (const objectives::ObjectiveInfo* k = objectives::find_objective(o.name)) o.unit = k->unit;
   return o;
 }
 

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <map>
 #include <sstream>
-#include <stdexcept>
 
 #include "core/units.hpp"
 #include "geometry/properties.hpp"
@@ -286,15 +285,6 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
                            face_area_m2 > 0 ? l.impact_power_W / face_area_m2 : nan});
   }
   return o;
-}
-
-Estimate objective_by_name(const MillObjectives& o, std::string_view name) {
-  if (name == "net_power") return o.net_power_W;
-  if (name == "kinetic_energy") return o.kinetic_energy_J;
-  if (name == "milling_rate") return o.milling_rate_J_per_contact;
-  if (name == "cataracting_fraction") return o.cataracting_fraction;
-  if (name == "impact_energy_rate") return o.impact_energy_rate_W;
-  throw std::out_of_range("unknown objective '" + std::string(name) + "'");
 }
 
 }  // namespace liftopt::objectives

@@ -90,8 +90,4 @@ struct MillObjectives {
 MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& scene,
                                   const ObjectiveSettings& settings = {});
 
-/// An objective's value by its name in the config (`net_power`, `kinetic_energy`, `milling_rate`,
-/// `cataracting_fraction`, `impact_energy_rate`); throws std::out_of_range for an unknown name.
-Estimate objective_by_name(const MillObjectives& o, std::string_view name);
-
 }  // namespace liftopt::objectives

@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "dem/estimate.hpp"
 #include "objectives/mill_objectives.hpp"
+#include "objectives/objective_table.hpp"
 #include "study/evaluation.hpp"
 #include "study/identity.hpp"
 #include "study/keys.hpp"
@@ -115,7 +116,9 @@ opt::Evaluation evaluate_design(const SpecSource& base, const MillSpace& space, 
     throw core::RunError(energy.message() + "; set run.allow_energy_mismatch = true to keep such runs");
   opt::Evaluation out;
   for (const auto& ob : objectives) {
-    const dem::Estimate x = objectives::objective_by_name(e.objectives, ob.name);
+    const objectives::ObjectiveInfo* info = objectives::find_objective(ob.name);
+    if (!info) throw core::RunError("objective " + ob.name + " is not one this liftopt computes");
+    const dem::Estimate x = info->value(e.objectives);
     if (!std::isfinite(x.mean)) throw core::RunError("objective " + ob.name + " is undefined for this design (no data in the window)");
     out.means.push_back(ob.maximize ? -x.mean : x.mean);
     out.stderrs.push_back(std::isfinite(x.stderr_) ? x.stderr_ : 0.0);

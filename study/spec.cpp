@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/units.hpp"
+#include "objectives/objective_table.hpp"
 
 namespace liftopt::study {
 
@@ -44,9 +45,12 @@ geometry::MillGeometry MillSpec::mill_geometry() const {
 }
 
 const std::vector<std::pair<std::string, std::string>>& known_objectives() {
-  static const std::vector<std::pair<std::string, std::string>> k = {
-      {"net_power", "W"}, {"kinetic_energy", "J"}, {"milling_rate", "J/contact"},
-      {"cataracting_fraction", "-"}, {"impact_energy_rate", "W"}};
+  // read off the one table of objectives, in its order (objectives/objective_table.hpp)
+  static const std::vector<std::pair<std::string, std::string>> k = [] {
+    std::vector<std::pair<std::string, std::string>> v;
+    for (const objectives::ObjectiveInfo& o : objectives::objective_table()) v.emplace_back(o.name, o.unit);
+    return v;
+  }();
   return k;
 }
 
