@@ -1,6 +1,8 @@
 #include "objectives/objective_table.hpp"
 
 #include <array>
+#include <stdexcept>
+#include <string>
 
 namespace liftopt::objectives {
 namespace {
@@ -33,6 +35,11 @@ const ObjectiveInfo* find_objective(std::string_view name) {
   for (const ObjectiveInfo& row : table)
     if (row.name == name) return &row;
   return nullptr;
+}
+
+const ObjectiveInfo& objective(std::string_view name) {
+  if (const ObjectiveInfo* row = find_objective(name)) return *row;
+  throw std::out_of_range("no objective named '" + std::string(name) + "'");
 }
 
 }  // namespace liftopt::objectives

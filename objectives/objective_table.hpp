@@ -29,4 +29,8 @@ std::span<const ObjectiveInfo> objective_table();
 /// The row of `name` ("net_power"), or nullptr for a name that is no objective.
 const ObjectiveInfo* find_objective(std::string_view name);
 
+/// The row of `name`, for code that names an objective itself (a report's layout); throws std::out_of_range for
+/// a name that is no objective, a mistake in liftopt rather than in the input.
+const ObjectiveInfo& objective(std::string_view name);
+
 }  // namespace liftopt::objectives

@@ -1,5 +1,6 @@
 #include "study/evaluation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include "dem/simulate.hpp"
 #include "geometry/validity.hpp"
 #include "objectives/empirical_power.hpp"
+#include "objectives/objective_table.hpp"
 
 namespace liftopt::study {
 namespace {
@@ -210,16 +212,17 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
   j["config"] = c.path;
   j["liftopt_version"] = optimizer::liftopt_build();
   j["seed"] = e.mill_case.seed;
-  put(j, "net_power", "_W", o.net_power_W);
+  for (const objectives::ObjectiveInfo& row : objectives::objective_table()) {
+    const dem::Estimate x = row.value(o);
+    j[std::string(row.json_key)] = number(x.mean);
+    j[std::string(row.json_stderr_key)] = number(x.stderr_);
+  }
+  // the diagnostics beside the objectives, under keys of the same pattern
   put(j, "net_power_work", "_W", o.net_power_work_W);
   put(j, "torque", "_Nm", r.torque_N_m);
-  put(j, "kinetic_energy", "_J", o.kinetic_energy_J);
   put(j, "translational_energy", "_J", r.translational_energy_J);
   put(j, "rotational_energy", "_J", r.rotational_energy_J);
   put(j, "dissipation", "_W", r.dissipation_W);
-  put(j, "milling_rate", "_J_per_contact", o.milling_rate_J_per_contact);
-  put(j, "impact_energy_rate", "_W", o.impact_energy_rate_W);
-  put(j, "cataracting_fraction", "", o.cataracting_fraction);
   put(j, "rigid_fraction", "", o.rigid_fraction);
   put(j, "shoulder_angle", "_deg", o.shoulder_angle_deg);
   put(j, "toe_angle", "_deg", o.toe_angle_deg);
@@ -297,15 +300,25 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   auto row = [&](const std::string& name, const dem::Estimate& x, const std::string& unit, int digits = 4) {
     os << "  " << std::left << std::setw(34) << name << std::setw(24) << core::format_estimate(x.mean, x.stderr_, digits) << unit << "\n";
   };
-  row("net power (torque x omega)", o.net_power_W, "W");
+  // the objectives with their labels and units from the objective table, the diagnostics beside them; an
+  // objective this layout does not place comes after the others
+  std::vector<std::string_view> shown;
+  auto objective_row = [&](std::string_view name) {
+    const objectives::ObjectiveInfo& k = objectives::objective(name);
+    row(std::string(k.report_label), k.value(o), std::string(k.report_unit));
+    shown.push_back(k.name);
+  };
+  objective_row("net_power");
   row("net power (work of the walls)", o.net_power_work_W, "W");
   row("torque on the charge", r.torque_N_m, "N m");
-  row("kinetic energy", o.kinetic_energy_J, "J");
+  objective_row("kinetic_energy");
   row("  translational", r.translational_energy_J, "J");
   row("  rotational", r.rotational_energy_J, "J");
-  row("milling rate", o.milling_rate_J_per_contact, "J/contact");
-  row("impact energy rate", o.impact_energy_rate_W, "W");
-  row("cataracting fraction", o.cataracting_fraction, "of mass");
+  objective_row("milling_rate");
+  objective_row("impact_energy_rate");
+  objective_row("cataracting_fraction");
+  for (const objectives::ObjectiveInfo& k : objectives::objective_table())
+    if (std::find(shown.begin(), shown.end(), k.name) == shown.end()) objective_row(k.name);
   row("turning with the shell", o.rigid_fraction, "of mass");
   row("shoulder angle", o.shoulder_angle_deg, "deg ccw from 3 o'clock");
   row("toe angle", o.toe_angle_deg, "deg ccw from 3 o'clock");

@@ -4,6 +4,7 @@
 
 #include <map>
 #include <set>
+#include <stdexcept>
 #include <string>
 
 namespace lo = liftopt::objectives;
@@ -82,4 +83,6 @@ TEST(ObjectiveTable, UnknownNameFindsNothing) {
   EXPECT_EQ(lo::find_objective("net_power_W"), nullptr);
   EXPECT_EQ(lo::find_objective("rigid_fraction"), nullptr);
   EXPECT_EQ(lo::find_objective(""), nullptr);
+  EXPECT_THROW(lo::objective("net_powr"), std::out_of_range);
+  EXPECT_EQ(&lo::objective("milling_rate"), lo::find_objective("milling_rate"));
 }
