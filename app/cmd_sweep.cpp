@@ -2,7 +2,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -21,6 +21,7 @@
 #include "core/error.hpp"
 #include "optimizer/archive.hpp"
 #include "optimizer/executor.hpp"
+#include "objectives/objective_table.hpp"
 
 namespace liftopt::app {
 namespace {
@@ -153,8 +154,13 @@ std::string progress_line(std::size_t k, std::size_t n, const Point& p) {
   std::ostringstream os;
   os << "  [" << k << "/" << n << "] " << p.label << ": ";
   if (p.status == opt::Status::ok) {
-    const auto num = [&](const char* key) { return p.result.value(key, nlohmann::json()).is_number() ? p.result[key].get<double>() : NAN; };
-    os << core::format_estimate(num("net_power_W"), num("net_power_stderr_W")) << " W, " << core::format_number(p.wall_s, 3) << " s";
+    const auto num = [&](std::string_view key) {
+      const auto it = p.result.find(key);
+      return it != p.result.end() && it->is_number() ? it->get<double>() : NAN;
+    };
+    const objectives::ObjectiveInfo& power = objectives::objective("net_power");
+    os << core::format_estimate(num(power.json_key), num(power.json_stderr_key)) << " " << power.unit << ", "
+       << core::format_number(p.wall_s, 3) << " s";
   } else {
     os << (p.status == opt::Status::invalid ? "INVALID (not simulated): " : "FAILED: ") << p.error;
   }
@@ -275,45 +281,33 @@ int run_sweep(const SweepOptions& o) {
     std::cerr << progress_line(++finished, points.size(), p) << "\n";
   }
 
-  // The table as seed 000 Figure 4 lays it out: one column per design.
-  struct Row {
-    std::string name, key;
-    int digits;
+  // The table as seed 000 Figure 4 lays it out: one column per design, a row per objective (nullptr: the regime).
+  std::vector<const objectives::ObjectiveInfo*> rows;
+  for (const objectives::ObjectiveInfo& k : objectives::objective_table()) rows.push_back(&k);
+  rows.push_back(nullptr);
+  const auto row_name = [](const objectives::ObjectiveInfo* k) {
+    return k ? std::string(k->label) + " [" + std::string(k->unit) + "]" : std::string("regime");
   };
-  const std::vector<Row> rows = {
-      {"net power [W]", "net_power_W", 4},
-      {"kinetic energy [J]", "kinetic_energy_J", 3},
-      {"milling rate [J/contact]", "milling_rate_J_per_contact", 3},
-      {"cataracting fraction [-]", "cataracting_fraction", 3},
-      {"impact energy rate [W]", "impact_energy_rate_W", 3},
-      {"regime", "regime", 0},
-  };
-  const auto stderr_key = [](const std::string& key) {
-    // net_power_W -> net_power_stderr_W, cataracting_fraction -> cataracting_fraction_stderr (evaluation_json's keys)
-    for (const char* unit : {"_J_per_contact", "_W", "_J"})
-      if (key.size() > std::strlen(unit) && key.ends_with(unit)) return key.substr(0, key.size() - std::strlen(unit)) + "_stderr" + unit;
-    return key + "_stderr";
-  };
-  const auto number = [](const nlohmann::json& j, const std::string& key) {
+  const auto number = [](const nlohmann::json& j, std::string_view key) {
     const auto it = j.find(key);
     return it != j.end() && it->is_number() ? it->get<double>() : NAN;
   };
-  const auto cell = [&](const Point& p, const Row& r) -> std::string {
+  const auto cell = [&](const Point& p, const objectives::ObjectiveInfo* k) -> std::string {
     if (p.status != opt::Status::ok) return opt::status_name(p.status);
-    if (r.digits == 0) return p.result.value(r.key, std::string("?"));
-    return core::format_estimate(number(p.result, r.key), number(p.result, stderr_key(r.key)), r.digits);
+    if (!k) return p.result.value("regime", std::string("?"));
+    return core::format_estimate(number(p.result, k->json_key), number(p.result, k->json_stderr_key), k->table_digits);
   };
   std::size_t w0 = 26, w = 14;
   for (const Point& p : points) w = std::max(w, columns(p.label) + 2);
   for (const Point& p : points)
-    for (const auto& r : rows) w = std::max(w, columns(cell(p, r)) + 2);
+    for (const auto* r : rows) w = std::max(w, columns(cell(p, r)) + 2);
   std::ostringstream os;
   os << "\nliftopt sweep " << o.config << " (± one standard error over revolutions)\n";
   os << pad("design", w0);
   for (const Point& p : points) os << pad(p.label, w);
   os << "\n";
-  for (const auto& r : rows) {
-    os << pad(r.name, w0);
+  for (const auto* r : rows) {
+    os << pad(row_name(r), w0);
     for (const Point& p : points) os << pad(cell(p, r), w);
     os << "\n";
   }
@@ -322,9 +316,9 @@ int run_sweep(const SweepOptions& o) {
   std::ostringstream csv;
   csv.precision(9);
   for (const Axis& a : axes) csv << a.key << ',';
-  csv << "status,net_power_W,net_power_stderr_W,kinetic_energy_J,kinetic_energy_stderr_J,milling_rate_J_per_contact,"
-         "milling_rate_stderr_J_per_contact,cataracting_fraction,cataracting_fraction_stderr,impact_energy_rate_W,"
-         "impact_energy_rate_stderr_W,regime,wall_seconds,error\n";
+  csv << "status,";
+  for (const objectives::ObjectiveInfo& k : objectives::objective_table()) csv << k.json_key << ',' << k.json_stderr_key << ',';
+  csv << "regime,wall_seconds,error\n";
   nlohmann::ordered_json all = nlohmann::ordered_json::array();
   for (const Point& p : points) {
     for (const Axis& a : axes) csv << cell_text(p.design[a.key]) << ',';
@@ -334,21 +328,21 @@ int run_sweep(const SweepOptions& o) {
     entry["design"] = p.design;
     entry["status"] = opt::status_name(p.status);
     if (p.status == opt::Status::ok) {
-      for (const auto& r : rows) {
-        if (r.digits == 0) continue;
-        for (const std::string& key : {r.key, stderr_key(r.key)}) {
+      for (const objectives::ObjectiveInfo& k : objectives::objective_table())
+        for (const std::string_view key : {k.json_key, k.json_stderr_key}) {
           const double x = number(p.result, key);
           if (std::isfinite(x)) csv << x;
           csv << ',';
         }
-      }
       csv << p.result.value("regime", std::string()) << ',' << number(p.result, "wall_seconds") << ",\n";
       for (auto it = p.result.begin(); it != p.result.end(); ++it) entry[it.key()] = *it;
     } else {
       std::string err = p.error;
       std::replace(err.begin(), err.end(), '"', '\'');
       std::replace(err.begin(), err.end(), '\n', ' ');
-      csv << ",,,,,,,,,,,," << p.wall_s << ",\"" << err << "\"\n";
+      // empty objective and regime fields, so wall_seconds and error stay in their columns
+      for (std::size_t k = 0; k < objectives::objective_table().size(); ++k) csv << ",,";
+      csv << ',' << p.wall_s << ",\"" << err << "\"\n";
       entry["error"] = p.error;
     }
     all.push_back(entry);

@@ -157,6 +157,40 @@ TEST(Sweep, EachEntryNamesItsDesignAndStatus) {
   EXPECT_NE(table.find("\n0.01,0.5,rectangular,invalid,"), std::string::npos) << table;
 }
 
+/// The fields of one CSV line: commas inside a double-quoted field do not split it.
+std::size_t csv_fields(const std::string& line) {
+  std::size_t n = 1;
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) ++n;
+  }
+  return n;
+}
+
+// A design that did not run (here two invalid layouts, never simulated) leaves its objective and regime fields
+// empty and keeps wall_seconds and error in their own columns: every line has the header's field count.
+TEST(Sweep, RowsOfDesignsThatDidNotRunKeepTheHeadersColumns) {
+  const auto db = scratch() / "columns.sweep.db";
+  remove_archive(db);
+  const auto csv = scratch() / "columns.csv";
+  const cli_testing::Result r = cli_testing::run("sweep " + config("tehran_lab_mill.toml") + " " + tiny +
+                                                 "--set lifters.count=4 --grid lifters.height_m=0.5,0.6 --archive " + db.string() +
+                                                 " --csv " + csv.string());
+  EXPECT_EQ(r.status, 3) << r.output;
+  std::istringstream in(read(csv));
+  std::string header;
+  ASSERT_TRUE(std::getline(in, header));
+  EXPECT_TRUE(header.ends_with(",regime,wall_seconds,error")) << header;
+  int rows = 0;
+  for (std::string line; std::getline(in, line); ++rows) {
+    EXPECT_EQ(csv_fields(line), csv_fields(header)) << header << "\n" << line;
+    EXPECT_NE(line.find(",invalid,"), std::string::npos) << line;
+    EXPECT_TRUE(line.ends_with("\"")) << line;  // the last field is the quoted error
+  }
+  EXPECT_EQ(rows, 2);
+}
+
 // A sweep stores each finished design in its archive; the same command refuses to overwrite it, and with
 // --resume and a grown grid runs only the new design and reports the stored ones exactly as before.
 TEST(Sweep, ResumesFromItsArchiveRunningOnlyNewDesigns) {
