@@ -1,5 +1,7 @@
 #include "core/text.hpp"
 
+#include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -25,12 +27,21 @@ std::string format_estimate(double mean, double stderr_value, int digits) {
   return format_number(mean, digits) + " ± " + format_number(stderr_value, 2);
 }
 
-std::string number_literal(double value) {
-  std::ostringstream os;
-  os.precision(17);
+std::string number_literal(double value) { return format_general(value, 17); }
+
+std::string format_general(double value, int digits) {
+  // std::to_chars with a precision is specified as printf's %.*g in the C locale: the bytes an ostream writes
+  // with that precision, at a fraction of the cost (a VTK frame holds some 10^5 numbers)
+  std::array<char, 64> buf;
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), value, std::chars_format::general, digits);
+  if (r.ec == std::errc()) return std::string(buf.data(), r.ptr);
+  std::ostringstream os;  // more digits than the buffer holds
+  os.precision(digits);
   os << value;
   return os.str();
 }
+
+std::string format_full(double value) { return format_general(value, 9); }
 
 namespace {
 

@@ -14,6 +14,13 @@ std::string format_estimate(double mean, double stderr_value, int digits = 4);
 /// A number as --set takes it, with 17 significant digits (round-trips exactly).
 std::string number_literal(double value);
 
+/// `digits` significant digits in the shorter of fixed and scientific notation, as printf's %g writes them
+/// ("0.0001234", "1.5e+06", "nan"): what an ostream with precision(digits) writes, without the stream.
+std::string format_general(double value, int digits);
+
+/// A number in a data file (CSV, VTK): 9 significant digits, %g style, so a float reads back exactly.
+std::string format_full(double value);
+
 /// The offset of the first byte of `text` that does not belong to well-formed UTF-8 (overlong forms, surrogates
 /// and code points beyond U+10FFFF count as malformed), or std::string::npos when it is all well formed.
 /// JSON and the archive hold UTF-8 only, so such a name or label would fail only when the results are written.

@@ -24,6 +24,7 @@ function(liftopt_test name)
   endif()
 endfunction()
 
+add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(dem)
 add_subdirectory(objectives)
