@@ -4,19 +4,14 @@
 #include <cairo.h>
 #include <cmath>
 #include <filesystem>
-#include <sstream>
 #include <unistd.h>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace liftopt::app {
 
-std::string tick_text(double v) {
-  std::ostringstream os;
-  os.precision(3);
-  os << v;
-  return os.str();
-}
+std::string tick_text(double v) { return core::format_general(v, 3); }
 
 std::vector<double> nice_ticks(double lo, double hi) {
   const double span = hi - lo;

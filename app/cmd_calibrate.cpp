@@ -88,14 +88,14 @@ std::string quoted(const std::string& field) {
 
 std::string setups_csv(const std::vector<study::MeasuredSetup>& setups, const study::SetupPrediction& p) {
   std::ostringstream csv;
-  csv.precision(9);
   csv << "setup,overrides,measured_net_power_W,predicted_net_power_W,predicted_stderr_W,relative_error,reference_predicted_W\n";
   for (std::size_t i = 0; i < setups.size(); ++i) {
     std::string ov;
     for (const auto& o : setups[i].overrides) ov += (ov.empty() ? "" : " ") + o;
-    csv << quoted(setups[i].label) << ',' << quoted(ov) << ',' << setups[i].measured_W << ',' << p.power_W[i].mean << ','
-        << p.power_W[i].stderr_ << ',' << (p.power_W[i].mean - setups[i].measured_W) / setups[i].measured_W << ',';
-    if (std::isfinite(setups[i].reference_predicted_W)) csv << setups[i].reference_predicted_W;
+    csv << quoted(setups[i].label) << ',' << quoted(ov) << ',' << core::format_full(setups[i].measured_W) << ','
+        << core::format_full(p.power_W[i].mean) << ',' << core::format_full(p.power_W[i].stderr_) << ','
+        << core::format_full((p.power_W[i].mean - setups[i].measured_W) / setups[i].measured_W) << ',';
+    if (std::isfinite(setups[i].reference_predicted_W)) csv << core::format_full(setups[i].reference_predicted_W);
     csv << "\n";
   }
   return csv.str();

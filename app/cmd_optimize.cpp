@@ -205,7 +205,7 @@ int run_test_problem(const OptimizeOptions& o) {
   t.search.allow_version_change = o.allow_version_change;
   const opt::TestRunResult r = opt::run_test_problem(t);
   std::cout << "liftopt optimize --problem " << o.problem << ": " << r.evaluations << " evaluations, seed " << o.seed
-            << ", noise " << o.noise_fraction << " of the front range\n"
+            << ", noise " << core::format_general(o.noise_fraction, 6) << " of the front range\n"
             << "  hypervolume " << core::format_number(r.hypervolume, 6) << " (true front " << core::format_number(opt::test_problem(o.problem).true_hypervolume, 6)
             << "), ratio " << core::format_number(r.hypervolume_ratio, 4) << ", wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
   if (!o.json_path.empty()) {

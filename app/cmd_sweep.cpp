@@ -314,7 +314,6 @@ int run_sweep(const SweepOptions& o) {
   std::cout << os.str();
 
   std::ostringstream csv;
-  csv.precision(9);
   for (const Axis& a : axes) csv << a.key << ',';
   csv << "status,";
   for (const objectives::ObjectiveInfo& k : objectives::objective_table()) csv << k.json_key << ',' << k.json_stderr_key << ',';
@@ -331,10 +330,10 @@ int run_sweep(const SweepOptions& o) {
       for (const objectives::ObjectiveInfo& k : objectives::objective_table())
         for (const std::string_view key : {k.json_key, k.json_stderr_key}) {
           const double x = number(p.result, key);
-          if (std::isfinite(x)) csv << x;
+          if (std::isfinite(x)) csv << core::format_full(x);
           csv << ',';
         }
-      csv << p.result.value("regime", std::string()) << ',' << number(p.result, "wall_seconds") << ",\n";
+      csv << p.result.value("regime", std::string()) << ',' << core::format_full(number(p.result, "wall_seconds")) << ",\n";
       for (auto it = p.result.begin(); it != p.result.end(); ++it) entry[it.key()] = *it;
     } else {
       std::string err = p.error;
@@ -342,7 +341,7 @@ int run_sweep(const SweepOptions& o) {
       std::replace(err.begin(), err.end(), '\n', ' ');
       // empty objective and regime fields, so wall_seconds and error stay in their columns
       for (std::size_t k = 0; k < objectives::objective_table().size(); ++k) csv << ",,";
-      csv << ',' << p.wall_s << ",\"" << err << "\"\n";
+      csv << ',' << core::format_full(p.wall_s) << ",\"" << err << "\"\n";
       entry["error"] = p.error;
     }
     all.push_back(entry);

@@ -25,10 +25,10 @@ void data_array(std::ostringstream& os, const char* type, const char* name, int 
 
 std::string particles_vtp(const dem::Snapshot& s, const std::vector<std::string>& material_names) {
   std::ostringstream os;
-  os.precision(9);  // float round trip
+  const auto F = [](double x) { return core::format_full(x); };  // 9 digits: a float reads back exactly
   const std::size_t n = s.particles.size();
   os << "<?xml version=\"1.0\"?>\n";
-  os << "<!-- liftopt particle frame: t = " << s.time_s << " s into the measured window, mill angle " << s.mill_angle_rad
+  os << "<!-- liftopt particle frame: t = " << F(s.time_s) << " s into the measured window, mill angle " << F(s.mill_angle_rad)
      << " rad; lab frame (x horizontal, y up, z mill axis), SI units.";
   for (std::size_t k = 0; k < material_names.size(); ++k) {
     std::string name = material_names[k];  // "--" may not appear inside an XML comment
@@ -41,24 +41,24 @@ std::string particles_vtp(const dem::Snapshot& s, const std::vector<std::string>
      << "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
   os << "      <PointData Scalars=\"speed_m_s\" Vectors=\"velocity_m_s\">\n";
   data_array(os, "Float32", "radius_m", 1, [&] {
-    for (const auto& p : s.particles) os << p.radius_m << ' ';
+    for (const auto& p : s.particles) os << F(p.radius_m) << ' ';
   });
   data_array(os, "Float32", "velocity_m_s", 3, [&] {
-    for (const auto& p : s.particles) os << p.vx_m_s << ' ' << p.vy_m_s << ' ' << p.vz_m_s << ' ';
+    for (const auto& p : s.particles) os << F(p.vx_m_s) << ' ' << F(p.vy_m_s) << ' ' << F(p.vz_m_s) << ' ';
   });
   data_array(os, "Float32", "speed_m_s", 1, [&] {
     for (const auto& p : s.particles)
-      os << static_cast<float>(std::sqrt(double(p.vx_m_s) * p.vx_m_s + double(p.vy_m_s) * p.vy_m_s + double(p.vz_m_s) * p.vz_m_s)) << ' ';
+      os << F(static_cast<float>(std::sqrt(double(p.vx_m_s) * p.vx_m_s + double(p.vy_m_s) * p.vy_m_s + double(p.vz_m_s) * p.vz_m_s))) << ' ';
   });
   data_array(os, "Float32", "angular_velocity_rad_s", 3, [&] {
-    for (const auto& p : s.particles) os << p.wx_rad_s << ' ' << p.wy_rad_s << ' ' << p.wz_rad_s << ' ';
+    for (const auto& p : s.particles) os << F(p.wx_rad_s) << ' ' << F(p.wy_rad_s) << ' ' << F(p.wz_rad_s) << ' ';
   });
   data_array(os, "Int32", "material", 1, [&] {
     for (const auto& p : s.particles) os << p.material << ' ';
   });
   os << "      </PointData>\n      <Points>\n";
   data_array(os, "Float32", "position_m", 3, [&] {
-    for (const auto& p : s.particles) os << p.x_m << ' ' << p.y_m << ' ' << p.z_m << ' ';
+    for (const auto& p : s.particles) os << F(p.x_m) << ' ' << F(p.y_m) << ' ' << F(p.z_m) << ' ';
   });
   os << "      </Points>\n      <Verts>\n";
   data_array(os, "Int64", "connectivity", 1, [&] {
@@ -73,15 +73,15 @@ std::string particles_vtp(const dem::Snapshot& s, const std::vector<std::string>
 
 std::string mill_vtp(const geometry::TriangleMesh& m, double angle_rad) {
   std::ostringstream os;
-  os.precision(9);
+  const auto F = [](double x) { return core::format_full(x); };
   const double c = std::cos(angle_rad), s = std::sin(angle_rad);
-  os << "<?xml version=\"1.0\"?>\n<!-- liftopt mill surface (shell, lifters, lids) rotated by the mill angle " << angle_rad
+  os << "<?xml version=\"1.0\"?>\n<!-- liftopt mill surface (shell, lifters, lids) rotated by the mill angle " << F(angle_rad)
      << " rad about +z; lab frame, m -->\n";
   os << "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <PolyData>\n";
   os << "    <Piece NumberOfPoints=\"" << m.vertices.size() << "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\""
      << m.triangles.size() << "\">\n      <Points>\n";
   data_array(os, "Float32", "position_m", 3, [&] {
-    for (const auto& v : m.vertices) os << c * v.x() - s * v.y() << ' ' << s * v.x() + c * v.y() << ' ' << v.z() << ' ';
+    for (const auto& v : m.vertices) os << F(c * v.x() - s * v.y()) << ' ' << F(s * v.x() + c * v.y()) << ' ' << F(v.z()) << ' ';
   });
   os << "      </Points>\n      <Polys>\n";
   data_array(os, "Int64", "connectivity", 1, [&] {
@@ -104,7 +104,6 @@ VtkSeries write_vtk_series(const std::string& dir, const std::vector<dem::Snapsh
   if (!fs::is_directory(dir)) throw core::InputError(dir + ": cannot create the VTK folder" + (ec ? ": " + ec.message() : ""));
   VtkSeries out;
   std::ostringstream pvd;
-  pvd.precision(9);
   pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n";
   for (std::size_t k = 0; k < frames.size(); ++k) {
     char index[32];
@@ -115,8 +114,8 @@ VtkSeries write_vtk_series(const std::string& dir, const std::vector<dem::Snapsh
     out.particle_files.push_back((fs::path(dir) / particles).string());
     out.mill_files.push_back((fs::path(dir) / mill).string());
     const double t = spinup_time_s + frames[k].time_s;
-    pvd << "    <DataSet timestep=\"" << t << "\" group=\"\" part=\"0\" file=\"" << particles << "\"/>\n";
-    pvd << "    <DataSet timestep=\"" << t << "\" group=\"\" part=\"1\" file=\"" << mill << "\"/>\n";
+    pvd << "    <DataSet timestep=\"" << core::format_full(t) << "\" group=\"\" part=\"0\" file=\"" << particles << "\"/>\n";
+    pvd << "    <DataSet timestep=\"" << core::format_full(t) << "\" group=\"\" part=\"1\" file=\"" << mill << "\"/>\n";
   }
   pvd << "  </Collection>\n</VTKFile>\n";
   out.collection_file = (fs::path(dir) / "liftopt.pvd").string();

@@ -3,16 +3,12 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "dem/engine.hpp"
 
 namespace liftopt::dem::kernel {
 
-std::string fmt_g(double x) {
-  std::ostringstream s;
-  s.precision(4);
-  s << x;
-  return s.str();
-}
+std::string fmt_g(double x) { return core::format_general(x, 4); }
 
 Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particle> parts, double dt, std::uint64_t seed)
     : scene_(scene), settings_(settings), dt_s_(dt), rng_{seed ^ 0x5DEECE66Dull} {

@@ -5,6 +5,7 @@
 #include <map>
 #include <sstream>
 
+#include "core/text.hpp"
 #include "core/units.hpp"
 #include "geometry/properties.hpp"
 #include "objectives/charge_profile.hpp"
@@ -262,10 +263,10 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
       for (double a : charge_angles) angle_sd += (a - mean) * (a - mean);
       angle_sd = std::sqrt(angle_sd / (charge_angles.size() - 1));
     }
+    const auto g3 = [](double x) { return core::format_general(x, 3); };
     std::ostringstream why;
-    why.precision(3);
-    why << "airborne " << air << ", turning with shell " << rig << " (above axis " << rig_up << "), charge angle "
-        << o.charge_angle_deg.mean << " deg (sd " << angle_sd << ")";
+    why << "airborne " << g3(air) << ", turning with shell " << g3(rig) << " (above axis " << g3(rig_up) << "), charge angle "
+        << g3(o.charge_angle_deg.mean) << " deg (sd " << g3(angle_sd) << ")";
     if (std::isfinite(rig) && (rig_up >= 0.2 || rig >= 0.8)) o.regime = Regime::centrifuging;
     else if (std::isfinite(air) && air >= settings.cataracting_threshold) o.regime = Regime::cataracting;
     else if (std::abs(o.charge_angle_deg.mean - 270) < 5) o.regime = Regime::slipping;  // not lifted off the bottom

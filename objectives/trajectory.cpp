@@ -9,9 +9,9 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "core/units.hpp"
 #include "objectives/empirical_power.hpp"
 
@@ -32,11 +32,7 @@ double wrap_0_2pi(double a) {
   return a < 0 ? a + two_pi : a;
 }
 
-std::string fmt_double(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
+std::string fmt_double(double x) { return core::format_general(x, 6); }
 
 // ---- CVODE, owned RAII; one instance per phase (the phases differ in dimension and root functions) ----------
 

@@ -31,15 +31,16 @@ void put(nlohmann::json& j, const std::string& key, const std::string& unit_suff
 
 std::string describe_mill(const MillSpec& c, int particles) {
   std::ostringstream os;
-  os << std::setprecision(4) << "mill " << c.mill.diameter_m << " m x " << c.mill.length_m << " m"
-     << (c.mill.periodic_axial ? " (periodic slice)" : "") << ", " << c.mill.speed_rpm << " rpm ("
-     << c.mill.speed_fraction_critical << " of critical), ";
+  const auto g4 = [](double x) { return core::format_general(x, 4); };
+  os << "mill " << g4(c.mill.diameter_m) << " m x " << g4(c.mill.length_m) << " m"
+     << (c.mill.periodic_axial ? " (periodic slice)" : "") << ", " << g4(c.mill.speed_rpm) << " rpm ("
+     << g4(c.mill.speed_fraction_critical) << " of critical), ";
   if (c.lifters.count == 0) os << "no lifters";
   else {
     os << c.lifters.count << " " << c.lifters.profile << " lifters "
-       << geometry::profile_height_m(c.lifters.shape) * 1e3 << " x " << geometry::profile_width_m(c.lifters.shape) * 1e3
+       << g4(geometry::profile_height_m(c.lifters.shape) * 1e3) << " x " << g4(geometry::profile_width_m(c.lifters.shape) * 1e3)
        << " mm";
-    if (std::isfinite(c.lifters.helical_pitch_m)) os << ", helical pitch " << c.lifters.helical_pitch_m << " m";
+    if (std::isfinite(c.lifters.helical_pitch_m)) os << ", helical pitch " << g4(c.lifters.helical_pitch_m) << " m";
   }
   os << ", " << particles << " balls, contact model " << c.contact.model;
   return os.str();
@@ -295,8 +296,8 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   if (r.rayleigh_time_s > 0) os << " (" << core::format_number(r.timestep_s / r.rayleigh_time_s, 2) << " of the Rayleigh time)";
   os << ", " << r.steps << " steps, " << core::format_number(r.particle_steps_per_second / 1e6, 3)
      << " M particle-steps/s on " << r.threads << " thread(s), wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
-  os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << c.run.settings.measured_revolutions
-     << " revolutions after " << c.run.settings.spinup_revolutions << " of spin-up); ± is one standard error over revolutions\n\n";
+  os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(c.run.settings.measured_revolutions, 6)
+     << " revolutions after " << core::format_general(c.run.settings.spinup_revolutions, 6) << " of spin-up); ± is one standard error over revolutions\n\n";
   auto row = [&](const std::string& name, const dem::Estimate& x, const std::string& unit, int digits = 4) {
     os << "  " << std::left << std::setw(34) << name << std::setw(24) << core::format_estimate(x.mean, x.stderr_, digits) << unit << "\n";
   };
@@ -361,13 +362,12 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
 
 std::string time_series_csv(const Evaluation& e) {
   std::ostringstream os;
-  os.precision(9);
   os << "time_s,torque_Nm,power_W,power_work_W,kinetic_energy_J,rotational_energy_J,dissipation_W,contacts_ball_ball,"
         "contacts_ball_wall,collisions_begun,x_cm_m,y_cm_m\n";
   for (const dem::Sample& s : e.run.samples)
-    os << s.time_s << ',' << s.torque_N_m << ',' << s.power_W << ',' << s.power_work_W << ',' << s.kinetic_energy_J << ','
-       << s.rotational_energy_J << ',' << s.dissipation_W << ',' << s.contacts_ball_ball << ',' << s.contacts_ball_wall << ','
-       << s.collisions_begun << ',' << s.x_cm_m << ',' << s.y_cm_m << '\n';
+    os << core::format_full(s.time_s) << ',' << core::format_full(s.torque_N_m) << ',' << core::format_full(s.power_W) << ',' << core::format_full(s.power_work_W) << ',' << core::format_full(s.kinetic_energy_J) << ','
+       << core::format_full(s.rotational_energy_J) << ',' << core::format_full(s.dissipation_W) << ',' << s.contacts_ball_ball << ',' << s.contacts_ball_wall << ','
+       << s.collisions_begun << ',' << core::format_full(s.x_cm_m) << ',' << core::format_full(s.y_cm_m) << '\n';
   return os.str();
 }
 
