@@ -7,6 +7,7 @@ add_library(liftopt_app STATIC
   cmd_optimize.cpp
   canvas.cpp
   plot.cpp
+  plot_axes.cpp
   pictures.cpp
   vtk.cpp
   cmd_geometry.cpp

@@ -7,21 +7,8 @@
 #include <unistd.h>
 
 #include "core/error.hpp"
-#include "core/text.hpp"
 
 namespace liftopt::app {
-
-std::string tick_text(double v) { return core::format_general(v, 3); }
-
-std::vector<double> nice_ticks(double lo, double hi) {
-  const double span = hi - lo;
-  if (!(span > 0)) return {lo};
-  const double raw = span / 4, mag = std::pow(10, std::floor(std::log10(raw)));
-  const double step = raw / mag < 1.5 ? mag : raw / mag < 3.5 ? 2 * mag : raw / mag < 7.5 ? 5 * mag : 10 * mag;
-  std::vector<double> t;
-  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0 : v);
-  return t;
-}
 
 void draw_text(cairo_t* cr, double x, double y, const std::string& s, double size, double align_x, double align_y, bool vertical) {
   cairo_set_font_size(cr, size);

@@ -1,7 +1,6 @@
 #pragma once
 #include <functional>
 #include <string>
-#include <vector>
 
 /// Shared drawing helpers of liftopt's pictures. cairo's own typedef, so cairo.h stays in the app .cpp files.
 typedef struct _cairo cairo_t;
@@ -19,11 +18,5 @@ void check_picture_path(const std::string& path);
 /// Text at (x, y) in device units; align_x/align_y in [0, 1] pick the anchor (0 = left/top, 0.5 = centre).
 void draw_text(cairo_t* cr, double x, double y, const std::string& s, double size, double align_x = 0, double align_y = 0,
                bool vertical = false);
-
-/// "Nice" tick positions (1, 2 or 5 x 10^k apart) covering [lo, hi].
-std::vector<double> nice_ticks(double lo, double hi);
-
-/// A tick label with 3 significant digits.
-std::string tick_text(double v);
 
 }  // namespace liftopt::app

@@ -9,6 +9,7 @@
 #include <numeric>
 
 #include "app/canvas.hpp"
+#include "app/plot_axes.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
 #include "core/error.hpp"
@@ -158,69 +159,6 @@ void colour_bar(cairo_t* cr, double x, double y, double w, double h, double max,
   draw_text(cr, x + w / 2, y - 10, label, 12, 0.5, 1);
 }
 
-/// Round up to 1, 2 or 5 x 10^k.
-double nice_ceil(double v) {
-  if (!(v > 0) || !std::isfinite(v)) return 1;
-  const double mag = std::pow(10, std::floor(std::log10(v)));
-  for (double m : {1.0, 2.0, 2.5, 5.0, 10.0})
-    if (v <= m * mag * (1 + 1e-12)) return m * mag;
-  return 10 * mag;
-}
-
-/// An x-y plot frame: maps data to device pixels and draws axes, grid, ticks and labels.
-struct Axes {
-  double x0, y0, w, h;        // device box
-  double xlo, xhi, ylo, yhi;  // data range (log10 values when the axis is logarithmic)
-  bool xlog = false, ylog = false;
-  double X(double v) const { return x0 + ((xlog ? std::log10(v) : v) - xlo) / (xhi - xlo) * w; }
-  double Y(double v) const { return y0 + h - ((ylog ? std::log10(v) : v) - ylo) / (yhi - ylo) * h; }
-
-  void draw(cairo_t* cr, const std::string& xlabel, const std::string& ylabel, bool xtick_labels = true) const {
-    cairo_set_source_rgb(cr, 0.98, 0.98, 0.98);
-    cairo_rectangle(cr, x0, y0, w, h);
-    cairo_fill(cr);
-    cairo_set_line_width(cr, 1);
-    auto ticks = [](double lo, double hi, bool log) {
-      if (!log) return nice_ticks(lo, hi);
-      std::vector<double> t;
-      for (double e = std::ceil(lo - 1e-9); e <= hi + 1e-9; e += hi - lo > 8 ? 2 : 1) t.push_back(e);
-      return t;
-    };
-    auto label = [](double v, bool log) {
-      if (!log) return tick_text(v);
-      const int e = static_cast<int>(std::lround(v));
-      if (e >= 0 && e <= 3) return std::to_string(static_cast<int>(std::lround(std::pow(10.0, e))));
-      if (e < 0 && e >= -3) return "0." + std::string(static_cast<std::size_t>(-e - 1), '0') + "1";
-      return "1e" + std::to_string(e);
-    };
-    cairo_set_source_rgb(cr, 0.86, 0.86, 0.86);
-    for (double t : ticks(xlo, xhi, xlog)) {
-      const double px = x0 + (t - xlo) / (xhi - xlo) * w;
-      cairo_move_to(cr, px, y0), cairo_line_to(cr, px, y0 + h);
-    }
-    for (double t : ticks(ylo, yhi, ylog)) {
-      const double py = y0 + h - (t - ylo) / (yhi - ylo) * h;
-      cairo_move_to(cr, x0, py), cairo_line_to(cr, x0 + w, py);
-    }
-    cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
-    cairo_rectangle(cr, x0, y0, w, h);
-    cairo_stroke(cr);
-    if (xtick_labels)
-      for (double t : ticks(xlo, xhi, xlog)) draw_text(cr, x0 + (t - xlo) / (xhi - xlo) * w, y0 + h + 5, label(t, xlog), 11, 0.5, 0);
-    for (double t : ticks(ylo, yhi, ylog)) draw_text(cr, x0 - 6, y0 + h - (t - ylo) / (yhi - ylo) * h, label(t, ylog), 11, 1, 0.5);
-    if (!xlabel.empty()) draw_text(cr, x0 + w / 2, y0 + h + 24, xlabel, 13, 0.5, 0);
-    draw_text(cr, x0 - 62, y0 + h / 2, ylabel, 13, 0.5, 0, true);
-  }
-  void clip(cairo_t* cr) const {
-    cairo_rectangle(cr, x0, y0, w, h);
-    cairo_clip(cr);
-  }
-};
-
-double pad_low(double lo, double hi) { return hi > lo ? lo - 0.06 * (hi - lo) : lo - 0.5 * std::max(std::abs(lo), 1e-9); }
-double pad_high(double lo, double hi) { return hi > lo ? hi + 0.06 * (hi - lo) : hi + 0.5 * std::max(std::abs(hi), 1e-9); }
-
 /// Dimension line with arrow heads from a to b (device px), its label text_offset_px to the side (left of a->b
 /// for a positive offset in device coordinates), turned upright along a vertical line.
 void dimension(cairo_t* cr, Vec2 a, Vec2 b, const std::string& label, double text_offset_px) {
@@ -338,7 +276,8 @@ void write_time_series_plot(const std::string& path, const dem::RunRecord& run, 
       for (const dem::Sample& s : run.samples) lo = std::min(lo, series[k].get(s)), hi = std::max(hi, series[k].get(s));
       if (!std::isfinite(lo)) lo = 0, hi = 1;
       if (k == 1) lo = std::min(lo, 0.0);  // energies from zero: the level, not only its wiggle, is the message
-      Axes ax{left, top + k * (ph + gap), W - left - right, ph, 0, t_end > 0 ? t_end : 1, pad_low(lo, hi), pad_high(lo, hi)};
+      const AxisRange yr = padded_range(lo, hi);
+      const Axes ax{left, top + k * (ph + gap), W - left - right, ph, 0, t_end > 0 ? t_end : 1, yr.lo, yr.hi};
       ax.draw(cr, k + 1 == series.size() ? "time since the mill started turning (s)" : "", series[k].label, k + 1 == series.size());
       cairo_save(cr);
       ax.clip(cr);
@@ -396,14 +335,14 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
                                  " s window, " + std::to_string(h.bins_per_decade) + " bins per decade",
               12, 0.5, 0);
     if (kmax < 0 || !(rmax > 0)) {
-      Axes ax{96, 60, W - 96 - 170, H - 60 - 62, -12, 0, 0, 1, true, true};
+      const Axes ax{96, 60, W - 96 - 170, H - 60 - 62, -12, 0, 0, 1, true, true};
       ax.draw(cr, "energy dissipated in one collision (J)", "collisions per second per bin (1/s)");
       draw_text(cr, ax.x0 + ax.w / 2, ax.y0 + ax.h / 2, "no collision finished in the measured window", 13, 0.5, 0.5);
       return;
     }
     const double xlo = std::log10(h.bin_lower_J(kmin)), xhi = std::log10(h.bin_lower_J(kmax + 1));
     const double ylo = std::floor(std::log10(rmin)) - 0.1, yhi = std::ceil(std::log10(rmax)) + 0.1;
-    Axes ax{96, 60, W - 96 - 170, H - 60 - 62, xlo, xhi, ylo, yhi, true, true};
+    const Axes ax{96, 60, W - 96 - 170, H - 60 - 62, xlo, xhi, ylo, yhi, true, true};
     ax.draw(cr, "energy dissipated in one collision (J)", "collisions per second per bin (1/s)");
     static constexpr std::array<Rgb, dem::pair_kind_count> colours = {
         {{0.1, 0.3, 0.75}, {0.1, 0.6, 0.2}, {0.85, 0.3, 0.05}, {0.55, 0.2, 0.65}, {0.4, 0.4, 0.4}}};

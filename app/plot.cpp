@@ -5,48 +5,34 @@
 #include <cmath>
 
 #include "app/canvas.hpp"
+#include "app/plot_axes.hpp"
 #include "core/error.hpp"
 
 namespace liftopt::app {
 namespace {
 
-struct Range {
-  double lo, hi;
-};
+/// The Pareto plot's panels: smaller type than the pictures' axes, so a matrix of them fits.
+AxesStyle panel_style() {
+  AxesStyle s;
+  s.background = 0.97, s.grid = 0.85, s.frame = 0.2;
+  s.tick_font = 10, s.tick_gap_below = 4, s.tick_gap_left = 4;
+  s.label_font = 12, s.xlabel_below = 20, s.ylabel_left = 48, s.ylabel_align = 1;
+  return s;
+}
 
-Range range_of(const ScatterData& d, std::size_t k) {
+AxisRange range_of(const ScatterData& d, std::size_t k) {
   double lo = INFINITY, hi = -INFINITY;
   for (const auto& p : d.points)
     if (std::isfinite(p[k])) lo = std::min(lo, p[k]), hi = std::max(hi, p[k]);
   if (!std::isfinite(lo)) return {0, 1};
-  if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) lo -= 0.5 * std::max(std::abs(lo), 1e-9), hi += 0.5 * std::max(std::abs(hi), 1e-9);
-  const double pad = 0.06 * (hi - lo);
-  return {lo - pad, hi + pad};
+  return padded_range(lo, hi);
 }
 
 /// One panel: objective kx against ky in the box (x0, y0, w, h).
-void panel(cairo_t* cr, const ScatterData& d, std::size_t kx, std::size_t ky, double x0, double y0, double w, double h,
-           bool labels) {
-  const Range rx = range_of(d, kx), ry = range_of(d, ky);
-  auto X = [&](double v) { return x0 + (v - rx.lo) / (rx.hi - rx.lo) * w; };
-  auto Y = [&](double v) { return y0 + h - (v - ry.lo) / (ry.hi - ry.lo) * h; };
-  cairo_set_source_rgb(cr, 0.97, 0.97, 0.97);
-  cairo_rectangle(cr, x0, y0, w, h);
-  cairo_fill(cr);
-  cairo_set_line_width(cr, 1);
-  cairo_set_source_rgb(cr, 0.85, 0.85, 0.85);
-  for (double t : nice_ticks(rx.lo, rx.hi)) cairo_move_to(cr, X(t), y0), cairo_line_to(cr, X(t), y0 + h);
-  for (double t : nice_ticks(ry.lo, ry.hi)) cairo_move_to(cr, x0, Y(t)), cairo_line_to(cr, x0 + w, Y(t));
-  cairo_stroke(cr);
-  cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
-  cairo_rectangle(cr, x0, y0, w, h);
-  cairo_stroke(cr);
-  for (double t : nice_ticks(rx.lo, rx.hi)) draw_text(cr, X(t), y0 + h + 4, tick_text(t), 10, 0.5, 0);
-  for (double t : nice_ticks(ry.lo, ry.hi)) draw_text(cr, x0 - 4, Y(t), tick_text(t), 10, 1, 0.5);
-  if (labels) {
-    draw_text(cr, x0 + w / 2, y0 + h + 20, d.axis_labels[kx], 12, 0.5, 0);
-    draw_text(cr, x0 - 48, y0 + h / 2, d.axis_labels[ky], 12, 0.5, 1, true);
-  }
+void panel(cairo_t* cr, const ScatterData& d, std::size_t kx, std::size_t ky, double x0, double y0, double w, double h) {
+  const AxisRange rx = range_of(d, kx), ry = range_of(d, ky);
+  const Axes ax{x0, y0, w, h, rx.lo, rx.hi, ry.lo, ry.hi, false, false, panel_style()};
+  ax.draw(cr, d.axis_labels[kx], d.axis_labels[ky]);
   // Dominated designs grey, the front red and joined in the order of the x objective (2D) .
   for (int pass = 0; pass < 2; ++pass)
     for (std::size_t i = 0; i < d.points.size(); ++i) {
@@ -54,7 +40,7 @@ void panel(cairo_t* cr, const ScatterData& d, std::size_t kx, std::size_t ky, do
       if (!std::isfinite(p[kx]) || !std::isfinite(p[ky]) || d.on_front[i] != (pass == 1)) continue;
       if (pass == 0) cairo_set_source_rgba(cr, 0.45, 0.45, 0.5, 0.7);
       else cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
-      cairo_arc(cr, X(p[kx]), Y(p[ky]), pass == 1 ? 4.5 : 3, 0, 2 * M_PI);
+      cairo_arc(cr, ax.X(p[kx]), ax.Y(p[ky]), pass == 1 ? 4.5 : 3, 0, 2 * M_PI);
       cairo_fill(cr);
     }
 }
@@ -69,7 +55,7 @@ void draw(cairo_t* cr, const ScatterData& d, double W, double H) {
   draw_text(cr, W - 12, 16, "red: Pareto front   grey: dominated", 11, 1, 0);
   const std::size_t k = d.axis_labels.size();
   if (k == 2) {
-    panel(cr, d, 0, 1, 90, 50, W - 130, H - 120, true);
+    panel(cr, d, 0, 1, 90, 50, W - 130, H - 120);
     return;
   }
   // Lower triangle of the pairwise matrix: row i (y objective i), column j (x objective j), j < i.
@@ -77,7 +63,7 @@ void draw(cairo_t* cr, const ScatterData& d, double W, double H) {
   const double cell_w = (W - left - 30 - gap * (k - 2)) / (k - 1), cell_h = (H - top - 70 - gap * (k - 2)) / (k - 1);
   for (std::size_t i = 1; i < k; ++i)
     for (std::size_t j = 0; j < i; ++j)
-      panel(cr, d, j, i, left + j * (cell_w + gap), top + (i - 1) * (cell_h + gap), cell_w, cell_h, true);
+      panel(cr, d, j, i, left + j * (cell_w + gap), top + (i - 1) * (cell_h + gap), cell_w, cell_h);
 }
 
 }  // namespace

@@ -10,7 +10,7 @@ liftopt_test(app_tests LIBS liftopt_app
 target_compile_definitions(app_tests PRIVATE LIFTOPT_BINARY="$<TARGET_FILE:liftopt>")
 add_dependencies(app_tests liftopt)
 # pictures and ParaView files, read back with cairo and with a real XML parser (expat, test-only)
-target_sources(app_tests PRIVATE pictures_test.cpp)
+target_sources(app_tests PRIVATE pictures_test.cpp plot_axes_test.cpp)
 target_link_libraries(app_tests PRIVATE PkgConfig::CAIRO EXPAT::EXPAT)
 # the archive, one writer at a time, damaged and foreign files (the tests damage archives with SQLite itself)
 target_sources(app_tests PRIVATE archive_cli_test.cpp)
