@@ -15,6 +15,7 @@
 #include "core/error.hpp"
 #include "core/units.hpp"
 #include "geometry/exposed.hpp"
+#include "objectives/objective_table.hpp"
 
 namespace liftopt::app {
 namespace {
@@ -266,9 +267,14 @@ void write_time_series_plot(const std::string& path, const dem::RunRecord& run, 
       const dem::Estimate* mean;
       std::string unit;
     };
+    // the two objectives the run records as time series, named and in units as the objective table has them
+    const auto series_of = [&](std::string_view name, double (*get)(const dem::Sample&), const dem::Estimate* mean) {
+      const objectives::ObjectiveInfo& k = objectives::objective(name);
+      return Series{std::string(k.label) + " (" + std::string(k.unit) + ")", get, mean, std::string(k.unit)};
+    };
     const std::array<Series, 2> series = {
-        Series{"net power (W)", [](const dem::Sample& s) { return s.power_W; }, &run.net_power_W, "W"},
-        Series{"kinetic energy (J)", [](const dem::Sample& s) { return s.kinetic_energy_J; }, &run.kinetic_energy_J, "J"}};
+        series_of("net_power", [](const dem::Sample& s) { return s.power_W; }, &run.net_power_W),
+        series_of("kinetic_energy", [](const dem::Sample& s) { return s.kinetic_energy_J; }, &run.kinetic_energy_J)};
     const double left = 96, right = 24, top = 44, gap = 26, bottom = 62;
     const double ph = (H - top - bottom - gap) / 2;
     for (std::size_t k = 0; k < series.size(); ++k) {
