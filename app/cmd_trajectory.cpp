@@ -73,8 +73,10 @@ int run_trajectory(const TrajectoryOptions& o) {
        << core::format_number(deg(t.release_angle_from_vertical_rad), 4) << std::setw(12) << core::format_number(t.flight_time_s, 3)
        << std::setw(11) << core::format_number(impact, 4) << std::setw(14) << core::format_number(t.impact_speed_m_s, 3)
        << objectives::outcome_name(t.outcome) << "\n";
-    csv << deg(r.face_angle_rad) << ',' << r.speed_fraction << ',' << deg(t.release_angle_rad) << ','
-        << deg(t.release_angle_from_vertical_rad) << ',' << t.flight_time_s << ',' << impact << ',' << t.impact_speed_m_s << ','
+    // 6 significant digits, as this CSV has always had them
+    const auto g6 = [](double x) { return core::format_general(x, 6); };
+    csv << g6(deg(r.face_angle_rad)) << ',' << g6(r.speed_fraction) << ',' << g6(deg(t.release_angle_rad)) << ','
+        << g6(deg(t.release_angle_from_vertical_rad)) << ',' << g6(t.flight_time_s) << ',' << g6(impact) << ',' << g6(t.impact_speed_m_s) << ','
         << objectives::outcome_name(t.outcome) << '\n';
   }
   std::cout << os.str();

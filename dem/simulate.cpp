@@ -20,6 +20,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "core/units.hpp"
 #include "dem/engine.hpp"
 
@@ -185,9 +186,9 @@ RunRecord Engine::run(const Progress* progress) {
         break;
       if (k >= settle_cap) {
         std::ostringstream s;
-        s << "DEM run failed: the charge did not settle within settle_max_s = " << settings_.settle_max_s
+        s << "DEM run failed: the charge did not settle within settle_max_s = " << core::format_general(settings_.settle_max_s, 6)
           << " s (kinetic energy per particle " << fmt_g((step_total_.kinetic_translational_J + step_total_.kinetic_rotational_J) / std::max(1, n_particles_)) << " J, threshold "
-          << settings_.settle_kinetic_energy_per_particle_J << " J; step " << step_ << ", time step " << fmt_g(dt_s_)
+          << core::format_general(settings_.settle_kinetic_energy_per_particle_J, 6) << " J; step " << step_ << ", time step " << fmt_g(dt_s_)
           << " s). Likely fix: lower the restitution, raise settle_max_s or settle_kinetic_energy_per_particle_J";
         throw core::RunError(s.str());
       }
