@@ -18,6 +18,7 @@
 #include "core/text.hpp"
 #include "app/plot.hpp"
 #include "core/error.hpp"
+#include "objectives/objective_table.hpp"
 #include "optimizer/search.hpp"
 #include "optimizer/test_problems.hpp"
 
@@ -42,8 +43,8 @@ Objective objective_from_archive_name(const std::string& s) {
   const auto colon = s.rfind(':');
   o.name = s.substr(0, colon);
   o.maximize = colon != std::string::npos && s.substr(colon + 1) == "max";
-  for (const auto& [n, u] : study::known_objectives())
-    if (n == o.name) o.unit = u;
+  // a name this liftopt does not know (an archive of another version) keeps an empty unit
+  if (const objectives::ObjectiveInfo* k = objectives::find_objective(o.name)) o.unit = k->unit;
   return o;
 }
 
@@ -204,7 +205,7 @@ int run_test_problem(const OptimizeOptions& o) {
   t.search.allow_version_change = o.allow_version_change;
   const opt::TestRunResult r = opt::run_test_problem(t);
   std::cout << "liftopt optimize --problem " << o.problem << ": " << r.evaluations << " evaluations, seed " << o.seed
-            << ", noise " << o.noise_fraction << " of the front range\n"
+            << ", noise " << core::format_general(o.noise_fraction, 6) << " of the front range\n"
             << "  hypervolume " << core::format_number(r.hypervolume, 6) << " (true front " << core::format_number(opt::test_problem(o.problem).true_hypervolume, 6)
             << "), ratio " << core::format_number(r.hypervolume_ratio, 4) << ", wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
   if (!o.json_path.empty()) {

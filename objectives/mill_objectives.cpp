@@ -4,8 +4,8 @@
 #include <cmath>
 #include <map>
 #include <sstream>
-#include <stdexcept>
 
+#include "core/text.hpp"
 #include "core/units.hpp"
 #include "geometry/properties.hpp"
 #include "objectives/charge_profile.hpp"
@@ -263,10 +263,10 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
       for (double a : charge_angles) angle_sd += (a - mean) * (a - mean);
       angle_sd = std::sqrt(angle_sd / (charge_angles.size() - 1));
     }
+    const auto g3 = [](double x) { return core::format_general(x, 3); };
     std::ostringstream why;
-    why.precision(3);
-    why << "airborne " << air << ", turning with shell " << rig << " (above axis " << rig_up << "), charge angle "
-        << o.charge_angle_deg.mean << " deg (sd " << angle_sd << ")";
+    why << "airborne " << g3(air) << ", turning with shell " << g3(rig) << " (above axis " << g3(rig_up) << "), charge angle "
+        << g3(o.charge_angle_deg.mean) << " deg (sd " << g3(angle_sd) << ")";
     if (std::isfinite(rig) && (rig_up >= 0.2 || rig >= 0.8)) o.regime = Regime::centrifuging;
     else if (std::isfinite(air) && air >= settings.cataracting_threshold) o.regime = Regime::cataracting;
     else if (std::abs(o.charge_angle_deg.mean - 270) < 5) o.regime = Regime::slipping;  // not lifted off the bottom
@@ -286,15 +286,6 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
                            face_area_m2 > 0 ? l.impact_power_W / face_area_m2 : nan});
   }
   return o;
-}
-
-Estimate objective_by_name(const MillObjectives& o, std::string_view name) {
-  if (name == "net_power") return o.net_power_W;
-  if (name == "kinetic_energy") return o.kinetic_energy_J;
-  if (name == "milling_rate") return o.milling_rate_J_per_contact;
-  if (name == "cataracting_fraction") return o.cataracting_fraction;
-  if (name == "impact_energy_rate") return o.impact_energy_rate_W;
-  throw std::out_of_range("unknown objective '" + std::string(name) + "'");
 }
 
 }  // namespace liftopt::objectives
