@@ -1,4 +1,5 @@
-# One test executable per layer folder. Physics tests state their numbers in comments.
+# One test executable per layer folder (tests/<layer>/, one file per subject, named <subject>_test.cpp). Physics
+# tests state their numbers in comments.
 #
 # Labels: `ctest -L fast` runs the unit tests (a few seconds on 2 cores); `ctest -L dem` runs the tests that
 # simulate a mill or a box for a second or more (physics, trends, golden, the CLI runs that simulate); plain
