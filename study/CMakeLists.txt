@@ -4,6 +4,13 @@ add_library(liftopt_study STATIC
   spec.cpp
   document.cpp
   keys.cpp
+  lifter_profiles.cpp
+  profiles/rectangular.cpp
+  profiles/trapezoidal.cpp
+  profiles/triangular.cpp
+  profiles/ladder.cpp
+  profiles/semicircle.cpp
+  profiles/tilted_roof.cpp
   read_spec.cpp
   search_space.cpp
   identity.cpp

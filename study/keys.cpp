@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "geometry/profiles.hpp"
+#include "study/lifter_profiles.hpp"
 
 namespace liftopt::study {
 namespace {
@@ -46,11 +47,9 @@ std::string shown(double x) {
 }
 
 std::vector<KeyInfo> make_table() {
-  // The profiles of each dimension key: every profile with a base width has width_m and height_width_ratio.
-  const std::vector<std::string_view> widths = {"rectangular", "trapezoidal", "triangular", "ladder", "tilted_roof"};
   std::vector<std::string_view> profile_choices;
   for (auto n : geometry::profile_names()) profile_choices.push_back(n);
-  return {
+  std::vector<KeyInfo> table = {
       // [mill]
       number("mill.diameter_m", "m", 0.02, 20, false, false, "inside diameter of the shell"),
       number("mill.length_m", "m", 0, 50, true, false, "inside length (between the lids, or of the periodic slice)"),
@@ -71,17 +70,8 @@ std::vector<KeyInfo> make_table() {
       number("lifters.max_height_fraction_of_radius", "", 0, 1, true, false,
              "the highest bar the layout check allows, as a fraction of the mill radius"),
       number("lifters.height_m", "m", 0, 10, true, false, "height of a bar above the shell"),
-      number("lifters.width_m", "m", 0, 10, true, false, "width of a bar's base along the shell (or height_width_ratio)", widths),
-      number("lifters.height_width_ratio", "", 0, 1000, true, false, "height over base width (or width_m)", widths),
-      integer("lifters.step_count", 1, 50, "steps of a ladder bar (default 2)", {"ladder"}),
-      number("lifters.base_height_m", "m", 0, 10, true, false, "height of the upright base of a tilted-roof bar", {"tilted_roof"}),
-      number("lifters.base_height_fraction", "", 0, 1, true, true,
-             "base height as a fraction of the total (default 0.5; or base_height_m)", {"tilted_roof"}),
-      number("lifters.tilted_height_m", "m", 0, 10, true, false, "height of the tilted roof above the base (or height_m)",
-             {"tilted_roof"}),
-      number("lifters.top_width_m", "m", 0, 10, false, false, "width of the top face (or face_angle_deg)", {"trapezoidal"}),
-      number("lifters.face_angle_deg", "deg", 0, 90, false, true, "lean of each face from the radial direction (or top_width_m)",
-             {"trapezoidal"}),
+      number("lifters.width_m", "m", 0, 10, true, false, "width of a bar's base along the shell (or height_width_ratio)"),
+      number("lifters.height_width_ratio", "", 0, 1000, true, false, "height over base width (or width_m)"),
       // [materials.NAME]
       number("materials.*.density_kg_m3", "kg/m3", 0, 1e5, true, false, "density"),
       number("materials.*.kn_N_m", "N/m", 0, 1e15, true, false, "normal stiffness (linear model)"),
@@ -119,6 +109,23 @@ std::vector<KeyInfo> make_table() {
              "largest energy-balance mismatch, as a fraction of the walls' work (default 0.05)"),
       boolean("run.allow_energy_mismatch", "a run beyond the tolerance is flagged but not a failed evaluation (default false)"),
   };
+  // The lifter dimensions: a shared key names the profiles whose readers read it (none when every profile does);
+  // each profile's own keys follow the shared ones, profiles in name order (the order messages list keys in).
+  std::vector<const ProfileReader*> readers;
+  for (const ProfileReader& r : profile_readers()) readers.push_back(&r);
+  std::sort(readers.begin(), readers.end(), [](auto* a, auto* b) { return a->name < b->name; });
+  for (KeyInfo& k : table) {
+    if (k.section() != "lifters") continue;
+    std::vector<std::string_view> users;
+    for (const ProfileReader* r : readers)
+      if (std::find(r->fields.begin(), r->fields.end(), k.field()) != r->fields.end()) users.push_back(r->name);
+    if (!users.empty() && users.size() < readers.size()) k.profiles = users;
+  }
+  auto after_lifters = std::find_if(table.begin(), table.end(), [](const KeyInfo& k) { return k.section() == "materials.*"; });
+  std::vector<KeyInfo> own;
+  for (const ProfileReader* r : readers) own.insert(own.end(), r->own_keys.begin(), r->own_keys.end());
+  table.insert(after_lifters, own.begin(), own.end());
+  return table;
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "core/units.hpp"
 #include "study/keys.hpp"
+#include "study/lifter_profiles.hpp"
 
 namespace liftopt::study {
 namespace {
@@ -236,6 +237,31 @@ void read_mill(Reader& r, const Node& doc, MillSpec& c) {
   c.mill.lid_material = r.string(*t, p, "lid_material", false).value_or(c.mill.shell_material);
 }
 
+/// The [lifters] table for a profile reader: the Reader's checks with the key table's ranges.
+class LifterTableReader final : public LifterTable {
+ public:
+  LifterTableReader(Reader& r, const Node& t, bool active) : r_(r), t_(t), active_(active) {}
+  bool active() const override { return active_; }
+  bool contains(std::string_view field) const override { return t_.contains(field); }
+  std::optional<double> number(std::string_view field, bool required) override {
+    return r_.number(t_, "lifters.", std::string(field), required);
+  }
+  std::optional<long long> integer(std::string_view field, bool required) override {
+    return r_.integer(t_, "lifters.", std::string(field), required);
+  }
+  bool exactly_one(std::string_view a, std::string_view b) override {
+    return r_.exactly_one(t_, "lifters.", std::string(a), std::string(b));
+  }
+  void problem(std::string_view field, const std::string& what) override {
+    r_.problem(t_.get(field), "lifters." + std::string(field), what);
+  }
+
+ private:
+  Reader& r_;
+  const Node& t_;
+  bool active_;
+};
+
 void read_lifters(Reader& r, const Node& doc, MillSpec& c) {
   const Node* t = r.table(doc, "lifters", "", false);
   if (!t) return;
@@ -261,72 +287,9 @@ void read_lifters(Reader& r, const Node& doc, MillSpec& c) {
     if (t->contains(k) && !users.empty() && std::find(users.begin(), users.end(), L.profile) == users.end())
       r.problem(t->get(k), p + k, "not used by profile '" + L.profile + "' (used by: " + join(users) + ")");
   }
-  auto height = [&] { return r.number(*t, p, "height_m", active); };
-  auto width = [&](std::optional<double> h) -> std::optional<double> {
-    if (!active && !t->contains("width_m") && !t->contains("height_width_ratio")) return std::nullopt;
-    if (!r.exactly_one(*t, p, "width_m", "height_width_ratio")) return std::nullopt;
-    if (t->contains("width_m")) return r.number(*t, p, "width_m", true);
-    auto ratio = r.number(*t, p, "height_width_ratio", true);
-    if (ratio && h) return *h / *ratio;
-    return std::nullopt;
-  };
-  using namespace geometry;
-  if (L.profile == "rectangular") {
-    auto h = height();
-    auto w = width(h);
-    L.shape = Rectangular{h.value_or(0), w.value_or(0)};
-  } else if (L.profile == "triangular") {
-    auto h = height();
-    auto w = width(h);
-    L.shape = Triangular{h.value_or(0), w.value_or(0)};
-  } else if (L.profile == "ladder") {
-    auto h = height();
-    auto w = width(h);
-    auto steps = r.integer(*t, p, "step_count", false).value_or(2);
-    L.shape = Ladder{h.value_or(0), w.value_or(0), static_cast<int>(steps)};
-  } else if (L.profile == "semicircle") {
-    L.shape = Semicircle{height().value_or(0)};
-  } else if (L.profile == "trapezoidal") {
-    auto h = height();
-    auto w = width(h);
-    double top = 0;
-    if (r.exactly_one(*t, p, "top_width_m", "face_angle_deg")) {
-      if (t->contains("top_width_m")) {
-        top = r.number(*t, p, "top_width_m", true).value_or(0);
-      } else if (auto a = r.number(*t, p, "face_angle_deg", true); a && h && w) {
-        // face angle from the radial direction: each face leans inward by h tan(a)
-        top = *w - 2 * *h * std::tan(core::deg_to_rad(*a));
-      }
-    }
-    L.shape = Trapezoidal{h.value_or(0), w.value_or(0), top};
-  } else if (L.profile == "tilted_roof") {
-    // Total height and base height: height_m or tilted_height_m, and base_height_m or base_height_fraction
-    // (of the total; default 0.5, seed 000 Figure 6's "4 + 4 mm" and "6 + 6 mm" designs).
-    std::optional<double> total, base, tilted;
-    if (t->contains("base_height_m") && t->contains("base_height_fraction"))
-      r.problem(t->get("base_height_fraction"), p + "base_height_fraction", "give either base_height_m or base_height_fraction, not both");
-    const auto fraction = r.number(*t, p, "base_height_fraction", false);
-    if (t->contains("height_m") && t->contains("tilted_height_m"))
-      r.problem(t->get("tilted_height_m"), p + "tilted_height_m", "give either height_m or tilted_height_m, not both");
-    if (t->contains("tilted_height_m")) {
-      tilted = r.number(*t, p, "tilted_height_m", true);
-      base = r.number(*t, p, "base_height_m", active);
-      if (tilted && base) total = *tilted + *base;
-    } else {
-      total = height();
-      if (t->contains("base_height_m")) base = r.number(*t, p, "base_height_m", true);
-      else if (total) base = *total * fraction.value_or(0.5);
-      if (total && base) {
-        if (*base >= *total)
-          r.problem(t->get("base_height_m"), p + "base_height_m",
-                    "must be below height_m (got " + fmt_double(*base) + " m; height_m = " + fmt_double(*total) + " m)");
-        else
-          tilted = *total - *base;
-      }
-    }
-    auto w = width(total);
-    L.shape = TiltedRoof{base.value_or(0), tilted.value_or(0), w.value_or(0)};
-  }
+  // The profile's own reader (study/profiles/<name>.cpp) reads its dimensions.
+  LifterTableReader table(r, *t, active);
+  L.shape = find_profile_reader(L.profile)->read(table);
 }
 
 void read_materials(Reader& r, const Node& doc, MillSpec& c) {

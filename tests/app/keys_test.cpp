@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <map>
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 #include "core/error.hpp"
 #include "study/identity.hpp"
 #include "study/keys.hpp"
+#include "study/lifter_profiles.hpp"
 #include "study/read_spec.hpp"
 #include "study/search_space.hpp"
 
@@ -182,5 +184,25 @@ TEST(KeyTable, TheReadmeNamesEveryKey) {
   for (const study::KeyInfo& k : study::key_table()) {
     const std::string field(k.field());
     EXPECT_NE(reference.find(field), std::string::npos) << k.path << " is not in the README's config reference";
+  }
+}
+
+// Each profile's reader (study/profiles/<name>.cpp) exists for every geometry profile, and every key it reads is
+// in the key table as used by that profile, so the unknown-key and "not used by profile" checks and the search's
+// conditional keys cover it.
+TEST(KeyTable, EveryProfileReaderKeyIsInTheTableForItsProfile) {
+  ASSERT_EQ(study::profile_readers().size(), liftopt::geometry::profile_names().size());
+  for (const study::ProfileReader& r : study::profile_readers()) {
+    ASSERT_EQ(study::find_profile_reader(r.name), &r);
+    for (std::string_view field : r.fields) {
+      const study::KeyInfo* k = study::find_key("lifters." + std::string(field));
+      ASSERT_NE(k, nullptr) << r.name << " reads lifters." << field << ", which the key table lacks";
+      EXPECT_TRUE(k->profiles.empty() || std::find(k->profiles.begin(), k->profiles.end(), r.name) != k->profiles.end())
+          << "lifters." << field << " does not list " << r.name;
+    }
+    for (const study::KeyInfo& own : r.own_keys) {
+      ASSERT_NE(study::find_key(own.path), nullptr) << own.path;
+      EXPECT_EQ(study::find_key(own.path)->profiles, std::vector<std::string_view>{r.name}) << own.path;
+    }
   }
 }
