@@ -16,6 +16,7 @@
 #include "app/commands.hpp"
 #include "study/identity.hpp"
 #include "study/evaluation.hpp"
+#include "study/sweep.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
 #include "core/error.hpp"
@@ -27,6 +28,7 @@ namespace liftopt::app {
 namespace {
 
 namespace opt = liftopt::optimizer;
+using Point = study::SweepPoint;
 
 struct Axis {
   std::string key;
@@ -76,69 +78,6 @@ nlohmann::json typed_value(const std::string& v) {
 
 /// A JSON value as a table or CSV cell: text without quotes, numbers as JSON writes them.
 std::string cell_text(const nlohmann::json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
-
-struct Point {
-  std::vector<study::KeyValue> values;  ///< the swept keys' typed values
-  std::string label;
-  nlohmann::json design = nlohmann::json::object();  ///< {"lifters.count": 4, ...}: the swept keys, typed
-  study::MillSpec config;
-  opt::Status status = opt::Status::ok;
-  bool done = false;
-  bool from_archive = false;
-  std::string error;
-  nlohmann::json result;  ///< study::evaluation_json of an ok design
-  double wall_s = 0;
-};
-
-/// The sweep's archive: every finished design is committed as it finishes, so a killed sweep resumes where it
-/// stopped. The only place that talks to optimizer::Archive. A design's identity is its typed `design` JSON;
-/// the archive's numeric key is a 52-bit hash of it (exact in a double), which stays the same when a grid grows.
-class SweepArchive {
- public:
-  SweepArchive(const std::string& path, const std::string& definition, const opt::ArchiveOptions& options)
-      : archive_(path, definition, options) {
-    for (opt::EvaluationRecord& r : archive_.load()) stored_.emplace(r.design_json, std::move(r));
-  }
-
-  /// Fills `p` from the archive when it holds its design; false when it does not.
-  bool restore(Point& p) const {
-    const auto it = stored_.find(p.design.dump());
-    if (it == stored_.end()) return false;
-    const opt::EvaluationRecord& r = it->second;
-    p.status = r.status;
-    p.error = r.error;
-    p.wall_s = r.wall_s;
-    p.done = true;
-    p.from_archive = true;
-    if (r.status == opt::Status::ok) {
-      p.result = nlohmann::json::parse(r.extra_json, nullptr, false);
-      if (!p.result.is_object()) p.status = opt::Status::failed, p.error = "the archive's stored result is unreadable";
-    }
-    return true;
-  }
-
-  /// Stores and commits a finished design.
-  void store(const Point& p) {
-    opt::EvaluationRecord r;
-    r.design_json = p.design.dump();
-    r.design.values = {static_cast<double>(hash52(r.design_json))};
-    r.status = p.status;
-    r.extra_json = p.status == opt::Status::ok ? p.result.dump() : "";
-    r.error = p.error;
-    r.wall_s = p.wall_s;
-    r.seed = static_cast<std::uint64_t>(p.config.run.seed);
-    archive_.append(r);
-  }
-
- private:
-  static std::uint64_t hash52(const std::string& s) {
-    std::uint64_t h = 14695981039346656037ull;
-    for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
-    return h >> 12;
-  }
-  opt::Archive archive_;
-  std::map<std::string, opt::EvaluationRecord> stored_;
-};
 
 /// Characters of `s` as a terminal shows them (UTF-8: "±" is two bytes, one column).
 std::size_t columns(const std::string& s) {
@@ -222,64 +161,19 @@ int run_sweep(const SweepOptions& o) {
   ao.variables = {"design_hash"};
   ao.identity = study::evaluation_identity(study::read_spec(source));
   ao.identity["evaluator.kind"] = "\"DEM sweep\"";
-  SweepArchive archive(archive_path, definition, ao);
+  study::SweepArchive archive(archive_path, definition, ao);
 
-  std::size_t stored = 0;
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    Point& p = points[i];
-    if (archive.restore(p)) {
-      ++stored;
-      continue;
-    }
-    // An invalid layout is never simulated: it is a finding of the sweep, recorded at once.
-    if (const auto bad = study::layout_problems(p.config); !bad.empty()) {
-      p.status = opt::Status::invalid;
-      for (const auto& b : bad) p.error += (p.error.empty() ? "" : "; ") + b;
-      p.done = true;
-      archive.store(p);
-      continue;
-    }
-    todo.push_back(i);
-  }
-
+  const std::vector<std::size_t> todo = study::restore_or_check(points, archive);
+  const std::size_t stored = static_cast<std::size_t>(std::count_if(points.begin(), points.end(), [](const Point& p) { return p.from_archive; }));
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(todo.size())));
-  for (std::size_t i : todo)
-    if (points[i].config.run.settings.threads == 0) points[i].config.run.settings.threads = study::threads_per_job(jobs);
   std::cerr << "liftopt sweep: " << points.size() << " designs";
   if (stored > 0) std::cerr << " (" << stored << " already in " << archive_path << ")";
   std::cerr << ", " << todo.size() << " to simulate, " << jobs << " at a time; archive " << archive_path << "\n";
   std::size_t finished = 0;
   for (const Point& p : points)
     if (p.done) std::cerr << progress_line(++finished, points.size(), p) << (p.from_archive ? " (stored)" : "") << "\n";
-
-  // One worker process per design: a crash (a signal, the out-of-memory killer) is one failed design, not a
-  // failed sweep, and a killed sweep takes its workers with it.
-  const opt::Evaluator evaluator = [&points](const opt::Design& d, std::uint64_t) {
-    const Point& p = points.at(static_cast<std::size_t>(d.values.at(0)));
-    return opt::Evaluation{{}, {}, study::evaluation_json(p.config, study::evaluate_config(p.config, false)).dump()};
-  };
-  const std::unique_ptr<opt::Executor> pool = opt::make_process_pool(evaluator, static_cast<std::size_t>(jobs));
-  std::size_t next = 0;
-  while (next < todo.size() || pool->running() > 0) {
-    while (next < todo.size() && pool->running() < pool->capacity()) {
-      const std::size_t i = todo[next++];
-      pool->submit({i, opt::Design{{static_cast<double>(i)}}, static_cast<std::uint64_t>(points[i].config.run.seed)});
-    }
-    const opt::JobResult r = pool->wait();
-    Point& p = points.at(r.ticket);
-    p.done = true;
-    p.wall_s = r.wall_s;
-    if (r.ok) p.result = nlohmann::json::parse(r.evaluation.extra_json, nullptr, false);
-    if (r.ok && p.result.is_object()) {
-      p.status = opt::Status::ok;
-    } else {
-      p.status = opt::Status::failed;
-      p.error = r.ok ? "the evaluation returned an unreadable result" : r.error;
-    }
-    archive.store(p);
-    std::cerr << progress_line(++finished, points.size(), p) << "\n";
-  }
+  study::simulate_points(points, todo, archive, jobs,
+                         [&](const Point& p) { std::cerr << progress_line(++finished, points.size(), p) << "\n"; });
 
   // The table as seed 000 Figure 4 lays it out: one column per design, a row per objective (nullptr: the regime).
   std::vector<const objectives::ObjectiveInfo*> rows;

@@ -13,6 +13,7 @@ add_library(liftopt_study STATIC
   profiles/tilted_roof.cpp
   read_spec.cpp
   search_space.cpp
+  sweep.cpp
   identity.cpp
   mill_case.cpp
   evaluation.cpp
