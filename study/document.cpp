@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace liftopt::study {
 
@@ -43,10 +44,7 @@ Node* Node::get(std::string_view key) {
 namespace {
 
 std::string double_literal(double x) {
-  std::ostringstream os;
-  os.precision(17);
-  os << x;
-  std::string s = os.str();
+  std::string s = core::number_literal(x);
   // TOML tells a float from an integer by its point or exponent; inf and nan are floats already
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 
+#include "core/text.hpp"
 #include "geometry/profiles.hpp"
 #include "study/lifter_profiles.hpp"
 
@@ -40,10 +40,7 @@ KeyInfo boolean(std::string_view path, std::string_view description) {
 
 std::string shown(double x) {
   if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
-  std::ostringstream os;
-  os.precision(10);
-  os << x;
-  return os.str();
+  return core::format_general(x, 10);
 }
 
 std::vector<KeyInfo> make_table() {

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "core/units.hpp"
 #include "study/keys.hpp"
 #include "study/lifter_profiles.hpp"
@@ -22,12 +23,7 @@ std::string join(const std::vector<std::string>& v, const std::string& sep = ", 
   return s;
 }
 
-std::string fmt_double(double x) {
-  std::ostringstream os;
-  os.precision(10);
-  os << x;
-  return os.str();
-}
+std::string fmt_double(double x) { return core::format_general(x, 10); }
 
 /// "got X; allowed ..." for an integer beyond +-2^53 where a number is read.
 std::string inexact_integer_message(const Node& n) {
