@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <unistd.h>
 
@@ -121,6 +122,22 @@ std::set<std::string> tree(const fs::path& dir) {
   return out;
 }
 
+/// Permissions bind every user but root, and CI runs as root: there the read-only cases run liftopt as the
+/// unprivileged user nobody (setpriv, util-linux), with the folders it must write made writable for it.
+/// Empty: run as this user. nullopt: root without setpriv, so the case cannot be checked.
+std::optional<std::string> unprivileged_prefix() {
+  if (::geteuid() != 0) return std::string();
+  if (!fs::exists("/usr/bin/setpriv")) return std::nullopt;
+  return std::string("/usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups ");
+}
+
+/// Lets the user nobody write `p` (a folder or a file) when the test runs as root.
+void open_for_nobody(const fs::path& p) {
+  if (::geteuid() != 0) return;
+  std::error_code ec;
+  fs::permissions(p, fs::is_directory(p, ec) ? fs::perms(0777) : fs::perms(0666), ec);
+}
+
 class OutputPath : public testing::TestWithParam<Case> {
  protected:
   void SetUp() override {
@@ -142,8 +159,9 @@ class OutputPath : public testing::TestWithParam<Case> {
 
 TEST_P(OutputPath, IsAnInputErrorBeforeAnyRunAndWritesNothing) {
   const Case& c = GetParam();
-  if ((c.place == Place::read_only || c.place == Place::read_only_file) && ::geteuid() == 0)
-    GTEST_SKIP() << "root writes to read-only files and folders";
+  const bool permissions = c.place == Place::read_only || c.place == Place::read_only_file;
+  const std::optional<std::string> prefix = permissions ? unprivileged_prefix() : std::string();
+  if (!prefix) GTEST_SKIP() << "root writes to read-only files and folders, and /usr/bin/setpriv is missing";
 
   std::string command = c.output.command;
   if (const auto at = command.find("{archive}"); at != std::string::npos) {
@@ -153,6 +171,9 @@ TEST_P(OutputPath, IsAnInputErrorBeforeAnyRunAndWritesNothing) {
     const cli_testing::Result made =
         cli_testing::run("optimize --problem zdt1 --budget 6 --initial 6 --archive " + archive.string());
     ASSERT_EQ(made.status, 0) << made.output;
+    if (!prefix->empty())  // the reader (as nobody) opens the archive and its WAL files
+      for (const auto& e : fs::recursive_directory_iterator(archive.parent_path())) open_for_nobody(e.path());
+    if (!prefix->empty()) open_for_nobody(archive.parent_path());
     command.replace(at, 9, archive.string());
   }
   fs::path bad;  // the path given
@@ -182,13 +203,14 @@ TEST_P(OutputPath, IsAnInputErrorBeforeAnyRunAndWritesNothing) {
   }
   const fs::path good = dir_ / "good";
   fs::create_directories(good);
+  if (!prefix->empty()) open_for_nobody(good);
   for (const auto& [option, file] : c.output.others)
     if (option != c.output.option) command += " " + option + " " + (good / file).string();
   command += " " + c.output.option + " " + bad.string();
   const std::set<std::string> before = tree(dir_);
 
   const auto start = std::chrono::steady_clock::now();
-  const cli_testing::Result r = cli_testing::run(command);
+  const cli_testing::Result r = cli_testing::run(command, *prefix);
   const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   EXPECT_EQ(r.status, 2) << command << "\n" << r.output;
@@ -235,7 +257,8 @@ class DefaultOutputPath : public testing::TestWithParam<DefaultOutput> {};
 
 // Without the option the file goes to the working folder; a read-only one is refused as a given path would be.
 TEST_P(DefaultOutputPath, InAReadOnlyWorkingFolderIsAnInputErrorBeforeAnyRun) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root writes into read-only folders";
+  const std::optional<std::string> prefix = unprivileged_prefix();
+  if (!prefix) GTEST_SKIP() << "root writes into read-only folders, and /usr/bin/setpriv is missing";
   const DefaultOutput& d = GetParam();
   const fs::path base = fs::temp_directory_path() / ("liftopt_default_outputs_" + std::to_string(::getpid()) + "_" + d.name);
   std::error_code ec;
@@ -247,13 +270,17 @@ TEST_P(DefaultOutputPath, InAReadOnlyWorkingFolderIsAnInputErrorBeforeAnyRun) {
     const fs::path archive = base / "search.db";
     const cli_testing::Result made = cli_testing::run("optimize --problem zdt1 --budget 6 --initial 6 --archive " + archive.string());
     ASSERT_EQ(made.status, 0) << made.output;
+    if (!prefix->empty())
+      for (const auto& e : fs::directory_iterator(base))
+        if (e.path() != work) open_for_nobody(e.path());
+    if (!prefix->empty()) open_for_nobody(base);
     command.replace(at, 9, archive.string());
   }
   fs::permissions(work, fs::perms(0555));
   const fs::path cwd = fs::current_path();
   fs::current_path(work);  // the child inherits it; each test runs in its own process under ctest
   const auto start = std::chrono::steady_clock::now();
-  const cli_testing::Result r = cli_testing::run(command);
+  const cli_testing::Result r = cli_testing::run(command, *prefix);
   const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   fs::current_path(cwd);
 

@@ -12,9 +12,10 @@ struct Result {
   std::string output;  ///< stdout and stderr together
 };
 
-/// Runs liftopt with `args` (a shell-quoted string) and captures its output and exit status.
-inline Result run(const std::string& args) {
-  const std::string cmd = std::string(LIFTOPT_BINARY) + " " + args + " 2>&1";
+/// Runs liftopt with `args` (a shell-quoted string) and captures its output and exit status; `prefix` goes
+/// before the binary (e.g. setpriv to run it as another user).
+inline Result run(const std::string& args, const std::string& prefix = "") {
+  const std::string cmd = prefix + std::string(LIFTOPT_BINARY) + " " + args + " 2>&1";
   Result r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
