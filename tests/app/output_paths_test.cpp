@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -125,10 +126,17 @@ std::set<std::string> tree(const fs::path& dir) {
 /// Permissions bind every user but root, and CI runs as root: there the read-only cases run liftopt as the
 /// unprivileged user nobody (setpriv, util-linux), with the folders it must write made writable for it.
 /// Empty: run as this user. nullopt: root without setpriv, so the case cannot be checked.
+/// Also nullopt when nobody cannot run the binary or read the shipped configs (a checkout under a private home).
 std::optional<std::string> unprivileged_prefix() {
   if (::geteuid() != 0) return std::string();
   if (!fs::exists("/usr/bin/setpriv")) return std::nullopt;
-  return std::string("/usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups ");
+  const std::string prefix = "/usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups ";
+  static const bool usable = [&] {
+    const std::string readable = prefix + "/usr/bin/test -r " + source("configs/tehran_lab_mill.toml");
+    return cli_testing::run("--version", prefix).status == 0 && std::system(readable.c_str()) == 0;
+  }();
+  if (!usable) return std::nullopt;
+  return prefix;
 }
 
 /// Lets the user nobody write `p` (a folder or a file) when the test runs as root.
@@ -161,7 +169,7 @@ TEST_P(OutputPath, IsAnInputErrorBeforeAnyRunAndWritesNothing) {
   const Case& c = GetParam();
   const bool permissions = c.place == Place::read_only || c.place == Place::read_only_file;
   const std::optional<std::string> prefix = permissions ? unprivileged_prefix() : std::string();
-  if (!prefix) GTEST_SKIP() << "root writes to read-only files and folders, and /usr/bin/setpriv is missing";
+  if (!prefix) GTEST_SKIP() << "root writes to read-only files and folders, and cannot run liftopt as nobody here";
 
   std::string command = c.output.command;
   if (const auto at = command.find("{archive}"); at != std::string::npos) {
@@ -258,7 +266,7 @@ class DefaultOutputPath : public testing::TestWithParam<DefaultOutput> {};
 // Without the option the file goes to the working folder; a read-only one is refused as a given path would be.
 TEST_P(DefaultOutputPath, InAReadOnlyWorkingFolderIsAnInputErrorBeforeAnyRun) {
   const std::optional<std::string> prefix = unprivileged_prefix();
-  if (!prefix) GTEST_SKIP() << "root writes into read-only folders, and /usr/bin/setpriv is missing";
+  if (!prefix) GTEST_SKIP() << "root writes into read-only folders, and cannot run liftopt as nobody here";
   const DefaultOutput& d = GetParam();
   const fs::path base = fs::temp_directory_path() / ("liftopt_default_outputs_" + std::to_string(::getpid()) + "_" + d.name);
   std::error_code ec;
