@@ -204,10 +204,7 @@ class Reader {
 
 // ---------------------------------------------------------------------------------------------------------
 
-const std::vector<std::string> kLifterCommon = {"count", "profile", "helical_pitch_m", "first_lifter_angle_deg",
-                                                "material", "max_height_fraction_of_radius"};
-
-/// The lifter profiles that use a lifters key, in name order ("" for every profile).
+/// The lifter profiles that use a lifters key, in name order (none: every profile does).
 std::vector<std::string> users_of(const std::string& field) {
   std::vector<std::string> users = profiles_using_key("lifters." + field);
   std::sort(users.begin(), users.end());
