@@ -21,6 +21,16 @@ struct Outline {
   std::vector<OutlineEdge> edges;
 };
 
+/// An arc edge as a circle and an angle range: counter-clockwise about `center` from `a0` to `a1` (radians,
+/// a0 < a1 <= a0 + 2 pi).
+struct ArcSpan {
+  core::Vec2 center;
+  double radius = 0, a0 = 0, a1 = 0;
+};
+
+/// The span of edge `i` of `o`, which must be an arc, from its start to the next edge's start.
+ArcSpan arc_span(const Outline& o, std::size_t i);
+
 /// Area enclosed by a CCW outline (Green's theorem, arcs exact), m^2; equals profile_area_m2 for profile outlines.
 double outline_area_m2(const Outline& o);
 

@@ -38,13 +38,9 @@ std::vector<core::Vec2> polygon_points(const Outline& o) {
   std::vector<core::Vec2> pts;
   const std::size_t n = o.edges.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const core::Vec2 a = o.edges[i].start, b = o.edges[(i + 1) % n].start;
-    pts.push_back(a);
+    pts.push_back(o.edges[i].start);
     if (!o.edges[i].arc_center) continue;
-    const core::Vec2 c = *o.edges[i].arc_center;
-    const double r = (a - c).norm(), a0 = std::atan2(a.y() - c.y(), a.x() - c.x());
-    double a1 = std::atan2(b.y() - c.y(), b.x() - c.x());
-    while (a1 <= a0) a1 += 2 * core::pi;
+    const auto [c, r, a0, a1] = arc_span(o, i);
     const double d = (a1 - a0) / arc_segments, rc = r / std::cos(d / 2);
     // Tangent-line corners between the end points: the polygon hugs the arc from outside.
     for (int k = 0; k < arc_segments; ++k) {

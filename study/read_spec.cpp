@@ -204,13 +204,6 @@ class Reader {
 
 // ---------------------------------------------------------------------------------------------------------
 
-/// The lifter profiles that use a lifters key, in name order (none: every profile does).
-std::vector<std::string> users_of(const std::string& field) {
-  std::vector<std::string> users = profiles_using_key("lifters." + field);
-  std::sort(users.begin(), users.end());
-  return users;
-}
-
 void read_mill(Reader& r, const Node& doc, MillSpec& c) {
   const Node* t = r.table(doc, "mill", "", true);
   if (!t) return;
@@ -276,7 +269,7 @@ void read_lifters(Reader& r, const Node& doc, MillSpec& c) {
   if (!profile) return;
   L.profile = *profile;
   for (const auto& k : section_fields("lifters")) {
-    const std::vector<std::string> users = users_of(k);
+    const std::vector<std::string> users = profiles_using_key("lifters." + k);  // in name order
     if (t->contains(k) && !users.empty() && std::find(users.begin(), users.end(), L.profile) == users.end())
       r.problem(t->get(k), p + k, "not used by profile '" + L.profile + "' (used by: " + join(users) + ")");
   }

@@ -21,13 +21,9 @@ std::vector<core::Vec2> polyline(const Outline& o) {
   std::vector<core::Vec2> pts;
   const std::size_t n = o.edges.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const core::Vec2 a = o.edges[i].start, b = o.edges[(i + 1) % n].start;
-    pts.push_back(a);
+    pts.push_back(o.edges[i].start);
     if (!o.edges[i].arc_center) continue;
-    const core::Vec2 c = *o.edges[i].arc_center;
-    const double r = (a - c).norm(), a0 = std::atan2(a.y() - c.y(), a.x() - c.x());
-    double a1 = std::atan2(b.y() - c.y(), b.x() - c.x());
-    while (a1 <= a0) a1 += 2 * core::pi;
+    const auto [c, r, a0, a1] = arc_span(o, i);
     for (int k = 1; k < 32; ++k) {
       const double t = a0 + (a1 - a0) * k / 32;
       pts.push_back(c + r * core::Vec2(std::cos(t), std::sin(t)));
