@@ -94,4 +94,42 @@ BondPower bond_ball_mill_power(double D, double Vp, double Cs, double ball_diame
   return out;
 }
 
+MorrellPower morrell_power_for_shape(double r_m, double L, double N, double rho_c, double theta_T, double theta_S,
+                                     double r_i, double z, double g) {
+  require(r_m > 0, "mill_radius_m", r_m, "> 0");
+  require(L > 0, "length_m", L, "> 0");
+  require(r_i >= 0 && r_i < r_m, "inner_radius_m", r_i, "in [0, mill_radius_m)");
+  MorrellPower out;
+  out.toe_angle_rad = theta_T;
+  out.shoulder_angle_rad = theta_S;
+  out.inner_radius_m = r_i;
+  out.z = z;
+  const double a = r_m - z * r_i;  // the speed at radius r is 2 pi N r_m (r - z r_i) / a
+  out.potential_W = core::pi * g * L * N * r_m / (3 * a) *
+                    (2 * std::pow(r_m, 3) - 3 * z * r_m * r_m * r_i + std::pow(r_i, 3) * (3 * z - 2)) * rho_c *
+                    (std::sin(theta_S) - std::sin(theta_T));
+  out.kinetic_W = L * rho_c * std::pow(N * r_m * core::pi / a, 3) * (std::pow(a, 4) - std::pow(r_i, 4) * std::pow(z - 1, 4));
+  out.net_power_W = out.potential_W + out.kinetic_W;
+  return out;
+}
+
+MorrellPower morrell_charge_power(double r_m, double L, double N, double phi, double J, double rho_c, double g) {
+  require(J > 0 && J < 0.6, "bulk_fill", J, "in (0, 0.6)");
+  require(phi > 0 && phi < 1, "speed_fraction", phi, "in (0, 1)");
+  require(N > 0, "speed_rev_s", N, "> 0");
+  require(rho_c > 0, "charge_density_kg_m3", rho_c, "> 0");
+  const double half_pi = core::pi / 2;
+  // Past phi_c the toe stays at 9 o'clock (theta_T = pi/2) instead of the fit turning back.
+  const double phi_c = std::max(phi, 0.35 * (3.364 - J));
+  const double theta_T = 2.5307 * (1.2796 - J) * (1 - std::exp(-19.42 * (phi_c - phi))) + half_pi;
+  const double theta_S = half_pi - (theta_T - half_pi) * ((0.3386 + 0.1041 * phi) + (1.54 - 2.5673 * phi) * J);
+  const double sector = 2 * core::pi * J / (2 * core::pi + theta_S - theta_T);
+  const double r_bar = r_m / 2 * (1 + std::sqrt(1 - sector));
+  const double t_c = (2 * core::pi - theta_T + theta_S) / (2 * core::pi * N / 2);
+  const double t_f = std::sqrt(2 * r_bar * (std::sin(theta_S) - std::sin(theta_T)) / g);
+  const double beta = t_c / (t_f + t_c);
+  const double r_i = r_m * std::sqrt(1 - beta * sector);
+  return morrell_power_for_shape(r_m, L, N, rho_c, theta_T, theta_S, r_i, std::pow(1 - J, 0.4532), g);
+}
+
 }  // namespace liftopt::objectives

@@ -58,4 +58,41 @@ BondPower bond_ball_mill_power(double mill_diameter_m, double ball_fill_fraction
                                double ball_diameter_m, double ball_charge_mass_kg,
                                BondMillType type = BondMillType::wet_overflow);
 
+/// Morrell's C-model of the power drawn by the charge of a tumbling mill's cylindrical section (S. Morrell, "Power
+/// draw of wet tumbling mills and its relationship to charge dynamics, Part 2: an empirical approach to modelling
+/// of mill power draw", Trans. Inst. Min. Metall. C 105 (1996) C54-C62; also Napier-Munn, Morrell, Morrison &
+/// Kojovic, Mineral Comminution Circuits, JKMRC 1996, ch. 6). The charge is a continuum turning between the toe
+/// and shoulder angles with a tangential speed that falls linearly from the shell's to zero at radius z r_i; the
+/// power is the rate of raising it from toe to shoulder plus the rate of giving it kinetic energy:
+///   P = pi g L N r_m / (3 (r_m - z r_i)) [2 r_m^3 - 3 z r_m^2 r_i + r_i^3 (3 z - 2)] rho_c (sin theta_S - sin theta_T)
+///     + L rho_c (N r_m pi / (r_m - z r_i))^3 [(r_m - z r_i)^4 - r_i^4 (z - 1)^4],
+/// with Morrell's fitted charge shape: z = (1 - J)^0.4532; theta_T = 2.5307 (1.2796 - J) (1 - exp(-19.42 (phi_c -
+/// phi))) + pi/2, phi_c = max(phi, 0.35 (3.364 - J)); theta_S = pi/2 - (theta_T - pi/2) [(0.3386 + 0.1041 phi) +
+/// (1.54 - 2.5673 phi) J]; r_i = r_m sqrt(1 - 2 pi beta J / (2 pi + theta_S - theta_T)), beta = t_c / (t_f + t_c),
+/// t_c = (2 pi - theta_T + theta_S) / (2 pi N / 2), t_f = sqrt(2 rbar (sin theta_S - sin theta_T) / g),
+/// rbar = r_m / 2 (1 + sqrt(1 - 2 pi J / (2 pi + theta_S - theta_T))). The slurry-pool term of wet overflow mills
+/// is left out: liftopt's charge is dry. The fitted constants were checked against a public reimplementation,
+/// not against the paper itself (docs/references.md). Morrell's gross power is a no-load power plus k = 1.26
+/// times this; the DEM's net power is compared with this net figure. SI in, W out.
+struct MorrellPower {
+  double net_power_W = 0;           ///< the charge-motion power above
+  double potential_W = 0, kinetic_W = 0;  ///< its two terms
+  double toe_angle_rad = 0, shoulder_angle_rad = 0;  ///< from the horizontal through the axis, as Morrell's
+  double inner_radius_m = 0;        ///< r_i, the inner surface of the charge
+  double z = 0;                     ///< the radius of zero speed over r_i
+};
+
+/// Morrell's C-model for a mill of inside radius `mill_radius_m` (inside the liners), length `length_m`, turning at
+/// `speed_rev_s` (fraction of critical `speed_fraction`), with a charge of bulk fill fraction `bulk_fill` (J, voids
+/// included) and bulk density `charge_density_kg_m3` (rho_c: ball density x (1 - voidage) for balls alone).
+/// Throws core::InputError outside J in (0, 0.6), phi in (0, 1), or non-positive sizes.
+MorrellPower morrell_charge_power(double mill_radius_m, double length_m, double speed_rev_s, double speed_fraction,
+                                  double bulk_fill, double charge_density_kg_m3, double gravity_m_s2 = 9.81);
+
+/// The closed form of the power above for a given charge shape (theta_T, theta_S, r_i, z), before the fitted
+/// relations: exposed for the test that checks it against the integral it comes from.
+MorrellPower morrell_power_for_shape(double mill_radius_m, double length_m, double speed_rev_s, double charge_density_kg_m3,
+                                     double toe_angle_rad, double shoulder_angle_rad, double inner_radius_m, double z,
+                                     double gravity_m_s2 = 9.81);
+
 }  // namespace liftopt::objectives

@@ -93,3 +93,62 @@ TEST(BondPower, RejectsNonPhysicalInputNamingTheField) {
   }
   EXPECT_THROW(lo::bond_ball_mill_power(-1.0, 0.4, 0.75, 0.05, 1.0), liftopt::core::InputError);
 }
+
+// Morrell's closed form is the integral over the charge's radius of two rates (Morrell 1996, Part 2): the mass
+// flux rho_c L v(r) dr raised from the toe's height to the shoulder's, and the kinetic energy flux
+// 1/2 rho_c L v(r)^3 dr, with v(r) = 2 pi N r_m (r - z r_i) / (r_m - z r_i). Composite Simpson's rule on that
+// integrand must reproduce both terms; a wrong power, sign or factor in the closed form cannot.
+TEST(MorrellPower, ClosedFormIsTheIntegralOfItsFluxes) {
+  const double r_m = 2.5, L = 1.0, N = 0.24, rho = 4680, g = 9.81;
+  const double theta_T = deg_to_rad(231.8), theta_S = deg_to_rad(47.3), r_i = 1.3, z = 0.84;
+  const lo::MorrellPower p = lo::morrell_power_for_shape(r_m, L, N, rho, theta_T, theta_S, r_i, z, g);
+  const int n = 2000;  // even
+  const double h = (r_m - r_i) / n;
+  double potential = 0, kinetic = 0;
+  for (int k = 0; k <= n; ++k) {
+    const double r = r_i + k * h;
+    const double w = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
+    const double v = 2 * pi * N * r_m * (r - z * r_i) / (r_m - z * r_i);
+    potential += w * rho * L * v * g * r * (std::sin(theta_S) - std::sin(theta_T));
+    kinetic += w * 0.5 * rho * L * v * v * v;
+  }
+  potential *= h / 3;
+  kinetic *= h / 3;
+  EXPECT_NEAR(p.potential_W / potential, 1.0, 1e-10);
+  EXPECT_NEAR(p.kinetic_W / kinetic, 1.0, 1e-10);
+  EXPECT_DOUBLE_EQ(p.net_power_W, p.potential_W + p.kinetic_W);
+}
+
+// Morrell's fitted charge shape at J = 0.3 and 75 % of critical, by hand: phi_c = 0.35 (3.364 - 0.3) = 1.0724;
+// theta_T = 2.5307 x 0.9796 x (1 - exp(-19.42 x 0.3224)) + pi/2 = 2.47907 x 0.998089 + pi/2 = 4.04514 rad
+// (231.8 deg); theta_S = pi/2 - 2.47434 x (0.41668 - 0.11565) = 0.82594 rad (47.3 deg); z = 0.7^0.4532 = exp(0.4532 ln 0.7) = 0.85074.
+// Above phi_c (0.35 (3.364 - 0.55) = 0.9849 at J = 0.55) the toe stays at pi/2 rather than the fit turning back.
+TEST(MorrellPower, ChargeShapeFollowsMorrellsFit) {
+  const lo::MorrellPower p = lo::morrell_charge_power(2.5, 1.0, 0.24, 0.75, 0.3, 4680);
+  EXPECT_NEAR(p.toe_angle_rad, 4.04514, 1e-5);
+  EXPECT_NEAR(p.shoulder_angle_rad, 0.82594, 1e-5);
+  EXPECT_NEAR(p.z, 0.85074, 1e-5);
+  EXPECT_GT(p.inner_radius_m, 0.0);
+  EXPECT_LT(p.inner_radius_m, 2.5);
+  EXPECT_DOUBLE_EQ(lo::morrell_charge_power(2.5, 1.0, 0.32, 0.99, 0.55, 4680).toe_angle_rad, pi / 2);
+  EXPECT_GT(lo::morrell_charge_power(2.5, 1.0, 0.32, 0.98, 0.55, 4680).toe_angle_rad, pi / 2);
+  EXPECT_THROW(lo::morrell_charge_power(2.5, 1.0, 0.24, 0.75, 0.7, 4680), liftopt::core::InputError);
+  EXPECT_THROW(lo::morrell_charge_power(2.5, 1.0, 0.24, 1.1, 0.3, 4680), liftopt::core::InputError);
+}
+
+// Two independent fits to industrial ball mills must roughly agree where both hold: for a 5 m mill at 32 % bulk
+// filling and 75 % of critical with 60 mm balls, Morrell's k x charge-motion power (k = 1.26, his lumped loss
+// factor for industrial mills; his no-load power is left out) and Bond's pinion power (Rowland & Kjos). They
+// come out at 398 kW and 375 kW per metre (ratio 1.06); the check asks for agreement within 25 %, the scatter
+// of either fit against plant data.
+TEST(MorrellPower, AgreesWithBondOnAnIndustrialMill) {
+  const double D = 5.0, J = 0.32, phi = 0.75, rho_ball = 7800, voids = 0.4;
+  const double N = phi * std::sqrt(2 * 9.81 / (D - 0.06)) / (2 * pi);  // rev/s
+  const double rho_c = rho_ball * (1 - voids);
+  const double ball_mass_kg = pi * D * D / 4 * 1.0 * J * rho_c;
+  const lo::MorrellPower m = lo::morrell_charge_power(D / 2, 1.0, N, phi, J, rho_c);
+  const lo::BondPower b = lo::bond_ball_mill_power(D, J, phi, 0.06, ball_mass_kg);
+  const double ratio = 1.26 * m.net_power_W / b.power_W;
+  EXPECT_GT(ratio, 0.8) << "Morrell net " << m.net_power_W << " W, Bond " << b.power_W << " W";
+  EXPECT_LT(ratio, 1.25) << "Morrell net " << m.net_power_W << " W, Bond " << b.power_W << " W";
+}
