@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -52,7 +53,11 @@ struct EmpiricalPower {
   double low_speed_W = NAN, torque_arm_W = NAN;
   objectives::BondPower bond;
   bool ok = false;
+  std::optional<objectives::MorrellPower> morrell;  ///< within its fit's domain (J < 0.6, below critical speed)
 };
+
+/// Morrell's lumped loss factor for industrial mills: gross = no-load + k x charge-motion power.
+constexpr double morrell_k = 1.26;
 
 EmpiricalPower empirical_power(const MillSpec& c, const Evaluation& e) {
   EmpiricalPower out;
@@ -72,6 +77,12 @@ EmpiricalPower empirical_power(const MillSpec& c, const Evaluation& e) {
     out.bond = objectives::bond_ball_mill_power(c.mill.diameter_m, out.bulk_fill, std::min(c.mill.speed_fraction_critical, 1.19),
                                                 c.largest_ball_diameter_m(), m);
     out.ok = true;
+    if (out.bulk_fill < 0.6 && c.mill.speed_fraction_critical < 1) {
+      // rho_c: the charge's mass over its bulk volume J pi R^2 L, as Morrell's charge density
+      const double rho_c = m / (out.bulk_fill * core::pi * R * R * c.mill.length_m);
+      out.morrell = objectives::morrell_charge_power(R, c.mill.length_m, c.mill.speed_rpm / 60, c.mill.speed_fraction_critical,
+                                                     out.bulk_fill, rho_c);
+    }
   } catch (const std::exception&) {
     out.ok = false;  // outside a formula's domain: no estimate, not an error of the run
   }
@@ -284,6 +295,20 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
                                       {"torque_arm_seed004_eq12_W", number(emp.torque_arm_W)},
                                       {"bond_rowland_kjos_W", number(emp.bond.power_W)},
                                       {"bond_within_validity", emp.bond.within_validity}};
+  if (emp.ok && emp.morrell) {
+    auto& m = j["empirical_power_estimates"];
+    m["morrell_charge_motion_W"] = number(emp.morrell->net_power_W);
+    m["morrell_k"] = morrell_k;
+    m["morrell_toe_angle_deg"] = core::rad_to_deg(emp.morrell->toe_angle_rad);
+    m["morrell_shoulder_angle_deg"] = core::rad_to_deg(emp.morrell->shoulder_angle_rad);
+  }
+  j["net_power_per_length_W_m"] = number(o.net_power_W.mean / c.mill.length_m);
+  j["net_power_per_length_stderr_W_m"] = number(o.net_power_W.stderr_ / c.mill.length_m);
+  if (c.mill.belly_length_m > 0) {
+    j["belly_length_m"] = c.mill.belly_length_m;
+    j["net_power_whole_mill_W"] = number(o.net_power_W.mean / c.mill.length_m * c.mill.belly_length_m);
+    j["net_power_whole_mill_stderr_W"] = number(o.net_power_W.stderr_ / c.mill.length_m * c.mill.belly_length_m);
+  }
   return j;
 }
 
@@ -343,12 +368,28 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
      << " N, p99 " << core::format_number(bb.p99_normal_N, 3) << " N, Ft/Fn " << core::format_number(bb.tangential_over_normal, 3) << "\n";
   os << "  contact forces ball-wall: mean " << core::format_number(bw.mean_normal_N, 3) << " N, p95 " << core::format_number(bw.p95_normal_N, 3)
      << " N, p99 " << core::format_number(bw.p99_normal_N, 3) << " N, Ft/Fn " << core::format_number(bw.tangential_over_normal, 3) << "\n";
+  // per metre of mill length: what scales from a slice (or a lab mill) to a plant mill
+  const double per_m = 1 / c.mill.length_m;
+  os << "  net power per metre of mill length " << core::format_estimate(o.net_power_W.mean * per_m / 1e3, o.net_power_W.stderr_ * per_m / 1e3, 4)
+     << " kW/m";
+  if (c.mill.belly_length_m > 0)
+    os << "; for the whole mill (belly length " << core::format_general(c.mill.belly_length_m, 4) << " m) "
+       << core::format_estimate(o.net_power_W.mean * per_m * c.mill.belly_length_m / 1e3,
+                                o.net_power_W.stderr_ * per_m * c.mill.belly_length_m / 1e3, 4)
+       << " kW";
+  os << "\n";
   if (const EmpiricalPower emp = empirical_power(c, e); emp.ok) {
-    os << "  empirical estimates (not DEM; blind to lifters): seed 002 eq 1 " << core::format_number(emp.low_speed_W, 3)
-       << " W, seed 004 eq 12 " << core::format_number(emp.torque_arm_W, 3) << " W (both with the DEM's charge angle "
+    os << "  empirical estimates (not DEM; blind to lifters), per metre of mill length:\n"
+       << "    seed 002 eq 1 " << core::format_number(emp.low_speed_W * per_m / 1e3, 3) << " kW/m, seed 004 eq 12 "
+       << core::format_number(emp.torque_arm_W * per_m / 1e3, 3) << " kW/m (both with the DEM's charge angle "
        << core::format_number(emp.centroid_angle_deg, 3) << " deg from vertical, bulk fill " << core::format_number(100 * emp.bulk_fill, 3)
-       << " %), Bond " << core::format_number(emp.bond.power_W, 3) << " W" << (emp.bond.within_validity ? "" : " (outside its validity range)")
-       << "\n";
+       << " %)\n    Bond (Rowland & Kjos, pinion) " << core::format_number(emp.bond.power_W * per_m / 1e3, 3) << " kW/m"
+       << (emp.bond.within_validity ? "" : " (outside its validity range)") << "\n";
+    if (emp.morrell)
+      os << "    Morrell C-model charge motion " << core::format_number(emp.morrell->net_power_W * per_m / 1e3, 3) << " kW/m, x k = "
+         << core::format_general(morrell_k, 3) << ": " << core::format_number(morrell_k * emp.morrell->net_power_W * per_m / 1e3, 3)
+         << " kW/m (its toe " << core::format_number(core::rad_to_deg(emp.morrell->toe_angle_rad), 3) << " deg, shoulder "
+         << core::format_number(core::rad_to_deg(emp.morrell->shoulder_angle_rad), 3) << " deg ccw from 3 o'clock)\n";
   }
   if (!o.lifters.empty()) {
     double mean = 0, peak = 0, wear = 0;

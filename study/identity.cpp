@@ -60,6 +60,7 @@ json resolved_config_json(const MillSpec& c) {
                {"periodic_axial", M.periodic_axial},
                {"shell_material", M.shell_material},
                {"lid_material", M.lid_material}};
+  if (M.belly_length_m > 0) j["mill"]["belly_length_m"] = number(M.belly_length_m);  // listed only when given
   const auto& L = c.lifters;
   j["lifters"] = {{"count", L.count},
                   {"profile", L.profile},
@@ -129,6 +130,7 @@ std::map<std::string, std::string> evaluation_identity(const MillSpec& c) {
   json j = resolved_config_json(c);
   for (const char* k : {"budget", "batch", "initial_designs"}) j["search"].erase(k);
   j["run"].erase("max_particle_steps");  // refuses a run before it starts; changes no stored result
+  j["mill"].erase("belly_length_m");       // scales a printed figure; changes no stored result
   std::map<std::string, std::string> out;
   // an empty object or array (no reference point) flattens to one null entry, so it is compared too
   const json flat = j.flatten();

@@ -57,6 +57,8 @@ std::vector<KeyInfo> make_table() {
       text("mill.axial_boundary", {"lids", "periodic"}, "flat end lids, or a periodic slice of a long mill"),
       text("mill.shell_material", {}, "material of the shell"),
       text("mill.lid_material", {}, "material of the lids (default: the shell's)"),
+      number("mill.belly_length_m", "m", 0, 50, true, false,
+             "inside length of the whole mill a slice stands for: evaluate prints its power (report only)"),
       // [lifters]
       integer("lifters.count", 0, 360, "lifter bars, evenly spaced (0: a plain shell)"),
       text("lifters.profile", profile_choices, "cross-section of a bar"),

@@ -221,6 +221,7 @@ void read_mill(Reader& r, const Node& doc, MillSpec& c) {
   c.mill.periodic_axial = r.string(*t, p, "axial_boundary", false).value_or("lids") == "periodic";
   c.mill.shell_material = r.string(*t, p, "shell_material", true).value_or("");
   c.mill.lid_material = r.string(*t, p, "lid_material", false).value_or(c.mill.shell_material);
+  c.mill.belly_length_m = r.number(*t, p, "belly_length_m", false).value_or(0);
 }
 
 /// The [lifters] table for a profile reader: the Reader's checks with the key table's ranges.

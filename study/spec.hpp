@@ -49,6 +49,9 @@ struct DrumSpec {
   double speed_fraction_critical = 0;  ///< resolved from either key (critical speed uses the largest ball)
   bool periodic_axial = false;
   std::string shell_material, lid_material;
+  /// The inside length of the whole mill a periodic slice stands for (0: not given). It only scales the power
+  /// the report prints for the whole mill; the physics of the slice does not depend on it.
+  double belly_length_m = 0;
 };
 
 struct LiftersSpec {

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <sys/wait.h>
 
+#include <nlohmann/json.hpp>
+
 #include "run_liftopt.hpp"
 
 namespace {
@@ -361,4 +363,22 @@ TEST(Cli, CalibrateRefusesAnEndlessRunBeforeAnySetupRuns) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("run.max_particle_steps: the run would take"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("simulating every setup"), std::string::npos) << r.output;
+}
+
+// The report scales the run's power per metre of mill length and, given mill.belly_length_m, to the whole mill
+// a slice stands for; the JSON carries the same figures, and the belly length leaves the design's identity alone.
+TEST(Cli, EvaluatePrintsPowerPerMetreAndForTheWholeMill) {
+  const auto json = scratch() / "per_metre.json";
+  const Result r = liftopt("evaluate " + config("tehran_lab_mill.toml") + kTinyRun +
+                           " --set mill.belly_length_m=6 --quiet --json " + json.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("net power per metre of mill length "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("for the whole mill (belly length 6 m) "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("Morrell C-model charge motion "), std::string::npos) << r.output;
+  std::ifstream in(json);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const double per_length = j["net_power_per_length_W_m"].get<double>();
+  EXPECT_NEAR(per_length, j["net_power_W"].get<double>() / 0.04, 1e-9 * std::abs(per_length)) << j.dump();
+  EXPECT_NEAR(j["net_power_whole_mill_W"].get<double>(), 6 * per_length, 1e-9 * std::abs(per_length));
+  EXPECT_GT(j["empirical_power_estimates"]["morrell_charge_motion_W"].get<double>(), 0);
 }

@@ -65,7 +65,7 @@ std::string valid_value(const study::KeyInfo& k) {
   static const std::map<std::string, std::string> chosen = {
       {"mill.diameter_m", "0.3"}, {"mill.length_m", "0.12"}, {"mill.speed_rpm", "50"},
       {"mill.speed_fraction_critical", "0.6"}, {"mill.axial_boundary", "\"periodic\""},
-      {"mill.shell_material", "\"rubber\""}, {"mill.lid_material", "\"rubber\""},
+      {"mill.shell_material", "\"rubber\""}, {"mill.lid_material", "\"rubber\""}, {"mill.belly_length_m", "7.5"},
       {"lifters.count", "6"}, {"lifters.profile", "\"triangular\""}, {"lifters.helical_pitch_m", "5.0"},
       {"lifters.first_lifter_angle_deg", "10.0"}, {"lifters.material", "\"rubber\""},
       {"lifters.max_height_fraction_of_radius", "0.3"}, {"lifters.height_m", "0.025"}, {"lifters.width_m", "0.03"},
