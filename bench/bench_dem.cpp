@@ -9,6 +9,11 @@
 // CPU seconds (std::clock, this process) are printed beside wall seconds: the machine is shared, and on one
 // thread particle-steps per CPU second is the figure that does not depend on what else runs.
 //   bench_dem dtcheck [REVS]  net power at the default time step against half of it (REVS measured revolutions, 3)
+//   bench_dem industrial [THREADS] [REVS]
+//                        configs/industrial_ball_mill.toml as `liftopt evaluate` runs it, through the config
+//                        reader; REVS measured revolutions (default: the config's), spin-up as the config says
+//   bench_dem scale [THREADS]  the same mill as slices 0.1x, 1x and 10x as thick (about 10^3, 10^4 and 10^5
+//                        particles), 0.05 revolution of spin-up and 0.05 measured: cost per particle-step
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -16,8 +21,10 @@
 #include <cstring>
 #include <string>
 
+#include "app/config.hpp"
 #include "core/units.hpp"
 #include "dem/simulate.hpp"
+#include "study/mill_case.hpp"
 
 using namespace liftopt;
 
@@ -117,8 +124,9 @@ dem::Scene config_lab_mill(bool hertz, double lifter_height_m) {
   return s;
 }
 
-void run(const char* name, const dem::Scene& scene, int threads, double spinup, double measured) {
-  dem::Settings st;
+void run(const char* name, const dem::Scene& scene, int threads, double spinup, double measured,
+         const dem::Settings& base = {}) {
+  dem::Settings st = base;
   st.samples_per_revolution = 72;  // the sampling docs/performance.md's figures were measured with
   st.threads = threads;
   st.spinup_revolutions = spinup;
@@ -208,8 +216,35 @@ void ring_check(int threads) {
               100 * r.net_power_W.mean / (r.charge_mass_kg * 9.81 * 0.075 * r.mill_speed_rad_s), r.wall_seconds);
 }
 
+// The shipped industrial config, read as `liftopt evaluate` reads it (its own time step, settling and contact
+// settings), with the slice `thickness_factor` times as thick (the charge scales with it: fill fractions and
+// masses are per mill volume).
+study::MillCase industrial_case(double thickness_factor) {
+  std::vector<std::string> overrides;
+  if (thickness_factor != 1) {
+    const study::MillSpec base = app::load_config(LIFTOPT_SOURCE_DIR "/configs/industrial_ball_mill.toml");
+    overrides.push_back("mill.length_m=" + std::to_string(base.mill.length_m * thickness_factor));
+  }
+  return study::build_mill_case(app::load_config(LIFTOPT_SOURCE_DIR "/configs/industrial_ball_mill.toml", overrides));
+}
+
 int main(int argc, char** argv) {
   const std::string which = argc > 1 ? argv[1] : "all";
+  if (which == "industrial") {
+    const study::MillCase c = industrial_case(1);
+    const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
+    const double revs = argc > 3 ? std::atof(argv[3]) : c.settings.measured_revolutions;
+    run("ind", c.scene, threads, c.settings.spinup_revolutions, revs, c.settings);
+    return 0;
+  }
+  if (which == "scale") {
+    const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
+    for (double f : {0.1, 1.0, 10.0}) {
+      const study::MillCase c = industrial_case(f);
+      run(f < 1 ? "x0.1" : f > 1 ? "x10" : "x1", c.scene, threads, 0.05, 0.05, c.settings);
+    }
+    return 0;
+  }
   if (which == "ring") {
     ring_check(argc > 2 ? std::atoi(argv[2]) : 1);
     return 0;
