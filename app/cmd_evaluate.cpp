@@ -58,11 +58,16 @@ namespace {
 
 std::string mill_caption(const study::MillSpec& c, int balls) {
   std::ostringstream os;
-  if (c.lifters.count == 0) os << "plain shell";
-  else
-    os << c.lifters.count << " " << c.lifters.profile << " lifters " << core::format_number(geometry::profile_height_m(c.lifters.shape) * 1e3, 3)
-       << " x " << core::format_number(geometry::profile_width_m(c.lifters.shape) * 1e3, 3) << " mm"
-       << (std::isfinite(c.lifters.helical_pitch_m) ? " (helical: section at mid-length)" : "");
+  if (c.lifter_count() == 0) os << "plain shell";
+  bool first = true, helical = false;
+  for (const study::LiftersSpec& L : c.lifter_rows) {
+    if (L.count == 0) continue;
+    os << (first ? "" : " + ") << L.count << " " << L.profile << " lifters " << core::format_number(geometry::profile_height_m(L.shape) * 1e3, 3)
+       << " x " << core::format_number(geometry::profile_width_m(L.shape) * 1e3, 3) << " mm";
+    first = false;
+    helical = helical || std::isfinite(L.helical_pitch_m);
+  }
+  os << (helical ? " (helical: section at mid-length)" : "");
   os << ", D = " << core::format_number(c.mill.diameter_m * 1e3, 4) << " mm, " << balls << " balls, seen from +z";
   return os.str();
 }

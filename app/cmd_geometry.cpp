@@ -38,12 +38,14 @@ int run_geometry(const GeometryOptions& o) {
   os << "liftopt geometry " << config.path << "\n";
   os << "  mill: inner diameter " << core::format_number(mill.diameter_m * 1e3) << " mm, length " << core::format_number(mill.length_m * 1e3)
      << " mm, " << (mill.periodic_axial ? "periodic axial slice" : "closed by two lids") << "\n";
-  if (mill.lifters.count == 0) {
-    os << "  lifters: none (plain shell)\n";
-  } else {
-    os << "  lifters: " << mill.lifters.count << " x " << config.lifters.profile << ", "
-       << (mill.lifters.is_helical() ? "helical, pitch " + core::format_number(mill.lifters.helical_pitch_m) + " m" : "straight")
-       << ", first at " << core::format_number(core::rad_to_deg(mill.lifters.first_lifter_angle_rad)) << " deg\n";
+  const bool rows = config.lifter_rows_given;  // [[lifters]]: each row named
+  if (mill.lifter_count() == 0) os << "  lifters: none (plain shell)\n";
+  for (std::size_t i = 0; i < mill.lifter_rows.size(); ++i) {
+    const geometry::LifterLayout& L = mill.lifter_rows[i];
+    if (L.count == 0) continue;
+    os << "  lifters" << (rows ? " row " + L.name : std::string()) << ": " << L.count << " x " << config.lifter_rows[i].profile << ", "
+       << (L.is_helical() ? "helical, pitch " + core::format_number(L.helical_pitch_m) + " m" : "straight")
+       << ", first at " << core::format_number(core::rad_to_deg(L.first_lifter_angle_rad)) << " deg\n";
   }
   const bool ok = verdict.valid();
   os << "  verdict: " << (ok ? "valid" : "INVALID") << "\n";
@@ -55,7 +57,30 @@ int run_geometry(const GeometryOptions& o) {
     auto line = [&](const std::string& name, const std::string& value, const std::string& unit) {
       os << "  " << std::left << std::setw(40) << name << std::setw(14) << value << unit << "\n";
     };
-    if (mill.lifters.count > 0) {
+    if (mill.lifter_count() > 0 && rows) {
+      // every row's own lifter, then the whole liner
+      for (const geometry::LifterRowProperties& r : p.rows) {
+        os << "  row " << r.name << " (" << r.count << " lifters)\n";
+        line("  lifter height", core::format_number(r.lifter_height_m * 1e3), "mm");
+        line("  lifter base width", core::format_number(r.lifter_width_m * 1e3), "mm");
+        line("  cross-section of one lifter (profile)", core::format_number(r.profile_area_m2 * 1e6), "mm2");
+        line("    of which above the shell", core::format_number(r.exposed_area_m2 * 1e6), "mm2");
+        line("  leading face angle (from radial)", core::format_number(core::rad_to_deg(r.leading_face_angle_rad)), "deg");
+        line("  trailing face angle (from radial)", core::format_number(core::rad_to_deg(r.trailing_face_angle_rad)), "deg");
+        if (r.mass_per_lifter_kg > 0) line("  mass of one lifter", core::format_number(r.mass_per_lifter_kg), "kg");
+      }
+      line("lifter area ratio (seed 002)", core::format_number(100 * p.lifter_area_ratio), "% of the mill cross-section");
+      const std::string between = p.gap_row_before < 0 ? std::string()
+                                  : " (" + mill.lifter_rows[p.gap_row_before].shown_name() + "-" +
+                                        mill.lifter_rows[p.gap_row_after].shown_name() + ")";
+      line("narrowest bare shell between lifters" + between, core::format_number(p.gap_at_shell_m * 1e3), "mm");
+      line("  as a chord", core::format_number(p.gap_chord_at_shell_m * 1e3), "mm");
+      if (p.total_lifter_mass_kg > 0) {
+        line("mass of all lifters", core::format_number(p.total_lifter_mass_kg), "kg");
+        line("lifter mass per metre of mill", core::format_number(p.mass_per_length_kg_m), "kg/m");
+      }
+    } else if (mill.lifter_count() > 0) {
+      const geometry::LifterLayout& only = mill.lifter_rows.front();
       line("lifter height", core::format_number(p.lifter_height_m * 1e3), "mm");
       line("lifter base width", core::format_number(p.lifter_width_m * 1e3), "mm");
       line("cross-section of one lifter (profile)", core::format_number(p.profile_area_m2 * 1e6), "mm2");
@@ -65,7 +90,7 @@ int run_geometry(const GeometryOptions& o) {
       line("trailing face angle (from radial)", core::format_number(core::rad_to_deg(p.trailing_face_angle_rad)), "deg");
       line("bare shell between lifters (arc)", core::format_number(p.gap_at_shell_m * 1e3), "mm");
       line("  as a chord", core::format_number(p.gap_chord_at_shell_m * 1e3), "mm");
-      if (mill.lifters.density_kg_m3 > 0) {
+      if (only.density_kg_m3 > 0) {
         line("mass of one lifter", core::format_number(p.mass_per_lifter_kg), "kg");
         line("mass of all lifters", core::format_number(p.total_lifter_mass_kg), "kg");
         line("lifter mass per metre of mill", core::format_number(p.mass_per_length_kg_m), "kg/m");

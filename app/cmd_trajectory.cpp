@@ -28,13 +28,25 @@ int run_trajectory(const TrajectoryOptions& o) {
   double friction = o.friction;
   if (friction < 0) {
     friction = c.materials.at(ball->material).friction;
-    const std::string& face = c.lifters.count > 0 ? c.lifters.material : c.mill.shell_material;
+  }
+  // The one-ball model has one lifter: the tallest row's (a hi-lo liner's high bars do the lifting).
+  const study::LiftersSpec* lifter = nullptr;
+  std::size_t lifter_row = 0;
+  for (std::size_t i = 0; i < c.lifter_rows.size(); ++i)
+    if (c.lifter_rows[i].count > 0 &&
+        (!lifter || geometry::profile_height_m(c.lifter_rows[i].shape) > geometry::profile_height_m(lifter->shape)))
+      lifter = &c.lifter_rows[i], lifter_row = i;
+  if (o.friction < 0) {
+    const std::string& face = lifter ? lifter->material : c.mill.shell_material;
     friction = std::min(friction, c.materials.at(face).friction);
   }
-  const double h = c.lifters.count > 0 ? geometry::profile_height_m(c.lifters.shape) : 0.0;
+  const double h = lifter ? geometry::profile_height_m(lifter->shape) : 0.0;
   std::vector<double> angles_deg = o.face_angles_deg;
-  if (angles_deg.empty())
-    angles_deg = {c.lifters.count > 0 ? core::rad_to_deg(geometry::mill_properties(mill).leading_face_angle_rad) : 0.0};
+  if (angles_deg.empty()) {
+    geometry::MillGeometry one = mill;
+    if (lifter) one.lifter_rows = {mill.lifter_rows[lifter_row]};
+    angles_deg = {lifter ? core::rad_to_deg(geometry::mill_properties(one).leading_face_angle_rad) : 0.0};
+  }
   std::vector<double> speeds = o.speeds.empty() ? std::vector<double>{c.mill.speed_fraction_critical} : o.speeds;
   const double fill = c.bulk_fill_fraction();
   const auto charge = objectives::ChargeSurface::from_fill(std::min(fill, 0.6), core::deg_to_rad(o.charge_incline_deg));

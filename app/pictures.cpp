@@ -106,8 +106,8 @@ void draw_mill(cairo_t* cr, const geometry::MillGeometry& mill, double theta, do
   cairo_set_source_rgb(cr, 0.97, 0.97, 0.97);
   cairo_arc(cr, 0, 0, R, 0, 2 * core::pi);
   cairo_fill(cr);
-  const geometry::LifterLayout& L = mill.lifters;
-  if (L.count > 0) {
+  for (const geometry::LifterLayout& L : mill.lifter_rows) {
+    if (L.count <= 0) continue;
     const geometry::Outline o = geometry::profile_outline(L.profile);
     const double twist = L.is_helical() ? 2 * core::pi * z_m / L.helical_pitch_m : 0;
     exposed_lifters(cr, Vec2(0, 0), R, px_m, [&] {
@@ -393,7 +393,12 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
   write_picture(path, layout_width_px, layout_height_px, [&](cairo_t* cr) {
     const double W = layout_width_px, H = layout_height_px;
     const double R = mill.radius_m();
-    const geometry::LifterLayout& L = mill.lifters;
+    // The first row with lifters is dimensioned; a multi-row liner's other rows are listed and outlined over it.
+    const geometry::LifterLayout* first_row = nullptr;
+    for (const geometry::LifterLayout& row : mill.lifter_rows)
+      if (row.count > 0 && !first_row) first_row = &row;
+    const geometry::LifterLayout& L = first_row ? *first_row : mill.lifter_rows.front();
+    const bool several = mill.lifter_rows.size() > 1;
     cairo_set_source_rgb(cr, 0, 0, 0);
     draw_text(cr, W / 2, 12, title, 15, 0.5, 0);
     // --- left: the whole mill in its own frame (angle 0), seen from +z
@@ -409,36 +414,60 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
     cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
     draw_text(cr, cx + R * 1.09 * scale * std::cos(core::deg_to_rad(80)) - 6, cy - R * 1.09 * scale * std::sin(core::deg_to_rad(80)) - 8,
               "mill turns", 11, 1, 1);
-    for (int j = 0; j < L.count; ++j) {
-      const double a = L.first_lifter_angle_rad + 2 * core::pi * j / L.count;
-      const double r = (R - geometry::profile_height_m(L.profile)) * scale - 16;
-      draw_text(cr, cx + r * std::cos(a), cy - r * std::sin(a), std::to_string(j + 1), 12, 0.5, 0.5);
-    }
+    int number = 0;  // lifters are numbered row by row (the DEM's lifter loads use the same numbers)
+    for (const geometry::LifterLayout& row : mill.lifter_rows)
+      for (int j = 0; j < row.count; ++j) {
+        const double a = row.first_lifter_angle_rad + 2 * core::pi * j / row.count;
+        const double r = (R - geometry::profile_height_m(row.profile)) * scale - 16;
+        draw_text(cr, cx + r * std::cos(a), cy - r * std::sin(a), std::to_string(++number), 12, 0.5, 0.5);
+      }
     const double tx = 20 + side + 30;
     double ty = top + 10;
     auto line = [&](const std::string& s) {
       draw_text(cr, tx, ty, s, 13, 0, 0);
       ty += 20;
     };
-    if (L.count == 0) {
+    if (!first_row) {
       line("plain shell: no lifters");
       line("open cross-section " + core::format_number(p.open_area_m2 * 1e6, 4) + " mm²");
       return;
     }
-    line(std::to_string(L.count) + " " + std::string(geometry::profile_name(L.profile)) + " lifters, " +
-         deg(2 * core::pi / L.count) + " apart, " +
-         (L.is_helical() ? "helical, pitch " + core::format_number(L.helical_pitch_m, 3) + " m" : std::string("straight")) +
-         ", lifter 1 at " + deg(L.first_lifter_angle_rad));
-    line("area above the shell " + core::format_number(p.exposed_area_m2 * 1e6, 4) + " mm² each; lifter area ratio " +
-         core::format_number(100 * p.lifter_area_ratio, 3) + " %");
-    line("bare shell between lifters " + mm(p.gap_at_shell_m) + " (arc)");
-    line("face angles from radial (red): leading " + deg(p.leading_face_angle_rad) + ", trailing " + deg(p.trailing_face_angle_rad));
+    if (!several) {
+      line(std::to_string(L.count) + " " + std::string(geometry::profile_name(L.profile)) + " lifters, " +
+           deg(2 * core::pi / L.count) + " apart, " +
+           (L.is_helical() ? "helical, pitch " + core::format_number(L.helical_pitch_m, 3) + " m" : std::string("straight")) +
+           ", lifter 1 at " + deg(L.first_lifter_angle_rad));
+      line("area above the shell " + core::format_number(p.exposed_area_m2 * 1e6, 4) + " mm² each; lifter area ratio " +
+           core::format_number(100 * p.lifter_area_ratio, 3) + " %");
+      line("bare shell between lifters " + mm(p.gap_at_shell_m) + " (arc)");
+      line("face angles from radial (red): leading " + deg(p.leading_face_angle_rad) + ", trailing " + deg(p.trailing_face_angle_rad));
+    } else {
+      int first_number = 1;
+      std::size_t k = 0;
+      for (const geometry::LifterLayout& row : mill.lifter_rows) {
+        if (row.count <= 0) continue;
+        const geometry::LifterRowProperties& rp = p.rows[k++];
+        line("row " + row.shown_name() + ": " + std::to_string(row.count) + " " + std::string(geometry::profile_name(row.profile)) +
+             " (" + std::to_string(first_number) + "-" + std::to_string(first_number + row.count - 1) + "), " +
+             deg(2 * core::pi / row.count) + " apart from " + deg(row.first_lifter_angle_rad) + ", " +
+             mm(rp.lifter_height_m) + " x " + mm(rp.lifter_width_m) + ", leading face " + deg(rp.leading_face_angle_rad));
+        first_number += row.count;
+      }
+      line(std::string(L.is_helical() ? "helical, pitch " + core::format_number(L.helical_pitch_m, 3) + " m" : "straight") +
+           "; lifter area ratio " + core::format_number(100 * p.lifter_area_ratio, 3) + " %; narrowest bare shell " +
+           mm(p.gap_at_shell_m) + " (arc)");
+    }
     // --- right: one lifter enlarged, in its local frame (u right, v up: the lifter at the bottom of the mill,
     // moving to the right, so its leading face is on the right).
     const geometry::Outline o = geometry::profile_outline(L.profile);
     const double hgt = geometry::profile_height_m(L.profile), wid = geometry::profile_width_m(L.profile);
+    double hgt_all = hgt, wid_all = wid;  // the enlargement fits every row's lifter
+    for (const geometry::LifterLayout& row : mill.lifter_rows)
+      if (row.count > 0)
+        hgt_all = std::max(hgt_all, geometry::profile_height_m(row.profile)),
+        wid_all = std::max(wid_all, geometry::profile_width_m(row.profile));
     const double bx = tx, by = ty + 20, bw = W - bx - 30, bh = H - by - 30;
-    const double zoom = std::min(bw / (wid * 2.2), bh / (hgt * 2.4));
+    const double zoom = std::min(bw / (wid_all * 2.2), bh / (hgt_all * 2.4));
     const double ox = bx + bw / 2 - 0.1 * wid * zoom, oy = by + bh / 2 + 0.5 * hgt * zoom;  // device position of the local origin
     cairo_save(cr);
     cairo_rectangle(cr, bx, by, bw, bh);
@@ -467,6 +496,14 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
     cairo_set_line_width(cr, 1.2 * lw);
     cairo_arc(cr, 0, R, R, 0, 2 * core::pi);
     cairo_stroke(cr);
+    // The other rows' lifters outlined in blue in the same frame, for comparison (a hi-lo liner's low bar).
+    for (const geometry::LifterLayout& row : mill.lifter_rows) {
+      if (row.count <= 0 || &row == &L) continue;
+      outline_path(cr, geometry::profile_outline(row.profile), [](const Vec2& q) { return q; });
+      cairo_set_source_rgb(cr, 0.1, 0.3, 0.8);
+      cairo_set_line_width(cr, 1.5 * lw);
+      cairo_stroke(cr);
+    }
     cairo_restore(cr);
     auto D = [&](double u, double v) { return Vec2(ox + u * zoom, oy - v * zoom); };
     // Width under the base, height beside the trailing side, face angle at the leading corner.
@@ -510,7 +547,10 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
     }
     cairo_restore(cr);
     cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
-    draw_text(cr, bx + bw / 2, by + bh + 6, "one lifter enlarged (x" + core::format_number(zoom / scale, 2) + "), moving to the right; dashed: buried in the shell",
+    draw_text(cr, bx + bw / 2, by + bh + 6,
+              (several ? "row " + L.shown_name() + "'s lifter enlarged (x" : std::string("one lifter enlarged (x")) +
+                  core::format_number(zoom / scale, 2) + "), moving to the right; dashed: buried in the shell" +
+                  (several ? "; blue: the other rows'" : ""),
               11, 0.5, 0);
   });
 }

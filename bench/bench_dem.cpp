@@ -55,8 +55,8 @@ dem::Scene lab_mill() {
   geometry::MillGeometry g;
   g.diameter_m = 0.25;
   g.length_m = 0.2;
-  g.lifters.count = 4;
-  g.lifters.profile = geometry::Rectangular{0.006, 0.020};
+  g.lifter_rows[0].count = 4;
+  g.lifter_rows[0].profile = geometry::Rectangular{0.006, 0.020};
   s.mill = dem::MillWalls{g, 1, 1, 1};
   s.media = {{0.025, 0, 90, 0}, {0.016, 0, 500, 0}};
   s.mill_speed_rad_s = core::rpm_to_rad_s(71);
@@ -70,8 +70,8 @@ dem::Scene big_mill() {
   geometry::MillGeometry g;
   g.diameter_m = 0.5;
   g.length_m = 0.5;
-  g.lifters.count = 8;
-  g.lifters.profile = geometry::Rectangular{0.012, 0.030};
+  g.lifter_rows[0].count = 8;
+  g.lifter_rows[0].profile = geometry::Rectangular{0.012, 0.030};
   s.mill = dem::MillWalls{g, 1, 1, 1};
   s.media = {{0.016, 0, 10000, 0}};
   s.mill_speed_rad_s = 0.75 * core::rpm_to_rad_s(core::critical_speed_rpm(0.5, 0.016));
@@ -109,8 +109,8 @@ dem::Scene config_lab_mill(bool hertz, double lifter_height_m) {
   geometry::MillGeometry g;
   g.diameter_m = 0.25;
   g.length_m = 0.2;
-  g.lifters.count = 4;
-  g.lifters.profile = geometry::Rectangular{lifter_height_m, 0.020};
+  g.lifter_rows[0].count = 4;
+  g.lifter_rows[0].profile = geometry::Rectangular{lifter_height_m, 0.020};
   s.mill = dem::MillWalls{g, 0, 2, 1};
   s.media = {{0.025, 3, 90, 0}, {0.016, 4, 500, 0}};
   s.mill_speed_rad_s = core::rpm_to_rad_s(71);
@@ -190,8 +190,8 @@ void ring_check(int threads) {
   geometry::MillGeometry m;
   m.diameter_m = 0.15;
   m.length_m = 0.05;
-  m.lifters.count = 8;
-  m.lifters.profile = geometry::Rectangular{0.008, 0.010};
+  m.lifter_rows[0].count = 8;
+  m.lifter_rows[0].profile = geometry::Rectangular{0.008, 0.010};
   s.mill = dem::MillWalls{m, 1, 1, 1};
   s.media = {{0.010, 0, 200, 0}};
   s.mill_speed_rad_s = core::rpm_to_rad_s(1.5 * core::critical_speed_rpm(0.15, 0.010));

@@ -16,9 +16,9 @@ geometry::MillGeometry lab_mill(double pitch_m, int count) {
   geometry::MillGeometry m;
   m.diameter_m = 0.25;
   m.length_m = 0.1;
-  m.lifters.count = count;
-  m.lifters.profile = geometry::Rectangular{0.012, 0.012};
-  m.lifters.helical_pitch_m = pitch_m;
+  m.lifter_rows[0].count = count;
+  m.lifter_rows[0].profile = geometry::Rectangular{0.012, 0.012};
+  m.lifter_rows[0].helical_pitch_m = pitch_m;
   return m;
 }
 

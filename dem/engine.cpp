@@ -34,7 +34,12 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
     wall_query_ = std::make_unique<geometry::WallQuery>(scene.mill->geometry);
     shell_radius_m_ = scene.mill->geometry.radius_m();
     mill_length_m_ = scene.mill->geometry.length_m;
-    n_lifters_ = scene.mill->geometry.lifters.count;
+    n_lifters_ = scene.mill->geometry.lifter_count();
+    // the material of each lifter by its global number (its row's)
+    lifter_material_.clear();
+    for (std::size_t r = 0; r < scene.mill->geometry.lifter_rows.size(); ++r)
+      lifter_material_.insert(lifter_material_.end(), std::max(0, scene.mill->geometry.lifter_rows[r].count),
+                              scene.mill->row_material(r));
     mill_material_[0] = scene.mill->shell_material;
     mill_material_[1] = scene.mill->lifter_material;
     mill_material_[2] = scene.mill->lid_material;

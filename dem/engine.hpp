@@ -275,6 +275,7 @@ class Engine {
   double shell_radius_m_ = 0, mill_length_m_ = 0;
   int n_lifters_ = 0;
   int mill_material_[3] = {0, 0, 0};
+  std::vector<int> lifter_material_;  // by global lifter number: its row's material
   double omega_rad_s_ = 0;  // current mill speed (0 while settling)
   double cos_mill_angle_ = 1, sin_mill_angle_ = 0, cos_step_angle_minus_1_ = 0, sin_step_angle_ = 0;  // mill angle; cos(w dt) - 1, sin(w dt)
   // clock

@@ -95,6 +95,8 @@ std::vector<std::string> Scene::problems() const {
     if (!(mill->geometry.diameter_m > 0 && mill->geometry.length_m > 0)) p.push_back("mill: diameter_m and length_m must be > 0");
     if (bad_mat(mill->shell_material) || bad_mat(mill->lifter_material) || bad_mat(mill->lid_material))
       p.push_back("mill: wall material index out of range");
+    for (std::size_t r = 0; r < mill->row_lifter_materials.size(); ++r)
+      if (bad_mat(mill->row_lifter_materials[r])) p.push_back("mill: row " + std::to_string(r) + " lifter material index out of range");
   }
   for (std::size_t i = 0; i < planes.size(); ++i) {
     if (bad_mat(planes[i].material)) p.push_back("planes[" + std::to_string(i) + "]: material index out of range");

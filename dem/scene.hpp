@@ -30,8 +30,15 @@ struct Plane {
 struct MillWalls {
   geometry::MillGeometry geometry;
   int shell_material = 0;
-  int lifter_material = 0;
+  int lifter_material = 0;  ///< the lifters' material, of every row row_lifter_materials does not name
   int lid_material = 0;
+  /// Each row's own material (index into Scene::materials), in geometry.lifter_rows order: a multi-row liner whose
+  /// rows differ (rubber high bars, steel low ones). A contact's material is that of its lifter's row.
+  std::vector<int> row_lifter_materials{};
+  /// The material of row `row`.
+  int row_material(std::size_t row) const {
+    return row < row_lifter_materials.size() ? row_lifter_materials[row] : lifter_material;
+  }
 };
 
 /// A class of grinding media placed by the filler: `count` balls, or (count = 0) as many as make up

@@ -390,7 +390,10 @@ double timestep_for(const Scene& scene, const Settings& settings, const std::vec
     used[p.material] = true;
   }
   std::vector<bool> used_any = used;
-  if (scene.mill) used_any[scene.mill->shell_material] = used_any[scene.mill->lifter_material] = used_any[scene.mill->lid_material] = true;
+  if (scene.mill) {
+    used_any[scene.mill->shell_material] = used_any[scene.mill->lifter_material] = used_any[scene.mill->lid_material] = true;
+    for (const int m : scene.mill->row_lifter_materials) used_any[m] = true;
+  }
   for (const Plane& pl : scene.planes) used_any[pl.material] = true;
   double k_max = 0;
   for (std::size_t a = 0; a < used.size(); ++a)

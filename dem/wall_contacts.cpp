@@ -79,7 +79,9 @@ void Engine::wall_contact(int i, int kind, int index, int feature, double gap, d
   B.at(b_qix, c) = u.wx, B.at(b_qiy, c) = u.wy, B.at(b_qiz, c) = u.wz;
   B.at(b_qjx, c) = 0, B.at(b_qjy, c) = 0, B.at(b_qjz, c) = w;
   B.at(b_sx, c) = s.sx, B.at(b_sy, c) = s.sy, B.at(b_sz, c) = s.sz, B.at(b_ut, c) = s.ut;
-  const int mat = kind == slot_plane ? scene_.planes[index].material : mill_material_[kind];
+  const int mat = kind == slot_plane   ? scene_.planes[index].material
+                  : kind == slot_lifter ? lifter_material_[index]
+                                        : mill_material_[kind];
   B.set_const(c, pair_const_[material_[i] * n_materials_ + mat]);
   tb.i[c] = i, tb.slot[c] = &s, tb.cpx[c] = cpx, tb.cpy[c] = cpy, tb.w[c] = w;
 }

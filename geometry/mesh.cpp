@@ -31,47 +31,88 @@ int arc_segments(double r, double span, double tol) {
   return std::max(1, static_cast<int>(std::ceil(span / std::max(d, 1e-6))));
 }
 
-// The open cross-section's boundary at z = 0, counter-clockwise (open region on the left), in the mill frame.
-std::vector<Vec2> section_loop(const MillGeometry& mill, double tol) {
-  const double R = mill.radius_m();
-  const int n = std::max(0, mill.lifters.count);
-  std::vector<Vec2> loop;
-  if (n == 0) {
-    const int m = std::max(3, arc_segments(R, 2 * core::pi, tol));
-    for (int i = 0; i < m; ++i) loop.emplace_back(R * std::cos(2 * core::pi * i / m), R * std::sin(2 * core::pi * i / m));
-    return loop;
-  }
-  const ExposedBoundary ex = exposed_boundary(profile_outline(mill.lifters.profile), R);
-  if (ex.chain_count != 1)
-    throw core::InputError("lifters: the " + std::string(profile_name(mill.lifters.profile)) + " lifter rises above the shell in " +
-                           std::to_string(ex.chain_count) + " pieces; a mesh needs exactly one (see check_validity)");
-  // One lifter's exposed chain walked backwards (trailing corner -> leading corner), local frame.
+// One row's lifter: its exposed chain walked backwards (trailing corner -> leading corner), local frame, and the
+// angles of its leading and trailing corners at the shell from its centre line.
+struct RowChain {
   std::vector<Vec2> chain;
+  double lead = 0, trail = 0;
+};
+
+RowChain row_chain(const LifterLayout& row, double R, double tol) {
+  const ExposedBoundary ex = exposed_boundary(profile_outline(row.profile), R);
+  if (ex.chain_count != 1)
+    throw core::InputError(row.shown_name() + ": the " + std::string(profile_name(row.profile)) +
+                           " lifter rises above the shell in " + std::to_string(ex.chain_count) +
+                           " pieces; a mesh needs exactly one (see check_validity)");
+  RowChain rc;
   for (auto it = ex.pieces.rbegin(); it != ex.pieces.rend(); ++it) {
-    if (chain.empty()) chain.push_back(it->end);
+    if (rc.chain.empty()) rc.chain.push_back(it->end);
     if (it->is_arc) {
       const int m = arc_segments(it->radius, it->a1 - it->a0, tol);
       for (int k = m - 1; k >= 0; --k) {
         const double a = it->a0 + (it->a1 - it->a0) * k / m;
-        chain.push_back(it->center + it->radius * Vec2(std::cos(a), std::sin(a)));
+        rc.chain.push_back(it->center + it->radius * Vec2(std::cos(a), std::sin(a)));
       }
     } else {
-      chain.push_back(it->start);
+      rc.chain.push_back(it->start);
     }
   }
-  const double lead = std::atan2(ex.pieces.front().start.x(), R - ex.pieces.front().start.y());
-  const double trail = std::atan2(ex.pieces.back().end.x(), R - ex.pieces.back().end.y());
-  const double step = 2 * core::pi / n;
-  if (!(step - (lead - trail) > 0))
-    throw core::InputError("lifters: neighbouring lifters touch or overlap at the shell; a mesh needs bare shell between them");
-  for (int j = 0; j < n; ++j) {
-    const double phi = mill.lifters.first_lifter_angle_rad + j * step, c = std::cos(phi), s = std::sin(phi);
-    for (const Vec2& q : chain) {
-      const double r = R - q.y();
-      loop.emplace_back(r * c - q.x() * s, r * s + q.x() * c);
+  rc.lead = std::atan2(ex.pieces.front().start.x(), R - ex.pieces.front().start.y());
+  rc.trail = std::atan2(ex.pieces.back().end.x(), R - ex.pieces.back().end.y());
+  return rc;
+}
+
+// The open cross-section's boundary at z = 0, counter-clockwise (open region on the left), in the mill frame:
+// every row's lifters in angular order, bare shell between neighbours.
+std::vector<Vec2> section_loop(const MillGeometry& mill, double tol) {
+  const double R = mill.radius_m();
+  std::vector<Vec2> loop;
+  if (mill.lifter_count() == 0) {
+    const int m = std::max(3, arc_segments(R, 2 * core::pi, tol));
+    for (int i = 0; i < m; ++i) loop.emplace_back(R * std::cos(2 * core::pi * i / m), R * std::sin(2 * core::pi * i / m));
+    return loop;
+  }
+  struct Placed {
+    double key, phi;  // angle from the first lifter in [0, 2 pi), and the centre-line angle itself
+    int row, j;
+  };
+  std::vector<RowChain> chains(mill.lifter_rows.size());
+  std::vector<Placed> placed;
+  double ref = 0;
+  bool have_ref = false;
+  for (std::size_t r = 0; r < mill.lifter_rows.size(); ++r) {
+    const LifterLayout& row = mill.lifter_rows[r];
+    if (row.count <= 0) continue;
+    chains[r] = row_chain(row, R, tol);
+    if (!have_ref) ref = row.first_lifter_angle_rad, have_ref = true;
+    const double step = 2 * core::pi / row.count;
+    for (int j = 0; j < row.count; ++j) {
+      const double phi = row.first_lifter_angle_rad + j * step;
+      double key = std::fmod(phi - ref, 2 * core::pi);
+      if (key < 0) key += 2 * core::pi;
+      placed.push_back({key, phi, static_cast<int>(r), j});
+    }
+  }
+  std::stable_sort(placed.begin(), placed.end(), [](const Placed& a, const Placed& b) { return a.key < b.key; });
+  const int n = static_cast<int>(placed.size());
+  for (int i = 0; i < n; ++i) {
+    const Placed& p = placed[i];
+    const Placed& q = placed[(i + 1) % n];
+    const RowChain &cp = chains[p.row], &cq = chains[q.row];
+    // The angle on to the next lifter; within one row the row's own spacing, so a one-row mesh is as it always was.
+    const LifterLayout& row = mill.lifter_rows[p.row];
+    const double ahead = q.row == p.row && (q.j == p.j + 1 || (q.j == 0 && p.j == row.count - 1))
+                             ? 2 * core::pi / row.count
+                             : (i + 1 < n ? q.key : q.key + 2 * core::pi) - p.key;
+    if (!(ahead - (cp.lead - cq.trail) > 0))
+      throw core::InputError("lifters: neighbouring lifters touch or overlap at the shell; a mesh needs bare shell between them");
+    const double phi = p.phi, c = std::cos(phi), s = std::sin(phi);
+    for (const Vec2& v : cp.chain) {
+      const double r = R - v.y();
+      loop.emplace_back(r * c - v.x() * s, r * s + v.x() * c);
     }
     // Bare shell from this lifter's leading corner to the next one's trailing corner, end points excluded.
-    const double a0 = phi + lead, a1 = phi + step + trail;
+    const double a0 = phi + cp.lead, a1 = phi + ahead + cq.trail;
     const int m = arc_segments(R, a1 - a0, tol);
     for (int k = 1; k < m; ++k) {
       const double a = a0 + (a1 - a0) * k / m;
@@ -126,7 +167,10 @@ Built build(const MillGeometry& mill, const MeshOptions& opt) {
   const std::vector<Vec2> loop = section_loop(mill, tol);
   const int m = static_cast<int>(loop.size());
   const double L = mill.length_m, R = mill.radius_m();
-  const double k = mill.lifters.is_helical() && mill.lifters.count > 0 ? 2 * core::pi / mill.lifters.helical_pitch_m : 0;
+  // The rows share one pitch (check_validity: lifter_rows_pitch_mismatch), so the whole section turns as one.
+  double k = 0;
+  for (const LifterLayout& row : mill.lifter_rows)
+    if (row.count > 0 && row.is_helical()) k = 2 * core::pi / row.helical_pitch_m;
   // A helical bar's edge turns by k dz between rings; keep that rotation's sagitta at the shell within tol.
   const int nz = k == 0 ? 1 : arc_segments(R, std::abs(k) * L, tol);
   Built b;

@@ -42,9 +42,12 @@ FaceAngles profile_face_angles(const LifterProfile& p);
 /// The profile's fields by name, in the order its struct declares them (a design's identity lists them).
 std::vector<ProfileDimension> profile_dimensions(const LifterProfile& p);
 
-/// Lifters evenly spaced round the shell.
+/// One row of lifters evenly spaced round the shell (a hi-lo liner has two rows, the second offset).
 struct LifterLayout {
-  int count = 0;                 ///< 0 = plain shell
+  /// The row's name as the config gives it in a [[lifters]] array ("high"); empty for the single [lifters]
+  /// table, whose keys are lifters.FIELD rather than lifters.NAME.FIELD.
+  std::string name;
+  int count = 0;                 ///< 0 = no lifters in this row
   LifterProfile profile = Rectangular{};
   /// Axial length over which a lifter turns once round the mill; +inf = straight bars. Positive = the lifter's
   /// angle grows with z (right-handed helix about +z).
@@ -52,6 +55,10 @@ struct LifterLayout {
   double first_lifter_angle_rad = 0;  ///< mill-frame angle of lifter 0's centre line at z = 0
   double density_kg_m3 = 0;           ///< lifter material, for masses (0 = unknown)
   bool is_helical() const { return std::isfinite(helical_pitch_m); }
+  /// The prefix of the row's config keys in messages: "lifters." for the single table, "lifters.NAME." for a row.
+  std::string key_prefix() const { return name.empty() ? "lifters." : "lifters." + name + "."; }
+  /// The row's name for people: "lifters" for the single table.
+  std::string shown_name() const { return name.empty() ? "lifters" : name; }
 };
 
 /// The inside of a mill in its own rotating frame (core/frame.hpp): shell, lifters and end lids.
@@ -59,8 +66,22 @@ struct MillGeometry {
   double diameter_m = 0;  ///< shell inner diameter
   double length_m = 0;    ///< effective (charge) length between the lids, or the period of a slice
   bool periodic_axial = false;  ///< true: a thin periodic slice with no lids
-  LifterLayout lifters;
+  /// The lifter rows; lifters are numbered globally, row 0's first (WallContact::index, LifterLoad). A plain
+  /// shell has rows with count 0 (or none).
+  std::vector<LifterLayout> lifter_rows{LifterLayout{}};
   double radius_m() const { return diameter_m / 2; }
+  /// Lifters in every row.
+  int lifter_count() const {
+    int n = 0;
+    for (const LifterLayout& r : lifter_rows) n += r.count > 0 ? r.count : 0;
+    return n;
+  }
+  /// The global number of row `row`'s first lifter.
+  int first_lifter_index(std::size_t row) const {
+    int n = 0;
+    for (std::size_t i = 0; i < row && i < lifter_rows.size(); ++i) n += lifter_rows[i].count > 0 ? lifter_rows[i].count : 0;
+    return n;
+  }
 };
 
 }  // namespace liftopt::geometry

@@ -1,9 +1,27 @@
 #pragma once
+#include <string>
+#include <vector>
+
 #include "geometry/profiles.hpp"
 
 namespace liftopt::geometry {
 
-/// Areas, masses and shape figures of a lifter layout (what `liftopt geometry` prints). All SI.
+/// The figures of one lifter row (one lifter of it, and the row's totals). All SI.
+struct LifterRowProperties {
+  std::string name;                 ///< LifterLayout::shown_name()
+  int count = 0;
+  double lifter_height_m = 0, lifter_width_m = 0;
+  double profile_area_m2 = 0, exposed_area_m2 = 0, exposed_perimeter_m = 0;  ///< of one lifter, as below
+  double mass_per_lifter_kg = 0;
+  double row_mass_kg = 0;           ///< all lifters of the row over the mill length
+  double leading_face_angle_rad = 0, trailing_face_angle_rad = 0;
+  double footprint_angle_rad = 0;
+};
+
+/// Areas, masses and shape figures of a lifter layout (what `liftopt geometry` prints). All SI. With several
+/// rows, the per-lifter figures (height to footprint angle) are the first row's with lifters (`rows` has each
+/// row's), the totals (area ratio, open area and volume, masses per length and in all) sum over the rows, and the
+/// gaps are the narrowest between neighbouring lifters of any rows.
 struct MillProperties {
   double lifter_height_m = 0;       ///< profile height above its base line
   double lifter_width_m = 0;        ///< base width
@@ -26,6 +44,9 @@ struct MillProperties {
   double footprint_angle_rad = 0;   ///< angle at the mill axis spanned by one lifter where it meets the shell
   double gap_at_shell_m = 0;        ///< arc length of bare shell between neighbouring lifters (< 0: they overlap)
   double gap_chord_at_shell_m = 0;  ///< the same gap as a straight chord (what a ball must pass through)
+  /// The rows on either side of the narrowest gap (indices into MillGeometry::lifter_rows; -1 without lifters).
+  int gap_row_before = -1, gap_row_after = -1;
+  std::vector<LifterRowProperties> rows;  ///< one per row with lifters, in MillGeometry::lifter_rows order
 };
 
 /// Areas, masses and face angles of a mill's lifters (zeros for a plain shell except the open area/volume).

@@ -36,6 +36,8 @@ struct Verdict {
 struct ValidityLimits {
   double max_ball_diameter_m = 0;     ///< largest ball in the charge; 0 = unknown (skips the ball rules)
   double max_height_fraction = 0.25;  ///< a lifter may rise at most this fraction of the shell radius
+  /// Each row's own height limit, in MillGeometry::lifter_rows order (a row without an entry: max_height_fraction).
+  std::vector<double> row_max_height_fraction;
   int max_lifter_count = 200;
 };
 
@@ -44,7 +46,10 @@ struct ValidityLimits {
 /// `first_angle_invalid`, `helical_pitch_invalid`, `helical_pitch_too_short` (warning),
 /// `helical_periodic_mismatch` (warning), `lifter_too_tall`,
 /// `lifter_exposed_in_pieces`, `lifters_overlap` (exact CGAL polygon intersection),
-/// `ball_diameter_invalid`, `gap_smaller_than_ball` (warning), `ball_too_large` (warning).
+/// `ball_diameter_invalid`, `gap_smaller_than_ball` (warning), `ball_too_large` (warning). Each row is checked on
+/// its own (its messages name it: lifters.NAME.count, row 'NAME'), and the rows against each other:
+/// `lifter_rows_overlap` (two lifters of different rows meet, exact), `lifter_rows_pitch_mismatch` (rows of
+/// different helical pitch cross along the mill), `gap_smaller_than_ball` over all neighbours, naming the rows.
 Verdict check_validity(const MillGeometry& mill, const ValidityLimits& limits = {});
 
 }  // namespace liftopt::geometry

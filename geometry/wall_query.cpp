@@ -47,9 +47,9 @@ inline long ceil_to_long(double x) {
 
 }  // namespace
 
-struct WallQuery::Impl {
-  double R = 0, L = 0;
-  bool lids = true;
+// One lifter row's tables: its lifters are numbered first .. first + n - 1 globally.
+struct WallQueryRow {
+  int first = 0;
   int n = 0;
   double spacing = 0;  // 2 pi / n
   double inv_spacing = 0;
@@ -62,6 +62,12 @@ struct WallQuery::Impl {
   double box_u_min = 0, box_u_max = 0, box_v_min = 0, box_v_max = 0;  // bounding box of the whole outline
   std::vector<int> vertex_in_piece, vertex_out_piece;  // adjacent exposed pieces of each exposed vertex
   std::vector<double> cos_j, sin_j;  // straight: angle phi0 + j spacing; helical: j spacing (phase added per query)
+};
+
+struct WallQuery::Impl {
+  double R = 0, L = 0;
+  bool lids = true;
+  std::vector<WallQueryRow> rows;  // rows with lifters only
 };
 
 namespace {
@@ -158,10 +164,10 @@ constexpr unsigned char beyond_end = 1, before_start = 2;
 // Contacts with one lifter. Straight: everything in the slice z. Helical: each feature's distance is the exact
 // min over s of [in-slice distance^2 + s^2]; the Voronoi tests are made in the slice of that minimum.
 template <bool Helical, class Sink>
-void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, const Vec3& p, double range,
-                     Sink&& sink) {
+void lifter_contacts(const WallQuery::Impl& mill, const WallQueryRow& m, int index, double c, double s, const Vec3& p,
+                     double range, Sink&& sink) {
   const double A = p.x() * c + p.y() * s, B = -p.x() * s + p.y() * c;
-  const Vec2 q0(B, m.R - A);
+  const Vec2 q0(B, mill.R - A);
   // A helical feature within range lies at |s| < range, where the slice point has moved by at most rho k range.
   const double rho = std::sqrt(A * A + B * B);
   const double infl = Helical ? range * (1 + std::abs(m.k) * rho) : range;
@@ -177,10 +183,10 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
                       q0.y() <= m.box_v_max && outline_contains(m.outline, q0);
   double lo = -inf, hi = inf;
   if constexpr (Helical) {
-    if (m.lids) lo = -p.z(), hi = m.L - p.z();
+    if (mill.lids) lo = -p.z(), hi = mill.L - p.z();
     if (!inside) lo = std::max(lo, -range), hi = std::min(hi, range);
   }
-  const SlicePoint sp{A, B, m.R, m.k};
+  const SlicePoint sp{A, B, mill.R, m.k};
 
   // Emits a contact whose closest point is local foot f in the slice at offset ss (rotation cks, sks).
   auto emit = [&](int feature, double gap, const Vec2& f, const Vec2& n_local, double ss, double cks, double sks) {
@@ -190,7 +196,7 @@ void lifter_contacts(const WallQuery::Impl& m, int index, double c, double s, co
     w.feature = feature;
     w.gap_m = gap;
     const double cc = c * cks - s * sks, sc = s * cks + c * sks;  // lifter angle at z + ss
-    w.point_m = to_mill(m.R, cc, sc, f, p.z() + ss);
+    w.point_m = to_mill(mill.R, cc, sc, f, p.z() + ss);
     w.normal = dir_to_mill(cc, sc, n_local);  // straight: exact; helical on the surface: in-slice normal
     if constexpr (Helical) {
       const Vec3 d = p - w.point_m;
@@ -382,12 +388,13 @@ void shell_and_lids(const WallQuery::Impl& m, const Vec3& p, double rho, double 
   }
 }
 
+// One row's lifters near p: only those whose angular window holds p (O(1) per row).
 template <class Sink>
-void lifter_contacts_all(const WallQuery::Impl& m, const Vec3& p, double rho, double range, bool every_lifter,
-                         Sink&& sink) {
+void row_contacts(const WallQuery::Impl& mill, const WallQueryRow& m, const Vec3& p, double rho, double range,
+                  bool every_lifter, Sink&& sink) {
   if (m.n == 0 || m.ex.pieces.empty()) return;
   // v = R - rho cos(alpha) >= R - rho in every slice, and no feature lies above v_max.
-  if (rho < m.R - m.ex.v_max - range) return;
+  if (rho < mill.R - m.ex.v_max - range) return;
 
   const double phase = m.phi0 + m.k * p.z();
   double cp = 1, sp = 0;
@@ -395,12 +402,12 @@ void lifter_contacts_all(const WallQuery::Impl& m, const Vec3& p, double rho, do
   auto visit = [&](int j) {
     if (m.helical) {
       const double c = cp * m.cos_j[j] - sp * m.sin_j[j], s = sp * m.cos_j[j] + cp * m.sin_j[j];
-      lifter_contacts<true>(m, j, c, s, p, range, sink);
+      lifter_contacts<true>(mill, m, m.first + j, c, s, p, range, sink);
     } else {
-      lifter_contacts<false>(m, j, m.cos_j[j], m.sin_j[j], p, range, sink);
+      lifter_contacts<false>(mill, m, m.first + j, m.cos_j[j], m.sin_j[j], p, range, sink);
     }
   };
-  const double denom = m.R - m.ex.v_max - range;
+  const double denom = mill.R - m.ex.v_max - range;
   bool all = every_lifter || !(denom > 0);
   long jlo = 0, jhi = 0;
   if (!all) {
@@ -427,6 +434,12 @@ void lifter_contacts_all(const WallQuery::Impl& m, const Vec3& p, double rho, do
   }
 }
 
+template <class Sink>
+void lifter_contacts_all(const WallQuery::Impl& m, const Vec3& p, double rho, double range, bool every_lifter,
+                         Sink&& sink) {
+  for (const WallQueryRow& row : m.rows) row_contacts(m, row, p, rho, range, every_lifter, sink);
+}
+
 }  // namespace
 
 WallQuery::WallQuery(const MillGeometry& mill) : mill_(mill) {
@@ -435,42 +448,49 @@ WallQuery::WallQuery(const MillGeometry& mill) : mill_(mill) {
     problems.push_back("wall query: diameter_m = " + std::to_string(mill.diameter_m) + " must be a finite length > 0");
   if (!(std::isfinite(mill.length_m) && mill.length_m > 0))
     problems.push_back("wall query: length_m = " + std::to_string(mill.length_m) + " must be a finite length > 0");
-  if (mill.lifters.count > 0) {
-    for (auto& p : profile_problems(mill.lifters.profile)) problems.push_back("wall query: lifters." + p);
-    if (std::isnan(mill.lifters.helical_pitch_m) || mill.lifters.helical_pitch_m == 0)
-      problems.push_back("wall query: lifters.helical_pitch_m must be nonzero (+inf = straight bars)");
-    if (!std::isfinite(mill.lifters.first_lifter_angle_rad))
-      problems.push_back("wall query: lifters.first_lifter_angle_rad must be finite");
+  for (const LifterLayout& row : mill.lifter_rows) {
+    if (row.count <= 0) continue;
+    const std::string key = row.key_prefix();
+    for (auto& p : profile_problems(row.profile)) problems.push_back("wall query: " + key + p);
+    if (std::isnan(row.helical_pitch_m) || row.helical_pitch_m == 0)
+      problems.push_back("wall query: " + key + "helical_pitch_m must be nonzero (+inf = straight bars)");
+    if (!std::isfinite(row.first_lifter_angle_rad))
+      problems.push_back("wall query: " + key + "first_lifter_angle_rad must be finite");
   }
   if (!problems.empty()) throw core::InputError(problems);
   auto impl = std::make_shared<Impl>();
-  Impl& m = *impl;
-  m.R = mill.radius_m();
-  m.L = mill.length_m;
-  m.lids = !mill.periodic_axial;
-  m.n = std::max(0, mill.lifters.count);
-  m.phi0 = mill.lifters.first_lifter_angle_rad;
-  m.helical = mill.lifters.is_helical();
-  m.k = m.helical ? 2 * core::pi / mill.lifters.helical_pitch_m : 0;
-  if (m.n > 0) {
+  Impl& mq = *impl;
+  mq.R = mill.radius_m();
+  mq.L = mill.length_m;
+  mq.lids = !mill.periodic_axial;
+  for (std::size_t r = 0; r < mill.lifter_rows.size(); ++r) {
+    const LifterLayout& row = mill.lifter_rows[r];
+    if (row.count <= 0) continue;
+    WallQueryRow m;
+    m.first = mill.first_lifter_index(r);
+    m.n = row.count;
+    m.phi0 = row.first_lifter_angle_rad;
+    m.helical = row.is_helical();
+    m.k = m.helical ? 2 * core::pi / row.helical_pitch_m : 0;
     m.spacing = 2 * core::pi / m.n;
     m.inv_spacing = 1 / m.spacing;
-    m.outline = profile_outline(mill.lifters.profile);
-    m.ex = exposed_boundary(m.outline, m.R);
+    m.outline = profile_outline(row.profile);
+    m.ex = exposed_boundary(m.outline, mq.R);
     if (m.ex.pieces.size() > static_cast<std::size_t>(max_pieces))
-      throw core::InputError("wall query: the lifter section has " + std::to_string(m.ex.pieces.size()) +
-                             " exposed faces (allowed: at most " + std::to_string(max_pieces) + ")");
+      throw core::InputError("wall query: the " + row.shown_name() + " lifter section has " +
+                             std::to_string(m.ex.pieces.size()) + " exposed faces (allowed: at most " +
+                             std::to_string(max_pieces) + ")");
     m.u_abs_max = std::max(std::abs(m.ex.u_min), std::abs(m.ex.u_max));
     // Whole-section box: the vertices, widened by each arc's radius about its centre (conservative).
     m.box_u_min = m.box_v_min = inf;
     m.box_u_max = m.box_v_max = -inf;
     for (const OutlineEdge& e : m.outline.edges) {
-      const double r = e.arc_center ? (e.start - *e.arc_center).norm() : 0;
+      const double rr = e.arc_center ? (e.start - *e.arc_center).norm() : 0;
       const Vec2 c = e.arc_center ? *e.arc_center : e.start;
-      m.box_u_min = std::min({m.box_u_min, e.start.x(), c.x() - r});
-      m.box_u_max = std::max({m.box_u_max, e.start.x(), c.x() + r});
-      m.box_v_min = std::min({m.box_v_min, e.start.y(), c.y() - r});
-      m.box_v_max = std::max({m.box_v_max, e.start.y(), c.y() + r});
+      m.box_u_min = std::min({m.box_u_min, e.start.x(), c.x() - rr});
+      m.box_u_max = std::max({m.box_u_max, e.start.x(), c.x() + rr});
+      m.box_v_min = std::min({m.box_v_min, e.start.y(), c.y() - rr});
+      m.box_v_max = std::max({m.box_v_max, e.start.y(), c.y() + rr});
     }
     for (const ExposedVertex& v : m.ex.vertices) {
       int in = 0, out = 0;
@@ -488,6 +508,7 @@ WallQuery::WallQuery(const MillGeometry& mill) : mill_(mill) {
       m.cos_j.push_back(std::cos(a));
       m.sin_j.push_back(std::sin(a));
     }
+    mq.rows.push_back(std::move(m));
   }
   impl_ = std::move(impl);
 }

@@ -15,7 +15,7 @@ enum class WallKind : std::uint8_t { shell, lifter, lid };
 /// One wall surface feature near a point, in the mill frame.
 struct WallContact {
   WallKind kind = WallKind::shell;
-  int index = 0;          ///< lifter number for lifters; 0 (z = 0) or 1 (z = L) for lids; 0 for the shell
+  int index = 0;          ///< lifter number (global over the rows, row 0's first: MillGeometry) for lifters; 0 (z = 0) or 1 (z = L) for lids; 0 for the shell
   /// Which face (0 .. faces-1) or corner (faces + k) of the lifter, stable for a given design, so two contacts
   /// of one ball with one lifter (a ladder's inner corner) can keep separate tangential histories; 0 otherwise.
   int feature = 0;
@@ -37,9 +37,10 @@ struct WallContacts {
 
 /// Distance queries against the walls of one mill (shell, lifters straight or helical, lids), in the mill's
 /// rotating frame. Built once per design; queries are const, thread-safe, allocate nothing and cost O(1) in the
-/// lifter count: only lifters whose angular window (the lifter's extent widened by the range, and by the twist
-/// over one range for helical bars) contains the point are examined, usually one or two; the window is
-/// conservative, so no lifter within range is ever missed, however wide the lifters or small the radius.
+/// lifter count of each row (each row of a multi-row liner is searched with its own window): only lifters whose
+/// angular window (the lifter's extent widened by the range, and by the twist over one range for helical bars)
+/// contains the point are examined, usually one or two per row; the window is conservative, so no lifter within
+/// range is ever missed, however wide the lifters or small the radius.
 ///
 /// Features are reported Voronoi-style so a sphere gets one contact per touched face: the interior of a face
 /// (segment or arc) when the foot of the perpendicular falls inside it, or a convex corner otherwise.

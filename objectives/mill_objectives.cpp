@@ -204,7 +204,10 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
         k = last + 1;
       }
     }
-    const double h_lifter = scene.mill->geometry.lifters.count > 0 ? geometry::profile_height_m(scene.mill->geometry.lifters.profile) : 0;
+    // The tallest row's tips bound the pockets (a hi-lo liner: the high bars).
+    double h_lifter = 0;
+    for (const geometry::LifterLayout& row : scene.mill->geometry.lifter_rows)
+      if (row.count > 0) h_lifter = std::max(h_lifter, geometry::profile_height_m(row.profile));
     for (std::size_t k = 0; k < m; ++k) {
       const dem::Snapshot& s = run.snapshots[k];
       const int b = B.of(s.time_s);
@@ -279,11 +282,17 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
   o.forces_ball_ball = force_stats(run.forces_ball_ball);
   o.forces_ball_wall = force_stats(run.forces_ball_wall);
 
-  if (has_mill && scene.mill->geometry.lifters.count > 0) {
-    const double face_area_m2 = geometry::mill_properties(scene.mill->geometry).exposed_perimeter_m * scene.mill->geometry.length_m;
-    for (const dem::LifterLoad& l : run.lifter_loads)
-      o.lifters.push_back({l.mean_force_N, l.peak_force_N, l.impact_power_W,
-                           face_area_m2 > 0 ? l.impact_power_W / face_area_m2 : nan});
+  if (has_mill && scene.mill->geometry.lifter_count() > 0) {
+    // Each lifter's wetted face area is its row's (lifters are numbered row by row).
+    const geometry::MillProperties props = geometry::mill_properties(scene.mill->geometry);
+    std::vector<double> face_area_m2;
+    for (const geometry::LifterRowProperties& row : props.rows)
+      face_area_m2.insert(face_area_m2.end(), row.count, row.exposed_perimeter_m * scene.mill->geometry.length_m);
+    for (std::size_t i = 0; i < run.lifter_loads.size(); ++i) {
+      const dem::LifterLoad& l = run.lifter_loads[i];
+      const double a = i < face_area_m2.size() ? face_area_m2[i] : 0;
+      o.lifters.push_back({l.mean_force_N, l.peak_force_N, l.impact_power_W, a > 0 ? l.impact_power_W / a : nan});
+    }
   }
   return o;
 }

@@ -59,6 +59,13 @@ std::string quoted(const std::string& s) {
   return out + "\"";
 }
 
+/// A row name for an example in a message: the first row's.
+std::string row_example(const Array& rows) {
+  for (const Node& row : rows)
+    if (const Node* name = row.get("name"); name && name->as_string()) return *name->as_string();
+  return "NAME";
+}
+
 }  // namespace
 
 std::string Node::literal() const {
@@ -131,6 +138,35 @@ std::string set_value(SpecSource& source, const std::string& key, Node value, co
       t = found;
       continue;
     }
+    if (p == "lifters" && i == 0 && n && n->is_array()) {
+      // [[lifters]] rows: lifters.NAME.key (or lifters.INDEX.key) sets that row's key
+      Array& rows = *n->as_array();
+      if (parts.size() != 3)
+        throw core::InputError(set_by + ": the config has [[lifters]] rows: their keys are set as lifters.NAME.key "
+                               "(e.g. lifters." + row_example(rows) + "." + parts.back() + ")");
+      const std::string& sel = parts[++i];
+      Node* found = nullptr;
+      std::string found_name;
+      for (std::size_t j = 0; j < rows.size(); ++j) {
+        Node& row = rows[j];
+        if (!row.is_table()) continue;
+        const Node* name = row.get("name");
+        const std::string* s = name ? name->as_string() : nullptr;
+        if ((s && *s == sel) || sel == std::to_string(j)) found = &row, found_name = s ? *s : std::to_string(j);
+      }
+      if (!found) {
+        std::string names;
+        for (const Node& row : rows)
+          if (const Node* name = row.get("name"); name && name->as_string()) names += (names.empty() ? "" : ", ") + *name->as_string();
+        throw core::InputError(set_by + ": no [[lifters]] row named or numbered '" + sel + "' (rows: " + names + ")");
+      }
+      canonical = "lifters." + found_name;  // the form the reader reports a row's keys in
+      t = found;
+      continue;
+    }
+    if (p == "lifters" && i == 0 && parts.size() == 3 && (!n || n->is_table()))
+      throw core::InputError(set_by + ": the config has " + (n ? "one [lifters] table" : "no lifters") +
+                             ", not [[lifters]] rows: its keys are set as lifters.key (e.g. lifters." + parts.back() + ")");
     if (!n) n = &(*t->as_table())[p];  // a new, empty table
     if (!n->is_table()) throw core::InputError(set_by + ": '" + canonical + "' is not a table");
     t = n;

@@ -90,11 +90,13 @@ struct SpecSource {
   std::map<std::string, std::string> set_by;  ///< canonical key ("media[0].count") -> what set it
 };
 
-/// Sets `value` at the key path `key` ("lifters.height_m", "materials.steel.friction", "media.small.count" or
-/// "media.0.count") in `source`, creating tables as needed, and records `set_by` for it. A value of
+/// Sets `value` at the key path `key` ("lifters.height_m", "materials.steel.friction", "media.small.count",
+/// "media.0.count", or a [[lifters]] row's "lifters.high.height_m") in `source`, creating tables as needed, and
+/// records `set_by` for it. A value of
 /// mill.speed_rpm replaces a mill.speed_fraction_critical given in the file and the other way round, unless both
 /// are set on top of the file. Returns the canonical key (media as "media[INDEX].key"). Throws core::InputError
-/// starting with `set_by` when the path is not one a value can be set at.
+/// starting with `set_by` when the path is not one a value can be set at (a row key lifters.NAME.key on a config
+/// with one [lifters] table, lifters.key on one with [[lifters]] rows).
 std::string set_value(SpecSource& source, const std::string& key, Node value, const std::string& set_by);
 
 /// One typed value for a key path, as a design, a sweep point or a calibration setup sets it.

@@ -29,18 +29,30 @@ void put(nlohmann::json& j, const std::string& key, const std::string& unit_suff
   j[key + "_stderr" + unit_suffix] = number(e.stderr_);
 }
 
+/// The row of each lifter by its global number (row 0's lifters first).
+std::vector<std::string> lifter_row_names(const MillSpec& c) {
+  std::vector<std::string> out;
+  for (const LiftersSpec& L : c.lifter_rows) out.insert(out.end(), std::max(0, L.count), L.name.empty() ? "lifters" : L.name);
+  return out;
+}
+
 std::string describe_mill(const MillSpec& c, int particles) {
   std::ostringstream os;
   const auto g4 = [](double x) { return core::format_general(x, 4); };
   os << "mill " << g4(c.mill.diameter_m) << " m x " << g4(c.mill.length_m) << " m"
      << (c.mill.periodic_axial ? " (periodic slice)" : "") << ", " << g4(c.mill.speed_rpm) << " rpm ("
      << g4(c.mill.speed_fraction_critical) << " of critical), ";
-  if (c.lifters.count == 0) os << "no lifters";
-  else {
-    os << c.lifters.count << " " << c.lifters.profile << " lifters "
-       << g4(geometry::profile_height_m(c.lifters.shape) * 1e3) << " x " << g4(geometry::profile_width_m(c.lifters.shape) * 1e3)
+  if (c.lifter_count() == 0) os << "no lifters";
+  bool first = true;
+  for (const LiftersSpec& L : c.lifter_rows) {
+    if (L.count == 0) continue;
+    os << (first ? "" : " + ") << (L.name.empty() ? "" : L.name + ": ");
+    first = false;
+    os << L.count << " " << L.profile << " lifters "
+       << g4(geometry::profile_height_m(L.shape) * 1e3) << " x " << g4(geometry::profile_width_m(L.shape) * 1e3)
        << " mm";
-    if (std::isfinite(c.lifters.helical_pitch_m)) os << ", helical pitch " << g4(c.lifters.helical_pitch_m) << " m";
+    if (!L.name.empty() && L.first_lifter_angle_rad != 0) os << " from " << g4(core::rad_to_deg(L.first_lifter_angle_rad)) << " deg";
+    if (std::isfinite(L.helical_pitch_m)) os << ", helical pitch " << g4(L.helical_pitch_m) << " m";
   }
   os << ", " << particles << " balls, contact model " << c.contact.model;
   return os.str();
@@ -267,10 +279,15 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
   };
   j["contact_forces"] = {{"ball_ball", forces(o.forces_ball_ball)}, {"ball_wall", forces(o.forces_ball_wall)}};
   nlohmann::json lifters = nlohmann::json::array();
-  for (const auto& l : o.lifters)
-    lifters.push_back({{"mean_force_N", number(l.mean_force_N)}, {"peak_force_N", number(l.peak_force_N)},
-                       {"impact_power_W", number(l.impact_power_W)},
-                       {"impact_power_per_face_area_W_m2", number(l.impact_power_per_face_area_W_m2)}});
+  const std::vector<std::string> row_of = lifter_row_names(c);
+  for (std::size_t i = 0; i < o.lifters.size(); ++i) {
+    const auto& l = o.lifters[i];
+    nlohmann::json x{{"mean_force_N", number(l.mean_force_N)}, {"peak_force_N", number(l.peak_force_N)},
+                     {"impact_power_W", number(l.impact_power_W)},
+                     {"impact_power_per_face_area_W_m2", number(l.impact_power_per_face_area_W_m2)}};
+    if (c.lifter_rows_given && i < row_of.size()) x["row"] = row_of[i];  // [[lifters]]: which row the lifter is in
+    lifters.push_back(x);
+  }
   j["lifter_loads"] = lifters;
   nlohmann::json spectrum = nlohmann::json::array();
   for (const auto& b : o.collision_spectrum)
@@ -323,7 +340,8 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   row("turning with the shell", o.rigid_fraction, "of mass");
   row("shoulder angle", o.shoulder_angle_deg, "deg ccw from 3 o'clock");
   row("toe angle", o.toe_angle_deg, "deg ccw from 3 o'clock");
-  if (c.lifters.count > 0) row("relative lifting height", o.relative_lifting_height, "x lifter height");
+  if (c.lifter_count() > 0)
+    row("relative lifting height", o.relative_lifting_height, c.lifter_rows.size() > 1 ? "x tallest lifter height" : "x lifter height");
   row("dissipation rate", r.dissipation_W, "W");
   os << "  " << std::left << std::setw(34) << "contacts begun" << core::format_number(o.contacts_per_s, 4) << " per s\n";
   os << "  " << std::left << std::setw(34) << "regime" << objectives::regime_name(o.regime) << "  (" << o.regime_reason << ")\n";
@@ -356,6 +374,21 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
                                    wear += l.impact_power_per_face_area_W_m2 / o.lifters.size();
     os << "  lifter loads: mean force " << core::format_number(mean, 3) << " N per lifter, peak " << core::format_number(peak, 3)
        << " N, impact power " << core::format_number(wear, 3) << " W/m2 of face\n";
+    if (c.lifter_rows_given) {
+      // each row's own loads: a hi-lo liner's high bars carry more than its low ones
+      const std::vector<std::string> row_of = lifter_row_names(c);
+      for (const LiftersSpec& L : c.lifter_rows) {
+        double m = 0, pk = 0, w = 0;
+        int n = 0;
+        for (std::size_t i = 0; i < o.lifters.size() && i < row_of.size(); ++i)
+          if (row_of[i] == L.name)
+            m += o.lifters[i].mean_force_N, pk = std::max(pk, o.lifters[i].peak_force_N),
+                w += o.lifters[i].impact_power_per_face_area_W_m2, ++n;
+        if (n == 0) continue;
+        os << "    row " << L.name << " (" << n << " lifters): mean force " << core::format_number(m / n, 3) << " N per lifter, peak "
+           << core::format_number(pk, 3) << " N, impact power " << core::format_number(w / n, 3) << " W/m2 of face\n";
+      }
+    }
   }
   return os.str();
 }

@@ -60,14 +60,27 @@ json resolved_config_json(const MillSpec& c) {
                {"periodic_axial", M.periodic_axial},
                {"shell_material", M.shell_material},
                {"lid_material", M.lid_material}};
-  const auto& L = c.lifters;
-  j["lifters"] = {{"count", L.count},
-                  {"profile", L.profile},
-                  {"shape", shape_json(L.shape)},
-                  {"helical_pitch_m", number(L.helical_pitch_m)},
-                  {"first_lifter_angle_rad", number(L.first_lifter_angle_rad)},
-                  {"material", L.material},
-                  {"max_height_fraction_of_radius", number(L.max_height_fraction_of_radius)}};
+  auto row_json = [](const LiftersSpec& L) {
+    return json{{"count", L.count},
+                {"profile", L.profile},
+                {"shape", shape_json(L.shape)},
+                {"helical_pitch_m", number(L.helical_pitch_m)},
+                {"first_lifter_angle_rad", number(L.first_lifter_angle_rad)},
+                {"material", L.material},
+                {"max_height_fraction_of_radius", number(L.max_height_fraction_of_radius)}};
+  };
+  if (!c.lifter_rows_given) {
+    j["lifters"] = row_json(c.lifter_rows.front());  // the single [lifters] table, as it always was
+  } else {
+    // [[lifters]] rows by name (config.lifters.high.count), each with its place in the numbering of the lifters
+    json rows = json::object();
+    for (std::size_t i = 0; i < c.lifter_rows.size(); ++i) {
+      json r = row_json(c.lifter_rows[i]);
+      r["row"] = i;
+      rows[c.lifter_rows[i].name] = r;
+    }
+    j["lifters"] = rows;
+  }
   json media = json::object();
   for (const auto& m : c.media)
     media[m.name] = {{"diameter_m", number(m.diameter_m)},

@@ -57,7 +57,8 @@ std::vector<KeyInfo> make_table() {
       text("mill.axial_boundary", {"lids", "periodic"}, "flat end lids, or a periodic slice of a long mill"),
       text("mill.shell_material", {}, "material of the shell"),
       text("mill.lid_material", {}, "material of the lids (default: the shell's)"),
-      // [lifters]
+      // [lifters], or each row of [[lifters]] (its keys lifters.NAME.FIELD)
+      text("lifters.*.name", {}, "name of a [[lifters]] row (required there, unique; its keys are lifters.NAME.FIELD)"),
       integer("lifters.count", 0, 360, "lifter bars, evenly spaced (0: a plain shell)"),
       text("lifters.profile", profile_choices, "cross-section of a bar"),
       number("lifters.helical_pitch_m", "m", -1e6, 1e6, false, false,
@@ -165,6 +166,10 @@ const KeyInfo* find_key(std::string_view key) {
   } else if (k.rfind("media.", 0) == 0 || k.rfind("materials.", 0) == 0) {
     const auto first = k.find('.'), last = k.rfind('.');
     if (first != last) k = k.substr(0, first) + ".*" + k.substr(last);
+  } else if (k.rfind("lifters.", 0) == 0) {
+    // a [[lifters]] row's key lifters.NAME.FIELD is the single table's lifters.FIELD, but for the row's name
+    const auto first = k.find('.'), last = k.rfind('.');
+    if (first != last) k = k.substr(last) == ".name" ? "lifters.*.name" : "lifters" + k.substr(last);
   }
   for (const KeyInfo& info : key_table())
     if (info.path == k) return &info;

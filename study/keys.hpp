@@ -13,7 +13,9 @@ namespace liftopt::study {
 enum class KeyType { number, integer, text, boolean };
 
 struct KeyInfo {
-  /// The key path; a material's keys as "materials.*.FIELD", a media class's as "media.*.FIELD".
+  /// The key path; a material's keys as "materials.*.FIELD", a media class's as "media.*.FIELD". The lifters
+  /// keys "lifters.FIELD" are the single [lifters] table's and, written lifters.NAME.FIELD, every [[lifters]]
+  /// row's; only a row's name is "lifters.*.name".
   std::string_view path;
   KeyType type = KeyType::number;
   std::string_view unit;                 ///< SI unit, "" for a ratio or a count
@@ -25,7 +27,7 @@ struct KeyInfo {
   std::vector<std::string_view> profiles;
   std::string_view description;
 
-  /// The section: "mill", "lifters", "materials.*", "media.*", "contact" or "run".
+  /// The section: "mill", "lifters", "lifters.*" (a row's name), "materials.*", "media.*", "contact" or "run".
   std::string_view section() const { return path.substr(0, path.rfind('.')); }
   std::string_view field() const { return path.substr(path.rfind('.') + 1); }
   /// "[0.02, 20] m", "(0, 0.6]", "0 to 360", "linear, hertz_mindlin", "true or false".
@@ -38,7 +40,7 @@ struct KeyInfo {
 const std::vector<KeyInfo>& key_table();
 
 /// The entry of a concrete key ("materials.steel.friction", "media.small.count", "media[0].count",
-/// "media.0.count", "lifters.height_m"), or nullptr when there is none.
+/// "media.0.count", "lifters.height_m", a row's "lifters.high.height_m"), or nullptr when there is none.
 const KeyInfo* find_key(std::string_view key);
 
 /// The field names of a section ("mill", "lifters", "materials.*", "media.*", "contact", "run"), in table order.

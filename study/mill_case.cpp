@@ -39,7 +39,10 @@ MillCase build_mill_case(const MillSpec& c) {
   walls.geometry = c.mill_geometry();
   walls.shell_material = index.at(c.mill.shell_material);
   walls.lid_material = c.mill.periodic_axial ? walls.shell_material : index.at(c.mill.lid_material);
-  walls.lifter_material = c.lifters.count > 0 ? index.at(c.lifters.material) : walls.shell_material;
+  // each row its own material; a row without lifters touches nothing and takes the shell's
+  for (const LiftersSpec& row : c.lifter_rows)
+    walls.row_lifter_materials.push_back(row.count > 0 ? index.at(row.material) : walls.shell_material);
+  walls.lifter_material = walls.row_lifter_materials.front();
   s.mill = walls;
   s.mill_speed_rad_s = core::rpm_to_rad_s(c.mill.speed_rpm);
   if (c.contact.model == "linear") s.contact = dem::Linear{};

@@ -223,37 +223,49 @@ void read_mill(Reader& r, const Node& doc, MillSpec& c) {
   c.mill.lid_material = r.string(*t, p, "lid_material", false).value_or(c.mill.shell_material);
 }
 
-/// The [lifters] table for a profile reader: the Reader's checks with the key table's ranges.
+/// One lifter row's table for a profile reader (the single [lifters] table, keys "lifters.", or a [[lifters]]
+/// row, keys "lifters.NAME."): the Reader's checks with the key table's ranges.
 class LifterTableReader final : public LifterTable {
  public:
-  LifterTableReader(Reader& r, const Node& t, bool active) : r_(r), t_(t), active_(active) {}
+  LifterTableReader(Reader& r, const Node& t, bool active, std::string prefix)
+      : r_(r), t_(t), active_(active), prefix_(std::move(prefix)) {}
   bool active() const override { return active_; }
   bool contains(std::string_view field) const override { return t_.contains(field); }
   std::optional<double> number(std::string_view field, bool required) override {
-    return r_.number(t_, "lifters.", std::string(field), required);
+    return r_.number(t_, prefix_, std::string(field), required);
   }
   std::optional<long long> integer(std::string_view field, bool required) override {
-    return r_.integer(t_, "lifters.", std::string(field), required);
+    return r_.integer(t_, prefix_, std::string(field), required);
   }
   bool exactly_one(std::string_view a, std::string_view b) override {
-    return r_.exactly_one(t_, "lifters.", std::string(a), std::string(b));
+    return r_.exactly_one(t_, prefix_, std::string(a), std::string(b));
   }
   void problem(std::string_view field, const std::string& what) override {
-    r_.problem(t_.get(field), "lifters." + std::string(field), what);
+    r_.problem(t_.get(field), prefix_ + std::string(field), what);
   }
 
  private:
   Reader& r_;
   const Node& t_;
   bool active_;
+  std::string prefix_;
 };
 
-void read_lifters(Reader& r, const Node& doc, MillSpec& c) {
-  const Node* t = r.table(doc, "lifters", "", false);
-  if (!t) return;
-  const std::string p = "lifters.";
-  r.reject_unknown(*t, p, section_fields("lifters"));
-  LiftersSpec& L = c.lifters;
+/// A [[lifters]] row's name: a plain identifier (letters, digits, '_', not starting with a digit), so that
+/// lifters.NAME.FIELD is one unambiguous key.
+bool plain_identifier(const std::string& s) {
+  if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0]))) return false;
+  return std::all_of(s.begin(), s.end(), [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; });
+}
+
+/// A row's key as messages and --set name it: lifters.FIELD for the single table, lifters.NAME.FIELD for a row.
+std::string lifter_key(const LiftersSpec& row, const std::string& field) {
+  return (row.name.empty() ? "lifters." : "lifters." + row.name + ".") + field;
+}
+
+void read_lifter_row(Reader& r, const Node& table, const std::string& p, LiftersSpec& L, const std::vector<std::string>& known) {
+  const Node* t = &table;
+  r.reject_unknown(*t, p, known);
   L.count = static_cast<int>(r.integer(*t, p, "count", true).value_or(0));
   if (const Node* n = t->get("helical_pitch_m"); n && n->is_floating_point() && std::isinf(*n->as_double())) {
     L.helical_pitch_m = std::numeric_limits<double>::infinity();  // "inf" = straight, so a search can choose it
@@ -274,8 +286,59 @@ void read_lifters(Reader& r, const Node& doc, MillSpec& c) {
       r.problem(t->get(k), p + k, "not used by profile '" + L.profile + "' (used by: " + join(users) + ")");
   }
   // The profile's own reader (study/profiles/<name>.cpp) reads its dimensions.
-  LifterTableReader table(r, *t, active);
-  L.shape = find_profile_reader(L.profile)->read(table);
+  LifterTableReader reader(r, *t, active, p);
+  L.shape = find_profile_reader(L.profile)->read(reader);
+}
+
+void read_lifters(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* n = doc.get("lifters");
+  if (!n) return;
+  if (n->is_table()) {
+    read_lifter_row(r, *n, "lifters.", c.lifter_rows.front(), section_fields("lifters"));
+    return;
+  }
+  const Array* arr = n->as_array();
+  if (!arr || arr->empty()) {
+    r.problem(n, "lifters", "must be one table [lifters] or an array of tables [[lifters]], each a row with a name (got " +
+                                (arr ? std::string("an empty array") : n->type_name()) + ")");
+    return;
+  }
+  // A row knows the single table's keys and its name.
+  std::vector<std::string> known = section_fields("lifters.*");
+  for (const auto& k : section_fields("lifters")) known.push_back(k);
+  c.lifter_rows_given = true;
+  c.lifter_rows.clear();
+  std::map<std::string, std::size_t> seen;  // name -> row
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const Node& e = (*arr)[i];
+    const std::string at = "lifters[" + std::to_string(i) + "]";
+    if (!e.is_table()) {
+      r.problem(&e, at, "must be a table (got " + e.type_name() + ")");
+      continue;
+    }
+    const Node* name = e.get("name");
+    const std::string* s = name ? name->as_string() : nullptr;
+    if (!name) {
+      r.problem(&e, at + ".name", "missing required key: every [[lifters]] row needs a name (e.g. name = \"high\"); its keys are then lifters.NAME.FIELD");
+      continue;
+    }
+    if (!s || !plain_identifier(*s)) {
+      r.problem(name, at + ".name", "must be a plain identifier: letters, digits and '_', not starting with a digit (got " +
+                                        name->shown() + ")");
+      continue;
+    }
+    if (auto it = seen.find(*s); it != seen.end()) {
+      r.problem(name, at + ".name", "duplicate row name \"" + *s + "\" (also lifters[" + std::to_string(it->second) +
+                                        "]; allowed: a name no other [[lifters]] row has)");
+      continue;
+    }
+    seen[*s] = i;
+    LiftersSpec row;
+    row.name = *s;
+    read_lifter_row(r, e, "lifters." + *s + ".", row, known);
+    c.lifter_rows.push_back(std::move(row));
+  }
+  if (c.lifter_rows.empty()) c.lifter_rows.push_back(LiftersSpec{});  // every row was refused above
 }
 
 void read_materials(Reader& r, const Node& doc, MillSpec& c) {
@@ -397,12 +460,13 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   return row[b.size()];
 }
 
-/// Every key a design variable may name, as --set takes it: the fixed tables' keys, and those of each material
-/// and media class the config defines (media by name and by index).
+/// Every key a design variable may name, as --set takes it: the fixed tables' keys, and those of each material,
+/// lifter row (lifters.NAME.key) and media class the config defines (media by name and by index).
 std::vector<std::string> design_keys(const MillSpec& c) {
   std::vector<std::string> keys;
   for (const auto& k : section_fields("mill")) keys.push_back("mill." + k);
-  for (const auto& k : section_fields("lifters")) keys.push_back("lifters." + k);
+  for (const LiftersSpec& row : c.lifter_rows)
+    for (const auto& k : section_fields("lifters")) keys.push_back(lifter_key(row, k));
   for (const auto& [name, _] : c.materials)
     for (const auto& k : section_fields("materials.*")) keys.push_back("materials." + name + "." + k);
   for (std::size_t i = 0; i < c.media.size(); ++i)
@@ -436,7 +500,8 @@ bool check_design_key(Reader& r, const Node& v, const std::string& vkey, const s
     std::vector<std::string> same;
     for (const auto& k : keys)
       if (k.rfind(section, 0) == 0 && (section != "media." || !std::isdigit(static_cast<unsigned char>(k[6])))) same.push_back(k);
-    what += same.empty() ? " (allowed: keys of [mill], [lifters], [materials.NAME], [[media]] as media.NAME.key, [contact], [run])"
+    what += same.empty() ? " (allowed: keys of [mill], [lifters] (or [[lifters]] rows as lifters.NAME.key), [materials.NAME], "
+                           "[[media]] as media.NAME.key, [contact], [run])"
                          : " (allowed: " + join(same) + ")";
   }
   r.problem(&v, vkey, what);
@@ -554,7 +619,8 @@ void cross_check(Reader& r, MillSpec& c) {
   std::set<std::string> used;
   if (need_material("mill.shell_material", c.mill.shell_material)) used.insert(c.mill.shell_material);
   if (!c.mill.periodic_axial && need_material("mill.lid_material", c.mill.lid_material)) used.insert(c.mill.lid_material);
-  if (c.lifters.count > 0 && need_material("lifters.material", c.lifters.material)) used.insert(c.lifters.material);
+  for (const LiftersSpec& row : c.lifter_rows)
+    if (row.count > 0 && need_material(lifter_key(row, "material"), row.material)) used.insert(row.material);
   for (std::size_t i = 0; i < c.media.size(); ++i)
     if (need_material("media[" + std::to_string(i) + "].material", c.media[i].material)) used.insert(c.media[i].material);
 
@@ -594,18 +660,20 @@ void cross_check(Reader& r, MillSpec& c) {
   // < 1 (geometry/validity.cpp); below |p| = 2 pi sqrt(R d) wall distances may be wrong. The floor also bounds
   // the mesh, whose rings grow with the turns L / p: a pitch of 1e-9 m overflowed their count (the straight
   // mill's STL came out), 1e-5 m took 2.4 GB.
-  if (c.lifters.count > 0 && std::isfinite(c.lifters.helical_pitch_m) && d > 0 && c.mill.diameter_m > 0) {
-    const double floor_m = 2 * core::pi * std::sqrt(c.mill.diameter_m / 2 * d);
-    if (!(std::abs(c.lifters.helical_pitch_m) > floor_m))
-      r.problem(nullptr, "lifters.helical_pitch_m",
-                "[helical_pitch_too_short] |pitch| = " + fmt_double(std::abs(c.lifters.helical_pitch_m)) +
-                    " m twists too fast for the wall query (allowed: |pitch| > 2 pi sqrt(R d) = " + fmt_double(floor_m) +
-                    " m for R = " + fmt_double(c.mill.diameter_m / 2) + " m and the largest ball d = " + fmt_double(d) +
-                    " m; omit the key or give inf for straight lifters)");
-  }
-  if (c.lifters.count > 0) {
-    for (const auto& problem : geometry::profile_problems(c.lifters.shape))
-      r.problems.push_back(r.file() + ": lifters: " + problem);
+  for (const LiftersSpec& row : c.lifter_rows) {
+    if (row.count > 0 && std::isfinite(row.helical_pitch_m) && d > 0 && c.mill.diameter_m > 0) {
+      const double floor_m = 2 * core::pi * std::sqrt(c.mill.diameter_m / 2 * d);
+      if (!(std::abs(row.helical_pitch_m) > floor_m))
+        r.problem(nullptr, lifter_key(row, "helical_pitch_m"),
+                  "[helical_pitch_too_short] |pitch| = " + fmt_double(std::abs(row.helical_pitch_m)) +
+                      " m twists too fast for the wall query (allowed: |pitch| > 2 pi sqrt(R d) = " + fmt_double(floor_m) +
+                      " m for R = " + fmt_double(c.mill.diameter_m / 2) + " m and the largest ball d = " + fmt_double(d) +
+                      " m; omit the key or give inf for straight lifters)");
+    }
+    if (row.count > 0) {
+      const std::string at = row.name.empty() ? "lifters" : "lifters." + row.name;
+      for (const auto& problem : geometry::profile_problems(row.shape)) r.problems.push_back(r.file() + ": " + at + ": " + problem);
+    }
   }
 }
 

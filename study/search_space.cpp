@@ -39,20 +39,32 @@ MillSpace mill_space(const MillSpec& c, const std::function<std::string(const op
   std::vector<SearchVariable> vars = c.search.variables;
   if (vars.empty())
     throw core::InputError(c.path + ": [search]: no design variables (add e.g. \"lifters.count\" = { min = 0, max = 8 })");
-  auto rank = [](const SearchVariable& v) { return v.key == "lifters.count" ? 0 : v.key == "lifters.profile" ? 1 : 2; };
+  // A lifter row's keys share its prefix: "lifters." for the single table, "lifters.NAME." for a [[lifters]] row;
+  // each row's count and profile condition that row's other keys.
+  auto row_prefix = [](const std::string& key) -> std::string {
+    if (key.rfind("lifters.", 0) != 0) return "";
+    return key.substr(0, key.rfind('.') + 1);
+  };
+  auto field = [](const std::string& key) { return key.substr(key.rfind('.') + 1); };
+  auto rank = [&](const SearchVariable& v) {
+    if (row_prefix(v.key).empty()) return 2;
+    return field(v.key) == "count" ? 0 : field(v.key) == "profile" ? 1 : 2;
+  };
   std::stable_sort(vars.begin(), vars.end(), [&](auto& a, auto& b) { return rank(a) < rank(b); });
-  const SearchVariable* count = nullptr;
-  const SearchVariable* profile = nullptr;
-  for (const auto& v : vars) {
-    if (v.key == "lifters.count") count = &v;
-    if (v.key == "lifters.profile") profile = &v;
-  }
+  auto find_var = [&](const std::string& key) -> const SearchVariable* {
+    for (const auto& v : vars)
+      if (v.key == key) return &v;
+    return nullptr;
+  };
   std::vector<std::string> problems;
   std::vector<opt::Variable> out;
   for (const auto& v : vars) {
     opt::Variable ov;
     ov.name = v.key;
     ov.domain = domain_of(v);
+    const std::string row = row_prefix(v.key);
+    const SearchVariable* count = row.empty() ? nullptr : find_var(row + "count");
+    const SearchVariable* profile = row.empty() ? nullptr : find_var(row + "profile");
     const std::vector<std::string> users = profiles_using_key(v.key);
     if (!users.empty()) {
       if (profile) {
@@ -60,12 +72,17 @@ MillSpace mill_space(const MillSpec& c, const std::function<std::string(const op
         for (const auto& ch : profile->choices)
           if (std::find(users.begin(), users.end(), choice_label(ch)) != users.end()) when.push_back(choice_label(ch));
         if (when.empty()) problems.push_back(c.path + ": search.\"" + v.key + "\": used by none of the searched profiles");
-        ov.active_when = opt::WhenChoice{"lifters.profile", when};
-      } else if (std::find(users.begin(), users.end(), c.lifters.profile) == users.end()) {
-        problems.push_back(c.path + ": search.\"" + v.key + "\": not used by profile '" + c.lifters.profile + "'");
+        ov.active_when = opt::WhenChoice{profile->key, when};
+      } else {
+        // the row's profile as the file gives it (a row named in the key, or the single table)
+        const std::string name = row.size() > 8 ? row.substr(8, row.size() - 9) : "";
+        const LiftersSpec* spec_row = c.find_lifter_row(name);
+        const std::string fixed = spec_row ? spec_row->profile : c.lifter_rows.front().profile;
+        if (std::find(users.begin(), users.end(), fixed) == users.end())
+          problems.push_back(c.path + ": search.\"" + v.key + "\": not used by profile '" + fixed + "'");
       }
-    } else if (count && count->min <= 0 && v.key != "lifters.count" && v.key.rfind("lifters.", 0) == 0) {
-      ov.active_when = opt::WhenNonZero{"lifters.count"};
+    } else if (count && count->min <= 0 && v.key != count->key) {
+      ov.active_when = opt::WhenNonZero{count->key};
     }
     out.push_back(ov);
   }

@@ -27,8 +27,21 @@ double MillSpec::bulk_fill_fraction() const {
 geometry::ValidityLimits MillSpec::validity_limits() const {
   geometry::ValidityLimits limits;
   limits.max_ball_diameter_m = largest_ball_diameter_m();
-  limits.max_height_fraction = lifters.max_height_fraction_of_radius;
+  limits.max_height_fraction = lifter_rows.front().max_height_fraction_of_radius;
+  for (const LiftersSpec& row : lifter_rows) limits.row_max_height_fraction.push_back(row.max_height_fraction_of_radius);
   return limits;
+}
+
+int MillSpec::lifter_count() const {
+  int n = 0;
+  for (const LiftersSpec& row : lifter_rows) n += std::max(0, row.count);
+  return n;
+}
+
+const LiftersSpec* MillSpec::find_lifter_row(const std::string& name) const {
+  for (const LiftersSpec& row : lifter_rows)
+    if (row.name == name) return &row;
+  return nullptr;
 }
 
 geometry::MillGeometry MillSpec::mill_geometry() const {
@@ -36,11 +49,17 @@ geometry::MillGeometry MillSpec::mill_geometry() const {
   g.diameter_m = mill.diameter_m;
   g.length_m = mill.length_m;
   g.periodic_axial = mill.periodic_axial;
-  g.lifters.count = lifters.count;
-  g.lifters.profile = lifters.shape;
-  g.lifters.helical_pitch_m = lifters.helical_pitch_m;
-  g.lifters.first_lifter_angle_rad = lifters.first_lifter_angle_rad;
-  if (auto it = materials.find(lifters.material); it != materials.end()) g.lifters.density_kg_m3 = it->second.density_kg_m3;
+  g.lifter_rows.clear();
+  for (const LiftersSpec& row : lifter_rows) {
+    geometry::LifterLayout l;
+    l.name = row.name;
+    l.count = row.count;
+    l.profile = row.shape;
+    l.helical_pitch_m = row.helical_pitch_m;
+    l.first_lifter_angle_rad = row.first_lifter_angle_rad;
+    if (auto it = materials.find(row.material); it != materials.end()) l.density_kg_m3 = it->second.density_kg_m3;
+    g.lifter_rows.push_back(std::move(l));
+  }
   return g;
 }
 

@@ -51,7 +51,12 @@ struct DrumSpec {
   std::string shell_material, lid_material;
 };
 
+/// One row of lifters: the single [lifters] table, or one table of a [[lifters]] array (a hi-lo liner's high
+/// or low bars).
 struct LiftersSpec {
+  /// The row's name in a [[lifters]] array (its keys are lifters.NAME.FIELD); empty for the single [lifters]
+  /// table (keys lifters.FIELD).
+  std::string name;
   int count = 0;
   std::string profile = "rectangular";
   geometry::LifterProfile shape = geometry::Rectangular{};
@@ -121,7 +126,10 @@ struct SearchSpec {
 struct MillSpec {
   std::string path;  ///< the file it was read from (for messages)
   DrumSpec mill;
-  LiftersSpec lifters;
+  /// The lifter rows, at least one: the single [lifters] table (or its absence: a plain shell) is one row without
+  /// a name; a [[lifters]] array gives one named row per table, numbered in file order.
+  std::vector<LiftersSpec> lifter_rows{LiftersSpec{}};
+  bool lifter_rows_given = false;  ///< true: the config has a [[lifters]] array (keys lifters.NAME.FIELD)
   std::vector<MediaSpec> media;
   std::map<std::string, MaterialSpec> materials;
   ContactSpec contact;
@@ -135,8 +143,12 @@ struct MillSpec {
   /// Bulk fill of the charge: solid ball volume over the mill volume pi R^2 L, divided by 1 - bed_porosity
   /// (fill_fraction media count as given).
   double bulk_fill_fraction() const;
-  /// The limits the layout is checked against: largest ball, lifters.max_height_fraction_of_radius.
+  /// The limits the layout is checked against: largest ball, each row's max_height_fraction_of_radius.
   geometry::ValidityLimits validity_limits() const;
+  /// Lifters in every row.
+  int lifter_count() const;
+  /// The row called `name` (a [[lifters]] row's name), or nullptr.
+  const LiftersSpec* find_lifter_row(const std::string& name) const;
 };
 
 /// The objective names liftopt knows, with their units.

@@ -125,8 +125,8 @@ TEST(Overrides, SetChangesValuesWithTheSameChecks) {
   const std::string path = write_temp("ok.toml", kMinimal);
   const study::MillSpec c = load_config(path, {"lifters.count=8", "lifters.profile=triangular", "media.0.count=50",
                                       "materials.steel.friction=0.3", "mill.speed_rpm=45.5"});
-  EXPECT_EQ(c.lifters.count, 8);
-  EXPECT_EQ(c.lifters.profile, "triangular");
+  EXPECT_EQ(c.lifter_rows[0].count, 8);
+  EXPECT_EQ(c.lifter_rows[0].profile, "triangular");
   EXPECT_EQ(c.media[0].count.value(), 50);
   EXPECT_DOUBLE_EQ(c.materials.at("steel").friction, 0.3);
   EXPECT_DOUBLE_EQ(c.mill.speed_rpm, 45.5);

@@ -12,7 +12,7 @@ using namespace liftopt;
 
 std::string shape_json(const geometry::LifterProfile& p) {
   study::MillSpec c;
-  c.lifters.shape = p;
+  c.lifter_rows[0].shape = p;
   return study::resolved_config_json(c)["lifters"]["shape"].dump();
 }
 

@@ -57,6 +57,7 @@ std::string concrete(const study::KeyInfo& k) {
   std::string p(k.path);
   if (p.rfind("materials.*.", 0) == 0) return "materials.steel." + p.substr(12);
   if (p.rfind("media.*.", 0) == 0) return "media.balls." + p.substr(8);
+  if (p.rfind("lifters.*.", 0) == 0) return "lifters.high." + p.substr(10);
   return p;
 }
 
@@ -66,7 +67,7 @@ std::string valid_value(const study::KeyInfo& k) {
       {"mill.diameter_m", "0.3"}, {"mill.length_m", "0.12"}, {"mill.speed_rpm", "50"},
       {"mill.speed_fraction_critical", "0.6"}, {"mill.axial_boundary", "\"periodic\""},
       {"mill.shell_material", "\"rubber\""}, {"mill.lid_material", "\"rubber\""},
-      {"lifters.count", "6"}, {"lifters.profile", "\"triangular\""}, {"lifters.helical_pitch_m", "5.0"},
+      {"lifters.*.name", "\"low\""}, {"lifters.count", "6"}, {"lifters.profile", "\"triangular\""}, {"lifters.helical_pitch_m", "5.0"},
       {"lifters.first_lifter_angle_deg", "10.0"}, {"lifters.material", "\"rubber\""},
       {"lifters.max_height_fraction_of_radius", "0.3"}, {"lifters.height_m", "0.025"}, {"lifters.width_m", "0.03"},
       {"lifters.height_width_ratio", "1.5"}, {"lifters.step_count", "3"}, {"lifters.base_height_m", "0.008"},
@@ -112,6 +113,9 @@ TEST(KeyTable, EveryKeyHasAValueHereAndUniqueNames) {
 
 TEST(KeyTable, EveryKeyRoundTripsThroughSetAndTheSearchSpace) {
   for (const study::KeyInfo& k : study::key_table()) {
+    // A [[lifters]] row's name is what its keys are set by (lifters.NAME.key) and needs rows, which this test's
+    // single-table config has not (tests/app/lifter_rows_test.cpp sets row keys).
+    if (k.path == "lifters.*.name") continue;
     const std::string key = concrete(k), value = valid_value(k);
     SCOPED_TRACE(key + "=" + value);
     const std::string profile = profile_for(k);

@@ -83,8 +83,8 @@ geometry::MillGeometry lab_mill(int lifters = 4) {
   geometry::MillGeometry m;
   m.diameter_m = 0.25;
   m.length_m = 0.2;
-  m.lifters.count = lifters;
-  m.lifters.profile = geometry::Rectangular{0.006, 0.020};
+  m.lifter_rows[0].count = lifters;
+  m.lifter_rows[0].profile = geometry::Rectangular{0.006, 0.020};
   return m;
 }
 
@@ -177,7 +177,7 @@ TEST(Pictures, LayoutPictureForEveryProfileAndAPlainShell) {
       geometry::Ladder{0.010, 0.020, 3},   geometry::Semicircle{0.008},                 geometry::TiltedRoof{0.004, 0.004, 0.020}};
   for (const auto& profile : profiles) {
     geometry::MillGeometry m = lab_mill(8);
-    m.lifters.profile = profile;
+    m.lifter_rows[0].profile = profile;
     const fs::path p = d / (std::string(geometry::profile_name(profile)) + ".png");
     write_layout_picture(p.string(), m, geometry::mill_properties(m), "test");
     EXPECT_EQ(png_size(p), std::make_pair(layout_width_px, layout_height_px)) << p;

@@ -53,9 +53,9 @@ inline Scene small_mill(int balls, int lifters, double fraction_critical, double
   geometry::MillGeometry m;
   m.diameter_m = 0.15;
   m.length_m = 0.05;
-  m.lifters.count = lifters;
-  m.lifters.profile = geometry::Rectangular{0.005, 0.010};
-  m.lifters.helical_pitch_m = pitch_m;
+  m.lifter_rows[0].count = lifters;
+  m.lifter_rows[0].profile = geometry::Rectangular{0.005, 0.010};
+  m.lifter_rows[0].helical_pitch_m = pitch_m;
   s.mill = MillWalls{m, 1, 1, 1};
   if (balls > 0) s.media = {{0.010, 0, balls, 0}};
   const double nc_rpm = 42.3 / std::sqrt(0.15 - 0.010);

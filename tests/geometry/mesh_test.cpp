@@ -21,10 +21,10 @@ MillGeometry mill_with(const LifterProfile& p, int n, double pitch = std::numeri
   MillGeometry m;
   m.diameter_m = 0.25;
   m.length_m = 0.1;
-  m.lifters.count = n;
-  m.lifters.profile = p;
-  m.lifters.first_lifter_angle_rad = 0.1;
-  m.lifters.helical_pitch_m = pitch;
+  m.lifter_rows[0].count = n;
+  m.lifter_rows[0].profile = p;
+  m.lifter_rows[0].first_lifter_angle_rad = 0.1;
+  m.lifter_rows[0].helical_pitch_m = pitch;
   return m;
 }
 

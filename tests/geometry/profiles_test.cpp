@@ -145,9 +145,9 @@ TEST(Properties, AreaRatioAndMassByHand) {
   MillGeometry m;
   m.diameter_m = 0.25;
   m.length_m = 0.1;
-  m.lifters.count = 12;
-  m.lifters.profile = Rectangular{0.012, 0.004};
-  m.lifters.density_kg_m3 = 7800;
+  m.lifter_rows[0].count = 12;
+  m.lifter_rows[0].profile = Rectangular{0.012, 0.004};
+  m.lifter_rows[0].density_kg_m3 = 7800;
   const double R = 0.125, a = 0.002;
   const double A = 0.012 * 0.004 - (2 * a * R - a * std::sqrt(R * R - a * a) - R * R * std::asin(a / R));
   const MillProperties p = mill_properties(m);
@@ -164,7 +164,7 @@ TEST(Properties, AreaRatioAndMassByHand) {
   EXPECT_NEAR(p.footprint_angle_rad, 2 * std::asin(a / R), 1e-14);
   EXPECT_NEAR(p.gap_at_shell_m, R * (2 * core::pi / 12 - 2 * std::asin(a / R)), 1e-14);
   // Helical bars: every slice is the same section rotated, so area and mass do not change.
-  m.lifters.helical_pitch_m = 0.7;
+  m.lifter_rows[0].helical_pitch_m = 0.7;
   EXPECT_NEAR(mill_properties(m).total_lifter_mass_kg, p.total_lifter_mass_kg, 1e-15);
 }
 
@@ -172,11 +172,11 @@ TEST(Properties, FaceAngles) {
   MillGeometry m;
   m.diameter_m = 0.25;
   m.length_m = 0.1;
-  m.lifters.count = 8;
-  m.lifters.profile = Trapezoidal{0.01, 0.02, 0.01};  // faces lean in by atan(0.005 / 0.01)
+  m.lifter_rows[0].count = 8;
+  m.lifter_rows[0].profile = Trapezoidal{0.01, 0.02, 0.01};  // faces lean in by atan(0.005 / 0.01)
   EXPECT_NEAR(mill_properties(m).leading_face_angle_rad, std::atan(0.5), 1e-15);
   EXPECT_NEAR(mill_properties(m).trailing_face_angle_rad, std::atan(0.5), 1e-15);
-  m.lifters.profile = Ladder{0.01, 0.03, 3};  // vertical leading face; trailing chord over 2/3 of the width
+  m.lifter_rows[0].profile = Ladder{0.01, 0.03, 3};  // vertical leading face; trailing chord over 2/3 of the width
   EXPECT_DOUBLE_EQ(mill_properties(m).leading_face_angle_rad, 0);
   EXPECT_NEAR(mill_properties(m).trailing_face_angle_rad, std::atan(0.02 / 0.01), 1e-15);
 }

@@ -60,12 +60,12 @@ inline double brute_force_gap(const MillGeometry& mill, const core::Vec3& p) {
   const double R = mill.radius_m();
   double best = R - std::hypot(p.x(), p.y());
   if (!mill.periodic_axial) best = std::min({best, p.z(), mill.length_m - p.z()});
-  const int n = mill.lifters.count;
+  const int n = mill.lifter_rows[0].count;
   if (n == 0) return best;
-  const Outline o = profile_outline(mill.lifters.profile);
-  const double k = mill.lifters.is_helical() ? 2 * core::pi / mill.lifters.helical_pitch_m : 0;
+  const Outline o = profile_outline(mill.lifter_rows[0].profile);
+  const double k = mill.lifter_rows[0].is_helical() ? 2 * core::pi / mill.lifter_rows[0].helical_pitch_m : 0;
   auto slice_dist = [&](int j, double zp) {
-    const double phi = mill.lifters.first_lifter_angle_rad + 2 * core::pi * j / n + k * zp;
+    const double phi = mill.lifter_rows[0].first_lifter_angle_rad + 2 * core::pi * j / n + k * zp;
     const double c = std::cos(phi), s = std::sin(phi);
     const core::Vec2 q(-p.x() * s + p.y() * c, R - (p.x() * c + p.y() * s));
     return dist_to_outline_region(o, q);

@@ -15,9 +15,9 @@ MillGeometry good_mill() {
   MillGeometry m;
   m.diameter_m = 0.25;
   m.length_m = 0.1;
-  m.lifters.count = 12;
-  m.lifters.profile = Rectangular{0.012, 0.01};
-  m.lifters.density_kg_m3 = 7800;
+  m.lifter_rows[0].count = 12;
+  m.lifter_rows[0].profile = Rectangular{0.012, 0.01};
+  m.lifter_rows[0].density_kg_m3 = 7800;
   return m;
 }
 
@@ -38,8 +38,8 @@ TEST(Validity, GoodMillHasNoFindings) {
   EXPECT_TRUE(v.valid());
   EXPECT_TRUE(v.findings.empty()) << v.findings.front().rule << ": " << v.findings.front().message;
   MillGeometry helical = good_mill();
-  helical.lifters.helical_pitch_m = 2.0;
-  helical.lifters.profile = Semicircle{0.01};
+  helical.lifter_rows[0].helical_pitch_m = 2.0;
+  helical.lifter_rows[0].profile = Semicircle{0.01};
   EXPECT_TRUE(check_validity(helical, lim).findings.empty());
   EXPECT_TRUE(check_validity(MillGeometry{0.25, 0.1, false, {}}).valid());  // plain shell
 }
@@ -57,16 +57,16 @@ TEST(Validity, MillDimension) {
 
 TEST(Validity, CountOutOfRange) {
   MillGeometry m = good_mill();
-  m.lifters.count = -2;
+  m.lifter_rows[0].count = -2;
   const Finding f = find(check_validity(m), "count_out_of_range");
   EXPECT_EQ(f.message, "lifters.count = -2 is out of range (allowed: 0 to 200)");
-  m.lifters.count = 500;
+  m.lifter_rows[0].count = 500;
   EXPECT_TRUE(contains(find(check_validity(m), "count_out_of_range").message, "500"));
 }
 
 TEST(Validity, DegenerateDimensionOnePerProblem) {
   MillGeometry m = good_mill();
-  m.lifters.profile = Trapezoidal{-0.01, 0.02, 0.03};
+  m.lifter_rows[0].profile = Trapezoidal{-0.01, 0.02, 0.03};
   const Verdict v = check_validity(m);
   int n = 0;
   for (const auto& f : v.findings) n += f.rule == "degenerate_dimension";
@@ -77,15 +77,15 @@ TEST(Validity, DegenerateDimensionOnePerProblem) {
 
 TEST(Validity, DensityAngleAndPitch) {
   MillGeometry m = good_mill();
-  m.lifters.density_kg_m3 = -5;
+  m.lifter_rows[0].density_kg_m3 = -5;
   EXPECT_TRUE(contains(find(check_validity(m), "density_negative").message, "density_kg_m3 = -5"));
   m = good_mill();
-  m.lifters.first_lifter_angle_rad = std::nan("");
+  m.lifter_rows[0].first_lifter_angle_rad = std::nan("");
   EXPECT_TRUE(contains(find(check_validity(m), "first_angle_invalid").message, "nan"));
   m = good_mill();
-  m.lifters.helical_pitch_m = 0;
+  m.lifter_rows[0].helical_pitch_m = 0;
   EXPECT_TRUE(contains(find(check_validity(m), "helical_pitch_invalid").message, "helical_pitch_m = 0"));
-  m.lifters.helical_pitch_m = std::nan("");
+  m.lifter_rows[0].helical_pitch_m = std::nan("");
   EXPECT_TRUE(check_validity(m).has("helical_pitch_invalid"));
 }
 
@@ -93,7 +93,7 @@ TEST(Validity, DensityAngleAndPitch) {
 // unimodal; pitch must exceed 2 pi sqrt(R d) = 0.314 m.
 TEST(Validity, HelicalPitchTooShortIsAWarning) {
   MillGeometry m = good_mill();
-  m.lifters.helical_pitch_m = 0.1;
+  m.lifter_rows[0].helical_pitch_m = 0.1;
   ValidityLimits lim;
   lim.max_ball_diameter_m = 0.02;
   const Verdict v = check_validity(m, lim);
@@ -108,18 +108,18 @@ TEST(Validity, HelicalPeriodicMismatchIsAWarning) {
   MillGeometry m = good_mill();
   m.periodic_axial = true;
   m.length_m = 0.0255;
-  m.lifters.helical_pitch_m = 2.0;
+  m.lifter_rows[0].helical_pitch_m = 2.0;
   const Finding f = find(check_validity(m), "helical_periodic_mismatch");
   EXPECT_EQ(f.severity, Severity::warning);
   EXPECT_TRUE(contains(f.message, "4.59 deg"));
-  m.lifters.helical_pitch_m = 0.0255 / 2;  // two whole turns
+  m.lifter_rows[0].helical_pitch_m = 0.0255 / 2;  // two whole turns
   EXPECT_FALSE(check_validity(m).has("helical_periodic_mismatch"));
 }
 
 // 0.25 of R = 0.125 m allows 31.25 mm; 40 mm is too tall.
 TEST(Validity, LifterTooTall) {
   MillGeometry m = good_mill();
-  m.lifters.profile = Rectangular{0.04, 0.01};
+  m.lifter_rows[0].profile = Rectangular{0.04, 0.01};
   const Finding f = find(check_validity(m), "lifter_too_tall");
   EXPECT_EQ(f.severity, Severity::error);
   EXPECT_TRUE(contains(f.message, "lifter height 0.04 m"));
@@ -133,8 +133,8 @@ TEST(Validity, LifterTooTall) {
 // 9 mm step at u = 46.6 mm, before its riser at u = 50 mm, so the top step shows as a second piece.
 TEST(Validity, LifterExposedInPieces) {
   MillGeometry m = good_mill();
-  m.lifters.count = 3;
-  m.lifters.profile = Ladder{0.012, 0.2, 4};
+  m.lifter_rows[0].count = 3;
+  m.lifter_rows[0].profile = Ladder{0.012, 0.2, 4};
   const Finding f = find(check_validity(m), "lifter_exposed_in_pieces");
   EXPECT_TRUE(contains(f.message, "in 2 separate pieces"));
 }
@@ -143,30 +143,30 @@ TEST(Validity, LifterExposedInPieces) {
 // they leave 25 mm of bare shell and are fine.
 TEST(Validity, LiftersOverlap) {
   MillGeometry m = good_mill();
-  m.lifters.count = 24;
-  m.lifters.profile = Rectangular{0.012, 0.04};
+  m.lifter_rows[0].count = 24;
+  m.lifter_rows[0].profile = Rectangular{0.012, 0.04};
   const Finding f = find(check_validity(m), "lifters_overlap");
   EXPECT_EQ(f.severity, Severity::error);
   EXPECT_TRUE(contains(f.message, "24 rectangular lifters of width 0.04 m"));
-  m.lifters.count = 12;
+  m.lifter_rows[0].count = 12;
   EXPECT_FALSE(check_validity(m).has("lifters_overlap"));
   // 24 triangles 34 mm wide: their bases, on tangent lines, cross under the shell (neighbouring tangents meet
   // 16.5 mm from each centre line), but the faces leave the shell 0.13 rad apart, inside the 0.2618 rad spacing:
   // the bars stand 0.4 mm apart on the shell and only their buried slivers overlap, which is allowed.
-  m.lifters.count = 24;
-  m.lifters.profile = Triangular{0.02, 0.034};
+  m.lifter_rows[0].count = 24;
+  m.lifter_rows[0].profile = Triangular{0.02, 0.034};
   EXPECT_FALSE(check_validity(m).has("lifters_overlap"));
   EXPECT_NEAR(mill_properties(m).gap_at_shell_m, 0.0004, 0.0001);
-  m.lifters.profile = Triangular{0.02, 0.036};  // 2 mm wider: the faces now cross above the shell
+  m.lifter_rows[0].profile = Triangular{0.02, 0.036};  // 2 mm wider: the faces now cross above the shell
   EXPECT_TRUE(check_validity(m).has("lifters_overlap"));
   EXPECT_LT(mill_properties(m).gap_at_shell_m, 0);
   // Semicircles are checked through a circumscribed polygon. The shell is 785.4 mm round: 40 half discs 19.8 mm
   // wide get 19.6 mm each and overlap...
-  m.lifters.count = 40;
-  m.lifters.profile = Semicircle{0.0099};
+  m.lifter_rows[0].count = 40;
+  m.lifter_rows[0].profile = Semicircle{0.0099};
   EXPECT_TRUE(check_validity(m).has("lifters_overlap"));
   // ...30 get 26.2 mm each and do not.
-  m.lifters.count = 30;
+  m.lifter_rows[0].count = 30;
   EXPECT_FALSE(check_validity(m).has("lifters_overlap"));
 }
 

@@ -22,10 +22,10 @@ MillGeometry mill_with(const LifterProfile& p, int n, double pitch = std::numeri
   MillGeometry m;
   m.diameter_m = 2 * R;
   m.length_m = L;
-  m.lifters.count = n;
-  m.lifters.profile = p;
-  m.lifters.first_lifter_angle_rad = 0.3;
-  m.lifters.helical_pitch_m = pitch;
+  m.lifter_rows[0].count = n;
+  m.lifter_rows[0].profile = p;
+  m.lifter_rows[0].first_lifter_angle_rad = 0.3;
+  m.lifter_rows[0].helical_pitch_m = pitch;
   return m;
 }
 
@@ -42,7 +42,7 @@ double min_gap(const WallContacts& c) {
 
 // Mill-frame point from lifter-local (u, v) of lifter j at height z (straight bars).
 Vec3 at_local(const MillGeometry& m, int j, const Vec2& q, double z) {
-  const double phi = m.lifters.first_lifter_angle_rad + 2 * core::pi * j / m.lifters.count;
+  const double phi = m.lifter_rows[0].first_lifter_angle_rad + 2 * core::pi * j / m.lifter_rows[0].count;
   const double r = m.radius_m() - q.y();
   return {r * std::cos(phi) - q.x() * std::sin(phi), r * std::sin(phi) + q.x() * std::cos(phi), z};
 }
@@ -128,11 +128,11 @@ TEST(WallQuery, CandidateWindowNeverMissesALifter) {
     // Per lifter: one whose full section is nearer than the shell has its nearest point exposed (a buried point
     // lies beyond the shell circle, at least R - rho away), so it must be reported at exactly that distance.
     const double shell_gap = m.radius_m() - std::hypot(p.x(), p.y());
-    for (int j = 0; j < m.lifters.count; ++j) {
-      const double phi = m.lifters.first_lifter_angle_rad + 2 * core::pi * j / m.lifters.count;
+    for (int j = 0; j < m.lifter_rows[0].count; ++j) {
+      const double phi = m.lifter_rows[0].first_lifter_angle_rad + 2 * core::pi * j / m.lifter_rows[0].count;
       const double c = std::cos(phi), s = std::sin(phi);
       const Vec2 lq(-p.x() * s + p.y() * c, m.radius_m() - (p.x() * c + p.y() * s));
-      const double d = reference::dist_to_outline_region(profile_outline(m.lifters.profile), lq);
+      const double d = reference::dist_to_outline_region(profile_outline(m.lifter_rows[0].profile), lq);
       double got = std::numeric_limits<double>::infinity();
       for (const auto& w : out)
         if (w.kind == WallKind::lifter && w.index == j) got = std::min(got, w.gap_m);
@@ -205,7 +205,7 @@ TEST(WallQuery, ConvexCornerGivesOneContact) {
 TEST(WallQuery, PointsOnTheSurface) {
   const MillGeometry m = mill_with(Trapezoidal{0.012, 0.02, 0.008}, 12);
   const WallQuery q(m);
-  const ExposedBoundary ex = exposed_boundary(profile_outline(m.lifters.profile), R);
+  const ExposedBoundary ex = exposed_boundary(profile_outline(m.lifter_rows[0].profile), R);
   std::vector<Vec2> pts = {ex.pieces.front().start, ex.pieces.back().end, 0.5 * (ex.pieces[0].start + ex.pieces[0].end)};
   for (const auto& v : ex.vertices) pts.push_back(v.p);
   for (const auto& lp : pts) {

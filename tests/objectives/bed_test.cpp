@@ -54,8 +54,8 @@ Case synthetic_bed(double lifter_height_m, bool others) {
   geometry::MillGeometry m;
   m.diameter_m = 2 * R;
   m.length_m = L;
-  m.lifters.count = lifter_height_m > 0 ? 4 : 0;
-  m.lifters.profile = geometry::Rectangular{lifter_height_m > 0 ? lifter_height_m : 0.01, 0.010};
+  m.lifter_rows[0].count = lifter_height_m > 0 ? 4 : 0;
+  m.lifter_rows[0].profile = geometry::Rectangular{lifter_height_m > 0 ? lifter_height_m : 0.01, 0.010};
   c.scene.mill = dem::MillWalls{m, 0, 0, 0};
   c.scene.mill_speed_rad_s = omega;
 

@@ -29,8 +29,8 @@ inline dem::Scene small_glass_mill(double fraction_critical, int lifters, int ba
   geometry::MillGeometry m;
   m.diameter_m = 0.15;
   m.length_m = 0.05;
-  m.lifters.count = lifters;
-  m.lifters.profile = geometry::Rectangular{0.008, 0.010};
+  m.lifter_rows[0].count = lifters;
+  m.lifter_rows[0].profile = geometry::Rectangular{0.008, 0.010};
   s.mill = dem::MillWalls{m, 1, 1, 1};
   s.media = {{0.010, 0, balls, 0}};
   s.mill_speed_rad_s = core::rpm_to_rad_s(fraction_critical * core::critical_speed_rpm(0.15, 0.010));

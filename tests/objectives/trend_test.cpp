@@ -49,8 +49,8 @@ dem::Scene lab_mill(double lifter_height_m) {
   geometry::MillGeometry m;
   m.diameter_m = 0.25;
   m.length_m = 0.20;
-  m.lifters.count = 4;
-  m.lifters.profile = geometry::Rectangular{lifter_height_m, 0.020};
+  m.lifter_rows[0].count = 4;
+  m.lifter_rows[0].profile = geometry::Rectangular{lifter_height_m, 0.020};
   s.mill = dem::MillWalls{m, 2, 2, 2};
   s.media = {{0.025, 0, 90, 0}, {0.016, 1, 500, 0}};
   s.mill_speed_rad_s = core::rpm_to_rad_s(71);
