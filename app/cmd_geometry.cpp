@@ -63,7 +63,7 @@ int run_geometry(const GeometryOptions& o) {
         os << "  row " << r.name << " (" << r.count << " lifters)\n";
         line("  lifter height", core::format_number(r.lifter_height_m * 1e3), "mm");
         line("  lifter base width", core::format_number(r.lifter_width_m * 1e3), "mm");
-        line("  cross-section of one lifter (profile)", core::format_number(r.profile_area_m2 * 1e6), "mm2");
+        line("  cross-section of one (profile)", core::format_number(r.profile_area_m2 * 1e6), "mm2");
         line("    of which above the shell", core::format_number(r.exposed_area_m2 * 1e6), "mm2");
         line("  leading face angle (from radial)", core::format_number(core::rad_to_deg(r.leading_face_angle_rad)), "deg");
         line("  trailing face angle (from radial)", core::format_number(core::rad_to_deg(r.trailing_face_angle_rad)), "deg");
@@ -73,7 +73,7 @@ int run_geometry(const GeometryOptions& o) {
       const std::string between = p.gap_row_before < 0 ? std::string()
                                   : " (" + mill.lifter_rows[p.gap_row_before].shown_name() + "-" +
                                         mill.lifter_rows[p.gap_row_after].shown_name() + ")";
-      line("narrowest bare shell between lifters" + between, core::format_number(p.gap_at_shell_m * 1e3), "mm");
+      line("narrowest bare shell" + between, core::format_number(p.gap_at_shell_m * 1e3), "mm");
       line("  as a chord", core::format_number(p.gap_chord_at_shell_m * 1e3), "mm");
       if (p.total_lifter_mass_kg > 0) {
         line("mass of all lifters", core::format_number(p.total_lifter_mass_kg), "kg");

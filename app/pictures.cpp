@@ -447,15 +447,15 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
       for (const geometry::LifterLayout& row : mill.lifter_rows) {
         if (row.count <= 0) continue;
         const geometry::LifterRowProperties& rp = p.rows[k++];
-        line("row " + row.shown_name() + ": " + std::to_string(row.count) + " " + std::string(geometry::profile_name(row.profile)) +
-             " (" + std::to_string(first_number) + "-" + std::to_string(first_number + row.count - 1) + "), " +
-             deg(2 * core::pi / row.count) + " apart from " + deg(row.first_lifter_angle_rad) + ", " +
-             mm(rp.lifter_height_m) + " x " + mm(rp.lifter_width_m) + ", leading face " + deg(rp.leading_face_angle_rad));
+        line(row.shown_name() + ": " + std::to_string(row.count) + " " + std::string(geometry::profile_name(row.profile)) +
+             " (" + std::to_string(first_number) + "-" + std::to_string(first_number + row.count - 1) + ") from " +
+             deg(row.first_lifter_angle_rad) + ", h " + mm(rp.lifter_height_m) + ", w " + mm(rp.lifter_width_m) +
+             ", face " + deg(rp.leading_face_angle_rad));
         first_number += row.count;
       }
       line(std::string(L.is_helical() ? "helical, pitch " + core::format_number(L.helical_pitch_m, 3) + " m" : "straight") +
-           "; lifter area ratio " + core::format_number(100 * p.lifter_area_ratio, 3) + " %; narrowest bare shell " +
-           mm(p.gap_at_shell_m) + " (arc)");
+           "; lifter area ratio " + core::format_number(100 * p.lifter_area_ratio, 3) + " %");
+      line("narrowest bare shell between lifters " + mm(p.gap_at_shell_m) + " (arc)");
     }
     // --- right: one lifter enlarged, in its local frame (u right, v up: the lifter at the bottom of the mill,
     // moving to the right, so its leading face is on the right).
@@ -548,9 +548,10 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
     cairo_restore(cr);
     cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
     draw_text(cr, bx + bw / 2, by + bh + 6,
-              (several ? "row " + L.shown_name() + "'s lifter enlarged (x" : std::string("one lifter enlarged (x")) +
-                  core::format_number(zoom / scale, 2) + "), moving to the right; dashed: buried in the shell" +
-                  (several ? "; blue: the other rows'" : ""),
+              several ? L.shown_name() + " lifter enlarged (x" + core::format_number(zoom / scale, 2) +
+                            "), moving right; dashed: buried; blue: the other rows' lifters"
+                      : "one lifter enlarged (x" + core::format_number(zoom / scale, 2) +
+                            "), moving to the right; dashed: buried in the shell",
               11, 0.5, 0);
   });
 }

@@ -55,49 +55,51 @@ inline double dist_to_outline_region(const Outline& o, const core::Vec2& p) {
   return inside ? 0.0 : best;
 }
 
-// Distance from an open-mill point to the union of all walls, by brute force over every lifter.
+// Distance from an open-mill point to the union of all walls, by brute force over every lifter of every row.
 inline double brute_force_gap(const MillGeometry& mill, const core::Vec3& p) {
   const double R = mill.radius_m();
   double best = R - std::hypot(p.x(), p.y());
   if (!mill.periodic_axial) best = std::min({best, p.z(), mill.length_m - p.z()});
-  const int n = mill.lifter_rows[0].count;
-  if (n == 0) return best;
-  const Outline o = profile_outline(mill.lifter_rows[0].profile);
-  const double k = mill.lifter_rows[0].is_helical() ? 2 * core::pi / mill.lifter_rows[0].helical_pitch_m : 0;
-  auto slice_dist = [&](int j, double zp) {
-    const double phi = mill.lifter_rows[0].first_lifter_angle_rad + 2 * core::pi * j / n + k * zp;
-    const double c = std::cos(phi), s = std::sin(phi);
-    const core::Vec2 q(-p.x() * s + p.y() * c, R - (p.x() * c + p.y() * s));
-    return dist_to_outline_region(o, q);
-  };
-  for (int j = 0; j < n; ++j) {
-    if (k == 0) {
-      best = std::min(best, slice_dist(j, p.z()));
-      continue;
+  for (const LifterLayout& row : mill.lifter_rows) {
+    const int n = row.count;
+    if (n <= 0) continue;
+    const Outline o = profile_outline(row.profile);
+    const double k = row.is_helical() ? 2 * core::pi / row.helical_pitch_m : 0;
+    auto slice_dist = [&](int j, double zp) {
+      const double phi = row.first_lifter_angle_rad + 2 * core::pi * j / n + k * zp;
+      const double c = std::cos(phi), s = std::sin(phi);
+      const core::Vec2 q(-p.x() * s + p.y() * c, R - (p.x() * c + p.y() * s));
+      return dist_to_outline_region(o, q);
+    };
+    for (int j = 0; j < n; ++j) {
+      if (k == 0) {
+        best = std::min(best, slice_dist(j, p.z()));
+        continue;
+      }
+      // Scan z' over [z - best, z + best] (nothing farther can beat best), then refine by golden section.
+      const double w = best;
+      double lo = p.z() - w, hi = p.z() + w;
+      if (!mill.periodic_axial) lo = std::max(lo, 0.0), hi = std::min(hi, mill.length_m);
+      if (!(lo < hi)) continue;
+      auto f = [&](double zp) { return std::hypot(slice_dist(j, zp), p.z() - zp); };
+      const int m = 400;
+      int bi = 0;
+      double bv = f(lo);
+      for (int i = 1; i <= m; ++i) {
+        const double v = f(lo + (hi - lo) * i / m);
+        if (v < bv) bv = v, bi = i;
+      }
+      double a = lo + (hi - lo) * std::max(0, bi - 1) / m, b = lo + (hi - lo) * std::min(m, bi + 1) / m;
+      const double g = (std::sqrt(5.0) - 1) / 2;
+      for (int it = 0; it < 80; ++it) {
+        const double x1 = b - g * (b - a), x2 = a + g * (b - a);
+        if (f(x1) < f(x2))
+          b = x2;
+        else
+          a = x1;
+      }
+      best = std::min({best, bv, f(0.5 * (a + b))});
     }
-    // Scan z' over [z - best, z + best] (nothing farther can beat best), then refine by golden section.
-    const double w = best;
-    double lo = p.z() - w, hi = p.z() + w;
-    if (!mill.periodic_axial) lo = std::max(lo, 0.0), hi = std::min(hi, mill.length_m);
-    if (!(lo < hi)) continue;
-    auto f = [&](double zp) { return std::hypot(slice_dist(j, zp), p.z() - zp); };
-    const int m = 400;
-    int bi = 0;
-    double bv = f(lo);
-    for (int i = 1; i <= m; ++i) {
-      const double v = f(lo + (hi - lo) * i / m);
-      if (v < bv) bv = v, bi = i;
-    }
-    double a = lo + (hi - lo) * std::max(0, bi - 1) / m, b = lo + (hi - lo) * std::min(m, bi + 1) / m;
-    const double g = (std::sqrt(5.0) - 1) / 2;
-    for (int it = 0; it < 80; ++it) {
-      const double x1 = b - g * (b - a), x2 = a + g * (b - a);
-      if (f(x1) < f(x2))
-        b = x2;
-      else
-        a = x1;
-    }
-    best = std::min({best, bv, f(0.5 * (a + b))});
   }
   return best;
 }
