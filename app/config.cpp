@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <toml++/toml.h>
 
 #include "core/error.hpp"
@@ -37,6 +38,21 @@ study::Node to_node(const toml::node& n, study::SourcePosition key_where = {}) {
   std::ostringstream os;
   n.visit([&](auto&& v) { os << v; });
   return study::Node(os.str(), where, key_where);
+}
+
+/// What a TOML error on a [lifters] or [[lifters]] header means for a mill config: TOML refuses a table and an
+/// array of tables of one name, so the message says which two forms were mixed; "" for other errors.
+std::string lifter_forms_hint(const std::string& path, int line) {
+  std::ifstream in(path);
+  std::string text;
+  for (int i = 0; i < line && std::getline(in, text); ++i) {
+  }
+  const auto first = text.find_first_not_of(" \t");
+  if (first == std::string::npos) return "";
+  text = text.substr(first);
+  if (text.rfind("[lifters]", 0) != 0 && text.rfind("[[lifters]]", 0) != 0) return "";
+  return " (a config gives one [lifters] table or [[lifters]] rows, not both: make every lifter table a named "
+         "[[lifters]] row)";
 }
 
 }  // namespace
@@ -98,7 +114,8 @@ study::SpecSource load_config_source(const std::string& path, const std::vector<
     source.document = to_node(toml::parse_file(path));
   } catch (const toml::parse_error& e) {
     throw core::InputError(path + ":" + std::to_string(e.source().begin.line) + ":" +
-                           std::to_string(e.source().begin.column) + ": malformed TOML: " + std::string(e.description()));
+                           std::to_string(e.source().begin.column) + ": malformed TOML: " + std::string(e.description()) +
+                           lifter_forms_hint(path, static_cast<int>(e.source().begin.line)));
   }
   return apply_overrides(std::move(source), overrides);
 }

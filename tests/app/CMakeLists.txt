@@ -4,7 +4,8 @@
 # progress lines); the rest check input and output in milliseconds.
 liftopt_test(app_tests LIBS liftopt_app
   SOURCES config_test.cpp keys_test.cpp identity_test.cpp cli_test.cpp calibration_test.cpp sweep_test.cpp progress_test.cpp shipped_configs_test.cpp
-  SLOW Calibrate.* Cli.CalibrateResumes* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate*
+          lifter_rows_test.cpp
+  SLOW Calibrate.* Cli.CalibrateResumes* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate* LifterRowsRun.*
        Configs/ShippedConfig.EvaluateShortRun/* Configs/ShippedConfig.SweepShortRun/*
        Configs/ShippedConfig.OptimizeAndParetoShortRun/*
   CLI Commands/*)
