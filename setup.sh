@@ -12,6 +12,7 @@ packages=(
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcairo2-dev
+  libdxflib-dev                        # reads lifter sections drawn in CAD (DXF)
   libexpat1-dev                        # tests only: reads the VTK (XML) output back
 )
 missing=()

@@ -9,6 +9,7 @@ add_library(liftopt_geometry
   profiles/ladder.cpp
   profiles/semicircle.cpp
   profiles/tilted_roof.cpp
+  profiles/polyline.cpp
   exposed.cpp
   wall_query.cpp
   properties.cpp

@@ -46,6 +46,7 @@ constexpr ProfileInfo registry[] = {
     row<Ladder>(),
     row<Semicircle>(),
     row<TiltedRoof>(),
+    row<Polyline>(),
 };
 
 // profile_info() indexes the table by LifterProfile::index(), so a missing, repeated or misplaced row would hand a

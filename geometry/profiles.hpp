@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "geometry/profiles/ladder.hpp"
+#include "geometry/profiles/polyline.hpp"
 #include "geometry/profiles/rectangular.hpp"
 #include "geometry/profiles/semicircle.hpp"
 #include "geometry/profiles/tilted_roof.hpp"
@@ -21,7 +22,7 @@
 namespace liftopt::geometry {
 
 /// The closed family of profiles, in the order configs and error messages list them.
-using LifterProfile = std::variant<Rectangular, Trapezoidal, Triangular, Ladder, Semicircle, TiltedRoof>;
+using LifterProfile = std::variant<Rectangular, Trapezoidal, Triangular, Ladder, Semicircle, TiltedRoof, Polyline>;
 
 /// Short names of every profile, in LifterProfile order (for error messages and configs).
 std::vector<std::string_view> profile_names();

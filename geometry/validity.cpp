@@ -3,9 +3,11 @@
 
 #include <CGAL/Boolean_set_operations_2.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_2.h>
 #include <CGAL/Polygon_with_holes_2.h>
 
+#include <array>
 #include <cmath>
 #include <iterator>
 #include <sstream>
@@ -79,7 +81,49 @@ bool exposed_parts_overlap(const Polygon& a, const Polygon& b, double R) {
   return false;
 }
 
+// The rule a profile problem names ("polyline: [outline_self_intersects] ..."), or degenerate_dimension for the
+// built-in profiles' plain dimension problems.
+std::string profile_problem_rule(const std::string& problem) {
+  const auto open = problem.find(": [");
+  if (open == std::string::npos) return "degenerate_dimension";
+  const auto close = problem.find(']', open);
+  if (close == std::string::npos) return "degenerate_dimension";
+  return problem.substr(open + 3, close - open - 3);
+}
+
 }  // namespace
+
+std::pair<int, int> first_self_intersection(const std::vector<core::Vec2>& pts, const std::vector<int>& edge_of) {
+  // Exact predicates on the double coordinates: a touch is a touch, however close to a crossing.
+  using KI = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using P = KI::Point_2;
+  using S = KI::Segment_2;
+  const std::size_t m = pts.size();
+  if (m < 3) return {-1, -1};
+  std::vector<S> seg;
+  std::vector<std::array<double, 4>> box;  // u_min, u_max, v_min, v_max: most pairs are apart
+  for (std::size_t i = 0; i < m; ++i) {
+    const core::Vec2 &a = pts[i], &b = pts[(i + 1) % m];
+    seg.emplace_back(P(a.x(), a.y()), P(b.x(), b.y()));
+    box.push_back({std::min(a.x(), b.x()), std::max(a.x(), b.x()), std::min(a.y(), b.y()), std::max(a.y(), b.y())});
+  }
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = i + 1; j < m; ++j) {
+      if (box[i][1] < box[j][0] || box[j][1] < box[i][0] || box[i][3] < box[j][2] || box[j][3] < box[i][2]) continue;
+      const bool adjacent = j == i + 1 || (i == 0 && j == m - 1);
+      if (adjacent) {
+        // Neighbours share an end point; they go wrong only by folding back along each other.
+        const S& first = j == i + 1 ? seg[i] : seg[j];
+        const S& second = j == i + 1 ? seg[j] : seg[i];
+        if (CGAL::collinear(first.source(), first.target(), second.target()) &&
+            (first.target() - first.source()) * (second.target() - second.source()) < 0)
+          return {edge_of[i], edge_of[j]};
+        continue;
+      }
+      if (CGAL::do_intersect(seg[i], seg[j])) return {edge_of[i], edge_of[j]};
+    }
+  return {-1, -1};
+}
 
 Verdict check_validity(const MillGeometry& mill, const ValidityLimits& lim) {
   Verdict v;
@@ -128,7 +172,7 @@ Verdict check_validity(const MillGeometry& mill, const ValidityLimits& lim) {
   if (L.count == 0 || !dims_ok) return v;
 
   const auto problems = profile_problems(L.profile);
-  for (const auto& p : problems) error("degenerate_dimension", "lifters." + p);
+  for (const auto& p : problems) error(profile_problem_rule(p), "lifters." + p);
   if (!problems.empty()) return v;
 
   const double R = mill.radius_m(), h = profile_height_m(L.profile);

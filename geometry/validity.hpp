@@ -40,7 +40,9 @@ struct ValidityLimits {
 };
 
 /// Every rule a mill geometry breaks. Rules (errors unless marked): `mill_dimension`, `limits_invalid`,
-/// `count_out_of_range`, `degenerate_dimension` (one per profile problem), `density_negative`,
+/// `count_out_of_range`, `degenerate_dimension` (one per profile problem; a drawn polyline's problems carry their own
+/// rule: `polyline_too_few_vertices`, `polyline_repeated_vertex`, `outline_self_intersects`, `polyline_off_shell`, ...),
+/// `density_negative`,
 /// `first_angle_invalid`, `helical_pitch_invalid`, `helical_pitch_too_short` (warning),
 /// `helical_periodic_mismatch` (warning), `lifter_too_tall`,
 /// `lifter_exposed_in_pieces`, `lifters_overlap` (exact CGAL polygon intersection),

@@ -11,6 +11,8 @@ add_library(liftopt_study STATIC
   profiles/ladder.cpp
   profiles/semicircle.cpp
   profiles/tilted_roof.cpp
+  profiles/polyline.cpp
+  outline_file.cpp
   read_spec.cpp
   search_space.cpp
   sweep.cpp
@@ -27,4 +29,5 @@ add_library(liftopt_study STATIC
 )
 add_library(liftopt::study ALIAS liftopt_study)
 target_link_libraries(liftopt_study
-  PUBLIC liftopt::optimizer liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json)
+  PUBLIC liftopt::optimizer liftopt::objectives liftopt::dem liftopt::geometry nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::DXFLIB)

@@ -139,6 +139,7 @@ std::string KeyInfo::allowed() const {
       // 2^63 itself is not a long long: the largest TOML integer is written out
       return std::to_string(static_cast<long long>(min)) + " to " +
              (max >= 9.2233720368547e18 ? std::string("9223372036854775807") : std::to_string(static_cast<long long>(max)));
+    case KeyType::points: return "[[x, y], ...] or [[x, y, bulge], ...]" + (unit.empty() ? "" : " in " + std::string(unit));
     case KeyType::number: break;
   }
   return std::string(min_open ? "(" : "[") + shown(min) + ", " + shown(max) + (max_open ? ")" : "]") +

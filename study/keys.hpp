@@ -10,7 +10,8 @@
 /// README's config reference.
 namespace liftopt::study {
 
-enum class KeyType { number, integer, text, boolean };
+/// points: a list of rows of numbers, `[[x, y], ...]` or `[[x, y, bulge], ...]` (a drawn lifter section).
+enum class KeyType { number, integer, text, boolean, points };
 
 struct KeyInfo {
   /// The key path; a material's keys as "materials.*.FIELD", a media class's as "media.*.FIELD".
@@ -28,7 +29,8 @@ struct KeyInfo {
   /// The section: "mill", "lifters", "materials.*", "media.*", "contact" or "run".
   std::string_view section() const { return path.substr(0, path.rfind('.')); }
   std::string_view field() const { return path.substr(path.rfind('.') + 1); }
-  /// "[0.02, 20] m", "(0, 0.6]", "0 to 360", "linear, hertz_mindlin", "true or false".
+  /// "[0.02, 20] m", "(0, 0.6]", "0 to 360", "linear, hertz_mindlin", "true or false",
+  /// "[[x, y], ...] or [[x, y, bulge], ...] in mm".
   std::string allowed() const;
   /// Whether a number (or integer) is within the range.
   bool in_range(double x) const;

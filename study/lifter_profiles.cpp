@@ -11,11 +11,13 @@ ProfileReader triangular_reader();
 ProfileReader ladder_reader();
 ProfileReader semicircle_reader();
 ProfileReader tilted_roof_reader();
+ProfileReader polyline_reader();
 
 const std::vector<ProfileReader>& profile_readers() {
   static const std::vector<ProfileReader> readers = [] {
     std::vector<ProfileReader> r = {rectangular_reader(), trapezoidal_reader(), triangular_reader(),
-                                    ladder_reader(),      semicircle_reader(),  tilted_roof_reader()};
+                                    ladder_reader(),      semicircle_reader(),  tilted_roof_reader(),
+                                    polyline_reader()};
     // Every geometry profile has a reader, in the same order (a profile without one could not be configured).
     const auto names = geometry::profile_names();
     if (names.size() != r.size()) throw std::logic_error("study/lifter_profiles.cpp: a geometry profile has no reader");
@@ -46,6 +48,19 @@ KeyInfo profile_number_key(std::string_view path, std::string_view unit, double 
   KeyInfo k;
   k.path = path, k.type = KeyType::number, k.unit = unit, k.min = min, k.max = max, k.min_open = min_open,
   k.max_open = max_open, k.description = description, k.profiles = {profile};
+  return k;
+}
+
+KeyInfo profile_text_key(std::string_view path, std::string_view description, std::string_view profile) {
+  KeyInfo k;
+  k.path = path, k.type = KeyType::text, k.description = description, k.profiles = {profile};
+  return k;
+}
+
+KeyInfo profile_points_key(std::string_view path, std::string_view unit, std::string_view description,
+                           std::string_view profile) {
+  KeyInfo k;
+  k.path = path, k.type = KeyType::points, k.unit = unit, k.description = description, k.profiles = {profile};
   return k;
 }
 

@@ -27,6 +27,16 @@ class LifterTable {
   /// Exactly one of two alternative keys is given (a problem otherwise).
   virtual bool exactly_one(std::string_view a, std::string_view b) = 0;
   virtual void problem(std::string_view field, const std::string& what) = 0;
+  /// A legal but noteworthy value (a clockwise outline read in reverse).
+  virtual void warning(std::string_view field, const std::string& what) = 0;
+  /// A text key; nullopt (with a problem when required or not text) otherwise.
+  virtual std::optional<std::string> text(std::string_view field, bool required) = 0;
+  /// A point list `[[x, y], ...]` whose rows have min_columns to max_columns numbers; nullopt, with a problem at
+  /// each bad row, when it is not one.
+  virtual std::optional<std::vector<std::vector<double>>> rows(std::string_view field, std::size_t min_columns,
+                                                               std::size_t max_columns) = 0;
+  /// The folder a relative file name in the config is read from: the config file's ("" = the current folder).
+  virtual std::string folder() const = 0;
 
   /// lifters.height_m, required when active.
   std::optional<double> height() { return number("height_m", active()); }
@@ -50,6 +60,11 @@ const ProfileReader* find_profile_reader(std::string_view name);
 /// A number key of a profile (for ProfileReader::own_keys).
 KeyInfo profile_number_key(std::string_view path, std::string_view unit, double min, double max, bool min_open,
                            bool max_open, std::string_view description, std::string_view profile);
+/// A text key of a profile (any text).
+KeyInfo profile_text_key(std::string_view path, std::string_view description, std::string_view profile);
+/// A point-list key of a profile (`[[x, y], ...]` or `[[x, y, bulge], ...]`, in `unit`).
+KeyInfo profile_points_key(std::string_view path, std::string_view unit, std::string_view description,
+                           std::string_view profile);
 /// An integer key of a profile.
 KeyInfo profile_integer_key(std::string_view path, double min, double max, std::string_view description,
                             std::string_view profile);

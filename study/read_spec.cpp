@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -241,6 +242,51 @@ class LifterTableReader final : public LifterTable {
   void problem(std::string_view field, const std::string& what) override {
     r_.problem(t_.get(field), "lifters." + std::string(field), what);
   }
+  void warning(std::string_view field, const std::string& what) override {
+    r_.warning(t_.get(field), "lifters." + std::string(field), what);
+  }
+  std::optional<std::string> text(std::string_view field, bool required) override {
+    return r_.string(t_, "lifters.", std::string(field), required);
+  }
+  std::optional<std::vector<std::vector<double>>> rows(std::string_view field, std::size_t min_columns,
+                                                       std::size_t max_columns) override {
+    const std::string key = "lifters." + std::string(field);
+    const Node* n = t_.get(field);
+    if (!n) return std::nullopt;
+    const std::string allowed = Reader::info(key).allowed();
+    const Array* a = n->as_array();
+    if (!a || a->empty()) {
+      r_.problem(n, key, "must be a non-empty list of points (got " + n->shown() + "; allowed: " + allowed + ")");
+      return std::nullopt;
+    }
+    std::vector<std::vector<double>> out;
+    bool ok = true;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const Node& row = (*a)[i];
+      const std::string at = key + "[" + std::to_string(i) + "]";
+      const Array* cells = row.as_array();
+      if (!cells || cells->size() < min_columns || cells->size() > max_columns) {
+        r_.problem(&row, at, "must be a point of " + std::to_string(min_columns) + " to " + std::to_string(max_columns) +
+                                 " numbers (got " + (row.is_array() ? row.literal() : row.shown()) + "; allowed: " + allowed + ")");
+        ok = false;
+        continue;
+      }
+      std::vector<double> x;
+      for (const Node& c : *cells) {
+        const std::optional<double> v = c.is_number() ? c.as_double() : std::nullopt;
+        if (!v || !std::isfinite(*v)) {
+          r_.problem(&c, at, "not a finite number (got " + c.shown() + "; allowed: " + allowed + ")");
+          ok = false;
+          break;
+        }
+        x.push_back(*v);
+      }
+      out.push_back(std::move(x));
+    }
+    if (!ok) return std::nullopt;
+    return out;
+  }
+  std::string folder() const override { return std::filesystem::path(r_.file()).parent_path().string(); }
 
  private:
   Reader& r_;

@@ -20,7 +20,7 @@ struct FaceAngles {
 /// One dimension of a profile as it appears in a design's identity: the field name, its value, and whether it is
 /// a count (written as an integer) rather than a length.
 struct ProfileDimension {
-  std::string_view key;
+  std::string key;  ///< a field name, or for a drawn section a vertex coordinate's (vertex_003_x_m)
   double value = 0;
   bool is_count = false;
 };

@@ -81,6 +81,7 @@ std::optional<Node> cell_value(const KeyInfo& info, const std::string& text) {
     case KeyType::boolean:
       if (text == "true" || text == "false") return Node::boolean(text == "true");
       return std::nullopt;
+    case KeyType::points: return std::nullopt;  // a point list does not fit in a cell
     case KeyType::text: {
       const bool quoted = text.size() >= 2 && text.front() == '"' && text.back() == '"';
       return Node::text(quoted ? text.substr(1, text.size() - 2) : text);
@@ -158,6 +159,7 @@ std::vector<MeasuredSetup> read_measured_csv(const std::string& path) {
                              (info->type == KeyType::number    ? "a number"
                               : info->type == KeyType::integer ? "an integer"
                               : info->type == KeyType::boolean ? "true or false"
+                              : info->type == KeyType::points  ? "a point list, which a CSV cell cannot hold"
                                                                : "text") +
                              " (allowed: " + info->allowed() + ")");
         else

@@ -183,7 +183,7 @@ TEST(BadInput, ValueOutOfRange) {
 
 TEST(BadInput, UnknownProfileNamesTheKnownOnes) {
   const auto p = problems_of(replace(kMinimal, "\"rectangular\"", "\"hexagonal\""));
-  EXPECT_TRUE(has_problem(p, R"(lifters\.profile: unknown value \(got "hexagonal"; allowed: rectangular, trapezoidal, triangular, ladder, semicircle, tilted_roof\))"));
+  EXPECT_TRUE(has_problem(p, R"(lifters\.profile: unknown value \(got "hexagonal"; allowed: rectangular, trapezoidal, triangular, ladder, semicircle, tilted_roof, polyline\))"));
 }
 
 TEST(BadInput, KeyOfAnotherProfile) {

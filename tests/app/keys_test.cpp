@@ -16,6 +16,7 @@
 #include "study/lifter_profiles.hpp"
 #include "study/read_spec.hpp"
 #include "study/search_space.hpp"
+#include "outline_files.hpp"
 
 namespace study = liftopt::study;
 namespace opt = liftopt::optimizer;
@@ -43,6 +44,11 @@ std::string config_text(const std::string& profile, const std::string& key) {
   if (profile != "semicircle" && keep("lifters.height_width_ratio")) lifters += "width_m = 0.02\n";
   if (profile == "trapezoidal" && keep("lifters.face_angle_deg")) lifters += "top_width_m = 0.01\n";
   if (profile == "tilted_roof" && key == "lifters.tilted_height_m") lifters += "base_height_m = 0.01\n";
+  if (profile == "polyline") {
+    // bar.csv and two_bars.dxf are written beside the config (write_outline_files); the layer picks one of two.
+    if (key == "lifters.outline_layer") lifters += "outline_file = \"two_bars.dxf\"\noutline_layer = \"OTHER\"\n";
+    else if (keep("lifters.outline_file")) lifters += "outline_mm = [[-10, 0], [10, 0], [4, 15], [-6, 15]]\n";
+  }
   std::string steel = "[materials.steel]\ndensity_kg_m3 = 7800\npoisson_ratio = 0.3\nkn_N_m = 1e6\nks_N_m = 5e5\n";
   if (keep("materials.steel.shear_modulus_Pa")) steel += "youngs_modulus_Pa = 2e11\n";
   std::string media = "[[media]]\nname = \"balls\"\ndiameter_m = 0.01\nmaterial = \"steel\"\n";
@@ -71,7 +77,8 @@ std::string valid_value(const study::KeyInfo& k) {
       {"lifters.max_height_fraction_of_radius", "0.3"}, {"lifters.height_m", "0.025"}, {"lifters.width_m", "0.03"},
       {"lifters.height_width_ratio", "1.5"}, {"lifters.step_count", "3"}, {"lifters.base_height_m", "0.008"},
       {"lifters.base_height_fraction", "0.4"}, {"lifters.tilted_height_m", "0.015"}, {"lifters.top_width_m", "0.012"},
-      {"lifters.face_angle_deg", "10.0"}, {"materials.*.density_kg_m3", "7000"}, {"materials.*.kn_N_m", "2e6"},
+      {"lifters.face_angle_deg", "10.0"}, {"lifters.outline_mm", "[[-12, 0], [12, 0], [2, 18, 0.2], [-8, 16]]"},
+      {"lifters.outline_file", "\"bar.csv\""}, {"lifters.outline_layer", "\"BAR\""}, {"materials.*.density_kg_m3", "7000"}, {"materials.*.kn_N_m", "2e6"},
       {"materials.*.ks_N_m", "1e6"}, {"materials.*.youngs_modulus_Pa", "1e11"}, {"materials.*.shear_modulus_Pa", "7e10"},
       {"materials.*.poisson_ratio", "0.25"}, {"materials.*.restitution", "0.7"}, {"materials.*.friction", "0.3"},
       {"materials.*.rolling_friction", "0.05"}, {"media.*.name", "\"big\""}, {"media.*.diameter_m", "0.012"},
@@ -92,6 +99,7 @@ std::string invalid_value(const study::KeyInfo& k) {
     case study::KeyType::integer: return std::to_string(static_cast<long long>(k.min) - 1);
     case study::KeyType::text: return k.choices.empty() ? "" : "\"no_such_choice\"";
     case study::KeyType::boolean: return "3";
+    case study::KeyType::points: return "\"not a point list\"";
   }
   return "";
 }
@@ -111,6 +119,11 @@ TEST(KeyTable, EveryKeyHasAValueHereAndUniqueNames) {
 }
 
 TEST(KeyTable, EveryKeyRoundTripsThroughSetAndTheSearchSpace) {
+  // The drawn bars the polyline keys name, beside the configs.
+  write_temp("bar.csv", liftopt::test::csv_text({{-9, 0}, {9, 0}, {3, 12}, {-5, 12}}));
+  liftopt::test::DxfPolyline bar{{{-11, 0}, {11, 0}, {0, 14}}, true, "BAR", "A1"};
+  liftopt::test::DxfPolyline other{{{-8, 0}, {8, 0}, {8, 9}, {-8, 9}}, true, "OTHER", "A2"};
+  write_temp("two_bars.dxf", liftopt::test::dxf_text({bar, other}, 4));
   for (const study::KeyInfo& k : study::key_table()) {
     const std::string key = concrete(k), value = valid_value(k);
     SCOPED_TRACE(key + "=" + value);

@@ -43,6 +43,8 @@ double top_of(const LifterProfile& p, double u) {
       const double a = x.width_m / 2;
       return std::abs(u) > a ? 0 : x.base_height_m + x.tilted_height_m * (1 - std::abs(u) / a);
     }
+    // A drawn section need not be a graph over its base: polyline_test.cpp has its own references.
+    double operator()(const Polyline&) const { return std::nan(""); }
   };
   return std::visit(V{u}, p);
 }
@@ -62,10 +64,11 @@ double exposed_area_by_integration(const LifterProfile& p, double R) {
 
 TEST(Profiles, NamesAreStableAndInVariantOrder) {
   const auto names = profile_names();
-  ASSERT_EQ(names.size(), 6u);
+  ASSERT_EQ(names.size(), 7u);
   EXPECT_EQ(names[0], "rectangular");
   EXPECT_EQ(names[3], "ladder");
   EXPECT_EQ(names[5], "tilted_roof");
+  EXPECT_EQ(names[6], "polyline");
   EXPECT_EQ(profile_name(Semicircle{0.01}), "semicircle");
 }
 
