@@ -34,4 +34,8 @@ ArcSpan arc_span(const Outline& o, std::size_t i);
 /// Area enclosed by a CCW outline (Green's theorem, arcs exact), m^2; equals profile_area_m2 for profile outlines.
 double outline_area_m2(const Outline& o);
 
+/// Centroid of the region a CCW outline encloses (Green's theorem, arcs exact), m; the whole section, including
+/// the part buried in the shell.
+core::Vec2 outline_centroid_m(const Outline& o);
+
 }  // namespace liftopt::geometry

@@ -212,20 +212,6 @@ std::vector<std::string> Polyline::problems() const {
                                                             "closes itself, do not repeat the first vertex)"));
   }
   if (!out.empty()) return out;
-  const double area = signed_area_m2();
-  if (!(std::abs(area) > 0)) {
-    out.push_back(problem("polyline_zero_area", "the outline encloses no area (all vertices on one line?)"));
-    return out;
-  }
-  // Arcs must bulge out of the bar: the same turning sense as the outline.
-  for (std::size_t i = 0; i < n; ++i)
-    if (vertices[i].bulge * area < 0)
-      out.push_back(problem("polyline_arc_into_bar",
-                            "the edge from vertex " + std::to_string(i) + " to vertex " + std::to_string((i + 1) % n) +
-                                " has bulge " + fmt_value(vertices[i].bulge) +
-                                ", an arc curving into the bar (allowed: arcs that bulge outward, i.e. bulge of the "
-                                "outline's own turning sense: > 0 for a counter-clockwise outline, < 0 for a "
-                                "clockwise one; or 0)"));
   // Simple: the polygon with every arc flattened into chords, tested with CGAL's exact predicates.
   std::vector<Vec2> pts;
   std::vector<int> edge_of;
@@ -253,6 +239,21 @@ std::vector<std::string> Polyline::problems() const {
                                     : edge(e1) + " crosses or touches " + edge(e2)) +
                               " (allowed: a simple closed outline whose edges meet only at their shared vertices)"));
   }
+  if (!out.empty()) return out;
+  const double area = signed_area_m2();
+  if (!(std::abs(area) > 0)) {
+    out.push_back(problem("polyline_zero_area", "the outline encloses no area (all vertices on one line?)"));
+    return out;
+  }
+  // Arcs must bulge out of the bar: the same turning sense as the outline.
+  for (std::size_t i = 0; i < n; ++i)
+    if (vertices[i].bulge * area < 0)
+      out.push_back(problem("polyline_arc_into_bar",
+                            "the edge from vertex " + std::to_string(i) + " to vertex " + std::to_string((i + 1) % n) +
+                                " has bulge " + fmt_value(vertices[i].bulge) +
+                                ", an arc curving into the bar (allowed: arcs that bulge outward, i.e. bulge of the "
+                                "outline's own turning sense: > 0 for a counter-clockwise outline, < 0 for a "
+                                "clockwise one; or 0)"));
   if (!out.empty()) return out;
   const Outline o = outline();
   const Box box = outline_box(o);

@@ -5,4 +5,5 @@ liftopt_test(geometry_tests LIBS liftopt::geometry SOURCES
   wall_query_test.cpp
   mesh_test.cpp
   validity_test.cpp
+  polyline_test.cpp
 )
