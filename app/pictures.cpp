@@ -469,18 +469,31 @@ void write_layout_picture(const std::string& path, const geometry::MillGeometry&
     cairo_stroke(cr);
     cairo_restore(cr);
     auto D = [&](double u, double v) { return Vec2(ox + u * zoom, oy - v * zoom); };
+    // The section's extent along u (a drawn polyline need not be centred on its centre line): vertices, and arcs
+    // where they reach their circle's leftmost or rightmost point.
+    double u_lo = o.edges.empty() ? 0 : o.edges.front().start.x(), u_hi = u_lo;
+    for (std::size_t i = 0; i < o.edges.size(); ++i) {
+      u_lo = std::min(u_lo, o.edges[i].start.x()), u_hi = std::max(u_hi, o.edges[i].start.x());
+      if (!o.edges[i].arc_center) continue;
+      const geometry::ArcSpan sp = geometry::arc_span(o, i);
+      for (int q = -2; q <= 4; ++q)
+        if (q * core::pi > sp.a0 && q * core::pi < sp.a1) {
+          const double x = sp.center.x() + sp.radius * (q % 2 == 0 ? 1.0 : -1.0);
+          u_lo = std::min(u_lo, x), u_hi = std::max(u_hi, x);
+        }
+    }
     // Width under the base, height beside the trailing side, face angle at the leading corner.
     cairo_set_source_rgba(cr, 0.05, 0.2, 0.6, 0.6);
     cairo_set_line_width(cr, 0.8);
-    for (double u : {-wid / 2, wid / 2}) {
+    for (double u : {u_lo, u_hi}) {
       const Vec2 a = D(u, 0), b = D(u, -0.25 * hgt);
       cairo_move_to(cr, a.x(), a.y() + 3), cairo_line_to(cr, b.x(), b.y() - 6);
     }
-    const double hx = -wid / 2 - 0.35 * hgt;
+    const double hx = u_lo - 0.35 * hgt;
     cairo_move_to(cr, D(0, hgt).x(), D(0, hgt).y()), cairo_line_to(cr, D(hx, hgt).x() - 6, D(hx, hgt).y());
-    cairo_move_to(cr, D(-wid / 2, 0).x() - 3, D(0, 0).y()), cairo_line_to(cr, D(hx, 0).x() - 6, D(hx, 0).y());
+    cairo_move_to(cr, D(u_lo, 0).x() - 3, D(0, 0).y()), cairo_line_to(cr, D(hx, 0).x() - 6, D(hx, 0).y());
     cairo_stroke(cr);
-    dimension(cr, D(-wid / 2, -0.22 * hgt), D(wid / 2, -0.22 * hgt), "w = " + mm(p.lifter_width_m), 14);
+    dimension(cr, D(u_lo, -0.22 * hgt), D(u_hi, -0.22 * hgt), "w = " + mm(p.lifter_width_m), 14);
     dimension(cr, D(hx, 0), D(hx, hgt), "h = " + mm(p.lifter_height_m), -14);
     const geometry::ExposedBoundary ex = geometry::exposed_boundary(o, R);
     if (!ex.pieces.empty()) {

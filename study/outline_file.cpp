@@ -169,6 +169,7 @@ OutlineFileContents read_outline_dxf(const std::string& path, const std::optiona
     throw core::InputError(path + ": a binary DXF (allowed: an ASCII DXF; save it as ASCII DXF, e.g. R12 or 2000 ASCII)");
   std::size_t first = 0;
   while (first < text.size() && text[first].empty()) ++first;
+  while (first + 1 < text.size() && text[first] == "999") first += 2;  // comments before the first section
   bool dxf = first + 1 < text.size() && text[first] == "0" && text[first + 1] == "SECTION";
   std::vector<int> entity_lines;
   for (std::size_t i = first; dxf && i + 1 < text.size(); i += 2) {

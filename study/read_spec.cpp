@@ -267,7 +267,7 @@ class LifterTableReader final : public LifterTable {
       const Array* cells = row.as_array();
       if (!cells || cells->size() < min_columns || cells->size() > max_columns) {
         r_.problem(&row, at, "must be a point of " + std::to_string(min_columns) + " to " + std::to_string(max_columns) +
-                                 " numbers (got " + (row.is_array() ? row.literal() : row.shown()) + "; allowed: " + allowed + ")");
+                                 " numbers (got " + shown_row(row) + "; allowed: " + allowed + ")");
         ok = false;
         continue;
       }
@@ -285,6 +285,18 @@ class LifterTableReader final : public LifterTable {
     }
     if (!ok) return std::nullopt;
     return out;
+  }
+  // A row as the user wrote it: [0, 10, 0.1, 4].
+  static std::string shown_row(const Node& row) {
+    const Array* cells = row.as_array();
+    if (!cells) return row.shown();
+    std::string s = "[";
+    for (std::size_t i = 0; i < cells->size(); ++i) {
+      const Node& c = (*cells)[i];
+      const std::optional<double> x = c.is_number() ? c.as_double() : std::nullopt;
+      s += (i ? ", " : "") + (x ? fmt_double(*x) : c.shown());
+    }
+    return s + "]";
   }
   std::string folder() const override { return std::filesystem::path(r_.file()).parent_path().string(); }
 
