@@ -43,8 +43,13 @@ struct WallContacts {
 ///
 /// Features are reported Voronoi-style so a sphere gets one contact per touched face: the interior of a face
 /// (segment or arc) when the foot of the perpendicular falls inside it, or a convex corner otherwise.
-/// Re-entrant corners (a lifter face meeting the shell, a concave step of a ladder) therefore give one contact
-/// on each side, and convex corners give exactly one. Helical bars are exact: each swept feature's distance is
+/// Re-entrant corners (a lifter face meeting the shell, a concave step of a ladder or of a drawn polyline)
+/// therefore give one contact on each side, and convex corners give exactly one. Nothing here assumes a convex
+/// section: a face's or corner's distance is its true Euclidean distance, so the nearest reported feature is the
+/// nearest point of the section for any simple outline (tests/geometry/polyline_test.cpp checks concave and arc
+/// outlines against the brute force). In a concave section a face may also be reported that the point sees only
+/// through the solid (the far wall of a notch); it is at least as far as the near wall plus the solid between,
+/// so a ball can press on it only by overlapping the near wall by more than that thickness. Helical bars are exact: each swept feature's distance is
 /// min over z' of [in-slice distance^2 + (z - z')^2] (z' clamped to the lids), found by safeguarded Newton; its
 /// Voronoi test is made in the slice z' of that minimum.
 ///

@@ -178,6 +178,11 @@ TEST(PolylineConfig, BadInlineOutlinesNameTheKeyAndTheRule) {
   EXPECT_TRUE(has(out, "lifters.outline_mm: missing required key (or give lifters.outline_file)")) << out;
   out = expect_exit_2(write("off.toml", config("outline_mm = [[-10, 3], [10, 3], [0, 10]]\n")));
   EXPECT_TRUE(has(out, "[polyline_off_shell] the lowest point is at y = 3 mm")) << out;
+  out = expect_exit_2(write("layer_inline.toml", config(std::string(bar_inline) + "outline_layer = \"BAR\"\n")));
+  EXPECT_TRUE(has(out, "lifters.outline_layer: names a DXF layer, but the outline is given inline")) << out;
+  write("layer.csv", csv_text(bar));
+  out = expect_exit_2(write("layer_csv.toml", config("outline_file = \"layer.csv\"\noutline_layer = \"BAR\"\n")));
+  EXPECT_TRUE(has(out, "layer.csv: a layer (BAR) is named, but a CSV file has no layers")) << out;
   out = expect_exit_2(write("other_profile.toml", config(bar_inline, "rectangular")));
   EXPECT_TRUE(has(out, "lifters.outline_mm: not used by profile 'rectangular' (used by: polyline)")) << out;
 }
