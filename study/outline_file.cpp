@@ -91,8 +91,11 @@ OutlineFileContents read_outline_csv(const std::string& path) {
   if (!problems.empty()) throw core::InputError(problems);
   if (line_no == 0 || !seen_data_line)
     throw core::InputError(path + ": empty outline file: no points (allowed: one vertex x_mm, y_mm[, bulge] per line, at least 3)");
-  if (drop_closing_repeat(out.polyline.vertices))
+  if (drop_closing_repeat(out.polyline.vertices)) {
     out.notes.push_back(path + ":" + std::to_string(lines.back()) + ": the last vertex repeats the first; dropped (the outline closes itself)");
+    lines.pop_back();
+  }
+  out.vertex_lines = lines;
   if (out.polyline.vertices.size() < 3)
     throw core::InputError(path + ": " + std::to_string(out.polyline.vertices.size()) +
                            " point" + (out.polyline.vertices.size() == 1 ? "" : "s") + " (allowed: at least 3 vertices of a closed outline)");

@@ -13,6 +13,7 @@ namespace liftopt::study {
 struct OutlineFileContents {
   geometry::Polyline polyline;
   std::vector<std::string> notes;
+  std::vector<int> vertex_lines;  ///< the file line of each vertex (CSV; empty for DXF)
 };
 
 /// A CSV outline: one vertex per line, `x, y` in mm or `x, y, bulge` (the DXF bulge of the edge to the next

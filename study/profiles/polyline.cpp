@@ -4,6 +4,7 @@
 // vertically / horizontally to that height / width, so a search can vary a drawn bar's size.
 #include <cmath>
 #include <filesystem>
+#include <regex>
 
 #include "core/error.hpp"
 #include "core/text.hpp"
@@ -49,11 +50,30 @@ ProfileReader polyline_reader() {
                 OutlineFileContents c = read_outline_file(path, layer);
                 p = std::move(c.polyline);
                 for (const std::string& n : c.notes) t.warning("outline_file", n);
+                // The outline's own problems name the file, and each vertex's line where the file has them.
+                for (std::string what : p.problems()) {
+                  if (!c.vertex_lines.empty()) {
+                    std::string lined;
+                    const std::regex vertex("vertex ([0-9]+)");
+                    auto it = std::sregex_iterator(what.begin(), what.end(), vertex);
+                    std::size_t last = 0;
+                    for (; it != std::sregex_iterator(); ++it) {
+                      const std::size_t k = std::stoul((*it)[1].str());
+                      lined += what.substr(last, it->position() + it->length() - last);
+                      if (k < c.vertex_lines.size()) lined += " (line " + std::to_string(c.vertex_lines[k]) + ")";
+                      last = it->position() + it->length();
+                    }
+                    what = lined + what.substr(last);
+                  }
+                  t.problem("outline_file", path + ": " + what);
+                }
               } catch (const core::InputError& e) {
                 for (const std::string& what : e.problems()) t.problem("outline_file", what);
                 return p;
               }
             }
+            if (t.contains("outline_mm"))
+              for (const std::string& what : p.problems()) t.problem("outline_mm", what);
             const std::string field = t.contains("outline_mm") ? "outline_mm" : "outline_file";
             if (p.vertices.size() >= 3 && p.problems().empty() && p.clockwise())
               t.warning(field, "the outline runs clockwise; liftopt reads it in reverse (counter-clockwise), arcs "

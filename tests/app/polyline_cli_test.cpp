@@ -168,6 +168,12 @@ TEST(PolylineConfig, ClockwiseOutlineIsReadInReverseWithAWarning) {
 TEST(PolylineConfig, BadInlineOutlinesNameTheKeyAndTheRule) {
   std::string out = expect_exit_2(write("bow.toml", config("outline_mm = [[-10, 0], [10, 0], [-10, 10], [10, 10]]\n")));
   EXPECT_TRUE(has(out, "[outline_self_intersects] edge 1 (vertex 1 to 2) crosses or touches edge 3 (vertex 3 to 0)")) << out;
+  EXPECT_TRUE(has(out, "bow.toml:11:14: lifters.outline_mm: polyline: [outline_self_intersects]")) << out;
+  write("bow.csv", "# a bow tie\nx_mm, y_mm\n-10, 0\n10, 0\n-10, 10\n10, 10\n");
+  out = expect_exit_2(write("bow_csv.toml", config("outline_file = \"bow.csv\"\n")));
+  EXPECT_TRUE(has(out, "bow.csv: polyline: [outline_self_intersects] edge 1 (vertex 1 (line 4) to 2) crosses or touches "
+                       "edge 3 (vertex 3 (line 6) to 0)")) << out;
+  EXPECT_EQ(out.find("[outline_self_intersects]"), out.rfind("[outline_self_intersects]")) << "reported twice: " << out;
   out = expect_exit_2(write("row.toml", config("outline_mm = [[-10, 0], [10, 0], [0, 10, 0.1, 4]]\n")));
   EXPECT_TRUE(has(out, "lifters.outline_mm[2]: must be a point of 2 to 3 numbers (got [0, 10, 0.1, 4]")) << out;
   out = expect_exit_2(write("word.toml", config("outline_mm = [[-10, 0], [10, \"a\"], [0, 10]]\n")));
