@@ -6,4 +6,5 @@ liftopt_test(geometry_tests LIBS liftopt::geometry SOURCES
   mesh_test.cpp
   validity_test.cpp
   lifter_rows_test.cpp
+  polyline_test.cpp
 )
