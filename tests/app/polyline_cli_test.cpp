@@ -148,7 +148,7 @@ TEST(PolylineConfig, ShippedExampleOutlinesReadAndCheck) {
 
 TEST(PolylineConfig, HeightAndWidthStretchTheDrawing) {
   const auto spec = liftopt::app::load_config(write("stretched.toml", config(std::string(bar_inline) + "height_m = 0.018\nwidth_m = 0.030\n")));
-  const auto& p = std::get<liftopt::geometry::Polyline>(spec.lifters.shape);
+  const auto& p = std::get<liftopt::geometry::Polyline>(spec.lifter_rows[0].shape);
   EXPECT_NEAR(p.total_height_m(), 0.018, 1e-15);
   EXPECT_NEAR(p.base_width_m(), 0.030, 1e-15);
   EXPECT_NEAR(p.vertices[2].p.x(), 0.009, 1e-15);  // 6 mm x 1.5

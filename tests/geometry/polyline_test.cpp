@@ -95,14 +95,14 @@ MillGeometry mill_with(const LifterProfile& p, int n) {
   MillGeometry m;
   m.diameter_m = 2 * R;
   m.length_m = L;
-  m.lifters.count = n;
-  m.lifters.profile = p;
-  m.lifters.first_lifter_angle_rad = 0.3;
+  m.lifter_rows[0].count = n;
+  m.lifter_rows[0].profile = p;
+  m.lifter_rows[0].first_lifter_angle_rad = 0.3;
   return m;
 }
 
 Vec3 at_local(const MillGeometry& m, int j, const Vec2& q, double z) {
-  const double phi = m.lifters.first_lifter_angle_rad + 2 * core::pi * j / m.lifters.count;
+  const double phi = m.lifter_rows[0].first_lifter_angle_rad + 2 * core::pi * j / m.lifter_rows[0].count;
   const double r = m.radius_m() - q.y();
   return {r * std::cos(phi) - q.x() * std::sin(phi), r * std::sin(phi) + q.x() * std::cos(phi), z};
 }
@@ -351,7 +351,7 @@ TEST(Polyline, EachBadOutlineHasItsOwnRuleNamingTheVertex) {
   MillGeometry m = mill_with(bow, 8);
   EXPECT_TRUE(check_validity(m).has("outline_self_intersects"));
   EXPECT_FALSE(check_validity(m).valid());
-  m.lifters.profile = floating;
+  m.lifter_rows[0].profile = floating;
   EXPECT_TRUE(check_validity(m).has("polyline_off_shell"));
 }
 
