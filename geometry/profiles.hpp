@@ -63,7 +63,9 @@ struct LifterLayout {
 
 /// The inside of a mill in its own rotating frame (core/frame.hpp): shell, lifters and end lids.
 struct MillGeometry {
-  double diameter_m = 0;  ///< shell inner diameter
+  /// Inside diameter over the liner plates: the surface the balls touch, which every lifter stands on. A flat
+  /// plate's thickness lies outside it; a profiled plate (wave, step) is a lifter row of its own.
+  double diameter_m = 0;
   double length_m = 0;    ///< effective (charge) length between the lids, or the period of a slice
   bool periodic_axial = false;  ///< true: a thin periodic slice with no lids
   /// The lifter rows; lifters are numbered globally, row 0's first (WallContact::index, LifterLoad). A plain

@@ -48,7 +48,9 @@ std::vector<KeyInfo> make_table() {
   for (auto n : geometry::profile_names()) profile_choices.push_back(n);
   std::vector<KeyInfo> table = {
       // [mill]
-      number("mill.diameter_m", "m", 0.02, 20, false, false, "inside diameter of the shell"),
+      // a flat liner plate's thickness is outside this diameter; a profiled plate (wave, step) is a [[lifters]] row
+      number("mill.diameter_m", "m", 0.02, 20, false, false,
+             "inside diameter of the shell over the liner plates (the surface the balls touch)"),
       number("mill.length_m", "m", 0, 50, true, false, "inside length (between the lids, or of the periodic slice)"),
       // 0 would be a mill at rest: no revolution ends, so the measured window would have no length
       number("mill.speed_rpm", "rpm", 0, 1000, true, false, "rotation speed (or give speed_fraction_critical)"),
