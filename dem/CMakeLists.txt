@@ -10,6 +10,7 @@ add_library(liftopt_dem
   contact/law.cpp
   fill.cpp
   record.cpp
+  interaction.cpp
 )
 add_library(liftopt::dem ALIAS liftopt_dem)
 target_link_libraries(liftopt_dem PUBLIC liftopt::geometry PRIVATE OpenMP::OpenMP_CXX liftopt_warnings)

@@ -26,7 +26,8 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   for (int a = 0; a < n_materials_; ++a)
     for (int b = 0; b < n_materials_; ++b) {
       const Material &ma = scene.materials[a], &mb = scene.materials[b];
-      pair_const_[a * n_materials_ + b] = hertz_ ? pair_constants<HertzMindlinModel>(ma, mb) : pair_constants<LinearSpringDashpot>(ma, mb);
+      pair_const_[a * n_materials_ + b] = hertz_ ? pair_constants<HertzMindlinModel>(ma, mb, scene.interaction(a, b))
+                                        : pair_constants<LinearSpringDashpot>(ma, mb, scene.interaction(a, b));
       any_mur = any_mur || pair_const_[a * n_materials_ + b].mur > 0;
     }
   rolling_friction_ = scene.rolling_friction && any_mur;

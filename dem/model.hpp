@@ -1,5 +1,6 @@
 #pragma once
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -8,8 +9,9 @@
 namespace liftopt::dem {
 
 /// One material. The linear model reads kn/ks; Hertz-Mindlin reads youngs_modulus/poisson. All models read
-/// density, restitution, friction and rolling_friction. A pair's restitution, friction and rolling friction are
-/// the smaller of the two materials' values (PFC's rule for friction, seed 000 table 4; applied to all three).
+/// density, restitution, friction and rolling_friction. The mixing rule: a pair's restitution, friction and
+/// rolling friction are the smaller of the two materials' values (PFC's rule for friction, seed 000 table 4;
+/// applied to all three), unless an Interaction row of the scene gives the pair's own value.
 struct Material {
   std::string name;
   double density_kg_m3 = 2500;
@@ -20,6 +22,16 @@ struct Material {
   double restitution = 0.5;         ///< normal coefficient of restitution, 0 < e <= 1 (1 = no damping)
   double friction = 0.5;            ///< Coulomb sliding friction coefficient
   double rolling_friction = 0.0;    ///< constant directional torque coefficient mu_r (dimensionless)
+};
+
+/// One row of the interaction table: constants of the material pair (material_a, material_b), in either order,
+/// that replace the mixing rule's for that pair only; a constant not given keeps the rule (Material above). The
+/// linear model's kn_N_m/ks_N_m here are the pair's own stiffness, used as they are (not combined in series);
+/// Hertz-Mindlin keeps E* and G* from the two materials.
+struct Interaction {
+  int material_a = 0, material_b = 0;
+  std::optional<double> friction, restitution, rolling_friction;
+  std::optional<double> kn_N_m, ks_N_m;
 };
 
 /// Linear spring-dashpot with Coulomb friction, PFC style (seed 000 table 4): per-material Kn, Ks combined in

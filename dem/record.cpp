@@ -4,6 +4,7 @@
 #include <string>
 
 #include "dem/estimate.hpp"
+#include "dem/interaction.hpp"
 #include "dem/model.hpp"
 #include "dem/run_record.hpp"
 #include "dem/scene.hpp"
@@ -103,6 +104,7 @@ std::vector<std::string> Scene::problems() const {
   if (!(mill_speed_rad_s >= 0)) p.push_back("mill_speed_rad_s must be >= 0 (the mill turns counter-clockwise about +z)");
   if (periodic_length_m && !(*periodic_length_m > 0)) p.push_back("periodic_length_m must be > 0");
   if (!gravity_m_s2.allFinite()) p.push_back("gravity must be finite");
+  for (std::string& s : interaction_problems(*this)) p.push_back(std::move(s));
   return p;
 }
 

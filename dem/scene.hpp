@@ -51,6 +51,9 @@ struct Scene {
   std::vector<MediaClass> media;     ///< further particles placed without overlap in the lower mill (needs mill)
   std::optional<MillWalls> mill;
   std::vector<Plane> planes;
+  /// The interaction table: per material pair, constants that replace the mixing rule's (dem/model.hpp); at most
+  /// one row per unordered pair.
+  std::vector<Interaction> interactions;
   core::Vec3 gravity_m_s2 = core::Vec3(0, -9.81, 0);
   double mill_speed_rad_s = 0;       ///< counter-clockwise about +z (core/frame.hpp); 0 = at rest
   ContactModel contact = HertzMindlin{};
@@ -60,6 +63,8 @@ struct Scene {
   std::optional<double> periodic_length_m;
   /// Problems with the scene (empty when valid): indices, radii, materials.
   std::vector<std::string> problems() const;
+  /// The interaction row of the material pair (a, b) in either order, or nullptr (the mixing rule applies).
+  const Interaction* interaction(int a, int b) const;
 };
 
 }  // namespace liftopt::dem

@@ -396,7 +396,8 @@ double timestep_for(const Scene& scene, const Settings& settings, const std::vec
   for (std::size_t a = 0; a < used.size(); ++a)
     for (std::size_t b = 0; b < used_any.size(); ++b)
       if (used[a] && used_any[b]) {
-        const PairConst c = pair_constants<LinearSpringDashpot>(scene.materials[a], scene.materials[b]);
+        const PairConst c = pair_constants<LinearSpringDashpot>(scene.materials[a], scene.materials[b],
+                                                                   scene.interaction(static_cast<int>(a), static_cast<int>(b)));
         k_max = std::max({k_max, c.model[0], c.model[1]});  // kn, ks
       }
   return settings.timestep_fraction * std::sqrt(m_min / k_max);

@@ -27,13 +27,19 @@ inline void contact_law(ContactBatch& b, int n, double dt) {
 }
 
 /// The constants of the material pair (a, b) for Model: friction, rolling friction and restitution are the
-/// smaller of the two materials' values (dem/model.hpp).
+/// smaller of the two materials' values (the mixing rule, dem/model.hpp) unless `row`, the pair's row of the
+/// interaction table, gives them; a row's kn_N_m/ks_N_m replace the linear model's series stiffnesses.
 template <class Model>
-PairConst pair_constants(const Material& a, const Material& b) {
+PairConst pair_constants(const Material& a, const Material& b, const Interaction* row = nullptr) {
   PairConst c;
-  c.mu = std::min(a.friction, b.friction);
-  c.mur = std::min(a.rolling_friction, b.rolling_friction);
-  Model::pair_constants(a, b, std::min(a.restitution, b.restitution), c.model);
+  c.mu = row && row->friction ? *row->friction : std::min(a.friction, b.friction);
+  c.mur = row && row->rolling_friction ? *row->rolling_friction : std::min(a.rolling_friction, b.rolling_friction);
+  const double e = row && row->restitution ? *row->restitution : std::min(a.restitution, b.restitution);
+  Model::pair_constants(a, b, e, c.model);
+  if constexpr (std::is_same_v<Model, LinearSpringDashpot>) {
+    if (row && row->kn_N_m) c.model[0] = *row->kn_N_m;
+    if (row && row->ks_N_m) c.model[1] = *row->ks_N_m;
+  }
   return c;
 }
 
