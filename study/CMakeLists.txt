@@ -17,6 +17,7 @@ add_library(liftopt_study STATIC
   identity.cpp
   mill_case.cpp
   evaluation.cpp
+  interactions.cpp
   progress.cpp
   calibration/measured_data.cpp
   calibration/parameters.cpp

@@ -131,6 +131,13 @@ std::string set_value(SpecSource& source, const std::string& key, Node value, co
       t = found;
       continue;
     }
+    // a material pair's row is found in either order ("liner/steel" sets the file's [interactions."steel/liner"])
+    if (!n && i == 1 && parts[0] == "interactions" && parts.size() == 3)
+      if (const auto slash = p.find('/'); slash != std::string::npos)
+        if (Node* reversed = t->get(p.substr(slash + 1) + "/" + p.substr(0, slash))) {
+          n = reversed;
+          canonical = "interactions." + p.substr(slash + 1) + "/" + p.substr(0, slash);
+        }
     if (!n) n = &(*t->as_table())[p];  // a new, empty table
     if (!n->is_table()) throw core::InputError(set_by + ": '" + canonical + "' is not a table");
     t = n;

@@ -91,7 +91,8 @@ struct SpecSource {
 };
 
 /// Sets `value` at the key path `key` ("lifters.height_m", "materials.steel.friction", "media.small.count" or
-/// "media.0.count") in `source`, creating tables as needed, and records `set_by` for it. A value of
+/// "media.0.count", "interactions.steel/liner.friction": a pair's row in either order) in `source`, creating
+/// tables as needed, and records `set_by` for it. A value of
 /// mill.speed_rpm replaces a mill.speed_fraction_critical given in the file and the other way round, unless both
 /// are set on top of the file. Returns the canonical key (media as "media[INDEX].key"). Throws core::InputError
 /// starting with `set_by` when the path is not one a value can be set at.

@@ -33,8 +33,9 @@ const char* kind_name(SearchVariable::Kind k) {
   return "continuous";
 }
 
-// "a/b/c" JSON pointer to "a.b.c" (the keys hold no '/'; a '.' in a key, such as a search variable's
-// "lifters.height_m", stays as it is, so the flattened key reads like the --set key it comes from).
+// "a/b/c" JSON pointer to "a.b.c" (a '/' in a key, an interaction row's "steel/liner", comes escaped as ~1 and
+// stays a '/'; a '.' in a key, such as a search variable's "lifters.height_m", stays as it is, so the flattened key
+// reads like the --set key it comes from).
 std::string dotted(const std::string& pointer) {
   std::string s;
   for (std::size_t i = 1; i <= pointer.size(); ++i) {
@@ -87,6 +88,17 @@ json resolved_config_json(const MillSpec& c) {
                        {"friction", number(m.friction)},
                        {"rolling_friction", number(m.rolling_friction)}};
   j["materials"] = materials;
+  // only when the table has rows, so that the identity of a config without one is what it was before the table
+  if (!c.interactions.empty()) {
+    json rows = json::object();
+    for (const InteractionSpec& row : c.interactions)
+      rows[row.pair_name()] = {{"friction", optional(row.friction)},
+                               {"restitution", optional(row.restitution)},
+                               {"rolling_friction", optional(row.rolling_friction)},
+                               {"kn_N_m", optional(row.kn_N_m)},
+                               {"ks_N_m", optional(row.ks_N_m)}};
+    j["interactions"] = rows;
+  }
   j["contact"] = {{"model", c.contact.model}, {"rolling_friction", c.contact.rolling_friction}};
   const auto& R = c.run;
   j["run"] = {{"spinup_revolutions", number(R.settings.spinup_revolutions)},

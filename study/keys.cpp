@@ -79,6 +79,17 @@ std::vector<KeyInfo> make_table() {
       number("materials.*.restitution", "", 0, 1, true, false, "coefficient of restitution (default 0.5)"),
       number("materials.*.friction", "", 0, 10, false, false, "sliding friction coefficient (default 0.5)"),
       number("materials.*.rolling_friction", "", 0, 1, false, false, "rolling friction coefficient (default 0)"),
+      // [interactions."A/B"]: a material pair's own constants (the mixing rule where a key is not given)
+      number("interactions.*.friction", "", 0, 10, false, false,
+             "sliding friction of the material pair A/B (default: the smaller of the two materials' values)"),
+      number("interactions.*.restitution", "", 0, 1, true, false,
+             "coefficient of restitution of the pair (default: the smaller of the two materials' values)"),
+      number("interactions.*.rolling_friction", "", 0, 1, false, false,
+             "rolling friction of the pair (default: the smaller of the two materials' values)"),
+      number("interactions.*.kn_N_m", "N/m", 0, 1e15, true, false,
+             "normal stiffness of the pair, used as it is (linear model; default: the two materials' in series)"),
+      number("interactions.*.ks_N_m", "N/m", 0, 1e15, true, false,
+             "tangential stiffness of the pair, used as it is (linear model; default: the two materials' in series)"),
       // [[media]]
       text("media.*.name", {}, "name of the size class (default mediaINDEX)"),
       number("media.*.diameter_m", "m", 0, 1, true, false, "ball diameter"),
@@ -162,7 +173,7 @@ const KeyInfo* find_key(std::string_view key) {
   if (k.rfind("media[", 0) == 0) {
     const auto close = k.find("].");
     if (close != std::string::npos) k = "media.*." + k.substr(close + 2);
-  } else if (k.rfind("media.", 0) == 0 || k.rfind("materials.", 0) == 0) {
+  } else if (k.rfind("media.", 0) == 0 || k.rfind("materials.", 0) == 0 || k.rfind("interactions.", 0) == 0) {
     const auto first = k.find('.'), last = k.rfind('.');
     if (first != last) k = k.substr(0, first) + ".*" + k.substr(last);
   }

@@ -13,7 +13,8 @@ namespace liftopt::study {
 enum class KeyType { number, integer, text, boolean };
 
 struct KeyInfo {
-  /// The key path; a material's keys as "materials.*.FIELD", a media class's as "media.*.FIELD".
+  /// The key path; a material's keys as "materials.*.FIELD", a media class's as "media.*.FIELD", a material
+  /// pair's as "interactions.*.FIELD" (concretely "interactions.steel/liner.friction").
   std::string_view path;
   KeyType type = KeyType::number;
   std::string_view unit;                 ///< SI unit, "" for a ratio or a count
@@ -38,7 +39,7 @@ struct KeyInfo {
 const std::vector<KeyInfo>& key_table();
 
 /// The entry of a concrete key ("materials.steel.friction", "media.small.count", "media[0].count",
-/// "media.0.count", "lifters.height_m"), or nullptr when there is none.
+/// "media.0.count", "interactions.steel/liner.friction", "lifters.height_m"), or nullptr when there is none.
 const KeyInfo* find_key(std::string_view key);
 
 /// The field names of a section ("mill", "lifters", "materials.*", "media.*", "contact", "run"), in table order.

@@ -35,6 +35,13 @@ MillCase build_mill_case(const MillSpec& c) {
     k.fill_fraction = m.fill_fraction ? *m.fill_fraction * (1 - bed_porosity) : 0;
     s.media.push_back(k);
   }
+  for (const InteractionSpec& row : c.interactions) {
+    dem::Interaction d;
+    d.material_a = index.at(row.material_a), d.material_b = index.at(row.material_b);
+    d.friction = row.friction, d.restitution = row.restitution, d.rolling_friction = row.rolling_friction;
+    if (c.contact.model == "linear") d.kn_N_m = row.kn_N_m, d.ks_N_m = row.ks_N_m;
+    s.interactions.push_back(d);
+  }
   dem::MillWalls walls;
   walls.geometry = c.mill_geometry();
   walls.shell_material = index.at(c.mill.shell_material);

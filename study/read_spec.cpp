@@ -311,6 +311,53 @@ void read_materials(Reader& r, const Node& doc, MillSpec& c) {
   }
 }
 
+/// [interactions."A/B"]: one row per material pair, each material defined, the pair given once in either order.
+/// Read after the materials and the contact model.
+void read_interactions(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "interactions", "", false);
+  if (!t) return;
+  std::vector<std::string> known;
+  for (const auto& [n, _] : c.materials) known.push_back(n);
+  std::map<std::string, std::string> seen;  // pair name -> the key it was first given as
+  for (auto&& [k, v] : *t->as_table()) {
+    const std::string& key = k;
+    const std::string at = "interactions.\"" + key + "\"";
+    const auto slash = key.find('/');
+    if (slash == std::string::npos || slash == 0 || slash + 1 == key.size() || key.find('/', slash + 1) != std::string::npos) {
+      r.problem(&v, at, "a row's key is two material names joined by '/', e.g. [interactions.\"steel/liner\"] (got \"" + key + "\")");
+      continue;
+    }
+    if (!v.is_table()) {
+      r.problem(&v, at, "must be a table [interactions.\"" + key + "\"] (got " + v.type_name() + ")");
+      continue;
+    }
+    InteractionSpec row;
+    row.material_a = key.substr(0, slash), row.material_b = key.substr(slash + 1);
+    bool good = true;
+    for (const std::string& name : {row.material_a, row.material_b})
+      if (!c.materials.count(name)) {
+        r.problem(&v, at, "unknown material \"" + name + "\" (defined: " + join(known) + ")");
+        good = false;
+      }
+    if (auto [it, fresh] = seen.emplace(row.pair_name(), key); !fresh) {
+      r.problem(&v, at, "the pair is given twice (also as interactions.\"" + it->second + "\"; give each pair once, in either order)");
+      good = false;
+    }
+    const std::string p = "interactions." + key + ".";
+    r.reject_unknown(v, p, section_fields("interactions.*"));
+    row.friction = r.number(v, p, "friction", false);
+    row.restitution = r.number(v, p, "restitution", false);
+    row.rolling_friction = r.number(v, p, "rolling_friction", false);
+    row.kn_N_m = r.number(v, p, "kn_N_m", false);
+    row.ks_N_m = r.number(v, p, "ks_N_m", false);
+    if (c.contact.model != "linear")
+      for (const char* f : {"kn_N_m", "ks_N_m"})
+        if (v.contains(f))
+          r.warning(v.get(f), p + f, "not used by contact.model = \"" + c.contact.model + "\" (it keeps the pair's E* and G* from the two materials)");
+    if (good) c.interactions.push_back(row);
+  }
+}
+
 void read_media(Reader& r, const Node& doc, MillSpec& c) {
   const Node* n = doc.get("media");
   if (!n) {
@@ -405,6 +452,13 @@ std::vector<std::string> design_keys(const MillSpec& c) {
   for (const auto& k : section_fields("lifters")) keys.push_back("lifters." + k);
   for (const auto& [name, _] : c.materials)
     for (const auto& k : section_fields("materials.*")) keys.push_back("materials." + name + "." + k);
+  // every pair of defined materials as "A/B" in name order, and the rows as the file spells them
+  std::set<std::string> pairs;
+  for (auto a = c.materials.begin(); a != c.materials.end(); ++a)
+    for (auto b = a; b != c.materials.end(); ++b) pairs.insert(a->first + "/" + b->first);
+  for (const InteractionSpec& row : c.interactions) pairs.insert(row.material_a + "/" + row.material_b);
+  for (const auto& pair : pairs)
+    for (const auto& k : section_fields("interactions.*")) keys.push_back("interactions." + pair + "." + k);
   for (std::size_t i = 0; i < c.media.size(); ++i)
     for (const auto& k : section_fields("media.*")) {
       if (k == "name") continue;
@@ -436,7 +490,8 @@ bool check_design_key(Reader& r, const Node& v, const std::string& vkey, const s
     std::vector<std::string> same;
     for (const auto& k : keys)
       if (k.rfind(section, 0) == 0 && (section != "media." || !std::isdigit(static_cast<unsigned char>(k[6])))) same.push_back(k);
-    what += same.empty() ? " (allowed: keys of [mill], [lifters], [materials.NAME], [[media]] as media.NAME.key, [contact], [run])"
+    what += same.empty() ? " (allowed: keys of [mill], [lifters], [materials.NAME], [[media]] as media.NAME.key, "
+                                           "[interactions.\"A/B\"] as interactions.A/B.key, [contact], [run])"
                          : " (allowed: " + join(same) + ")";
   }
   r.problem(&v, vkey, what);
@@ -614,7 +669,7 @@ void cross_check(Reader& r, MillSpec& c) {
 MillSpec read_spec(const SpecSource& source) {
   Reader r(source.file, source.set_by);
   const Node& doc = source.document;
-  r.reject_unknown(doc, "", {"mill", "lifters", "media", "materials", "contact", "run", "search"});
+  r.reject_unknown(doc, "", {"mill", "lifters", "media", "materials", "interactions", "contact", "run", "search"});
   MillSpec c;
   c.path = source.file;
   read_materials(r, doc, c);
@@ -622,6 +677,7 @@ MillSpec read_spec(const SpecSource& source) {
   read_lifters(r, doc, c);
   read_media(r, doc, c);
   read_contact(r, doc, c);
+  read_interactions(r, doc, c);
   read_run(r, doc, c);
   read_search(r, doc, c);
   if (r.problems.empty()) cross_check(r, c);

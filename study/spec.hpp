@@ -33,6 +33,18 @@ struct MaterialSpec {
   double rolling_friction = 0.0;
 };
 
+/// One row of the interaction table [interactions."A/B"]: constants of the material pair A/B (either order) that
+/// replace the mixing rule's for that pair only (dem/model.hpp: without a row, a pair's friction, restitution and
+/// rolling friction are the smaller of the two materials' values, and the linear model's stiffnesses the two
+/// materials' in series).
+struct InteractionSpec {
+  std::string material_a, material_b;  ///< as the file names them; material_a/material_b is the row's key
+  std::optional<double> friction, restitution, rolling_friction;
+  std::optional<double> kn_N_m, ks_N_m;  ///< linear model only: the pair's own stiffness, used as it is
+  /// "A/B" with the two names in sorted order: the pair's name whichever order the file gives.
+  std::string pair_name() const { return material_a < material_b ? material_a + "/" + material_b : material_b + "/" + material_a; }
+};
+
 /// One size class of grinding media.
 struct MediaSpec {
   std::string name;
@@ -124,6 +136,7 @@ struct MillSpec {
   LiftersSpec lifters;
   std::vector<MediaSpec> media;
   std::map<std::string, MaterialSpec> materials;
+  std::vector<InteractionSpec> interactions;  ///< at most one row per material pair
   ContactSpec contact;
   RunSpec run;
   SearchSpec search;

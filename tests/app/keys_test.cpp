@@ -57,6 +57,7 @@ std::string concrete(const study::KeyInfo& k) {
   std::string p(k.path);
   if (p.rfind("materials.*.", 0) == 0) return "materials.steel." + p.substr(12);
   if (p.rfind("media.*.", 0) == 0) return "media.balls." + p.substr(8);
+  if (p.rfind("interactions.*.", 0) == 0) return "interactions.rubber/steel." + p.substr(15);
   return p;
 }
 
@@ -76,7 +77,8 @@ std::string valid_value(const study::KeyInfo& k) {
       {"materials.*.poisson_ratio", "0.25"}, {"materials.*.restitution", "0.7"}, {"materials.*.friction", "0.3"},
       {"materials.*.rolling_friction", "0.05"}, {"media.*.name", "\"big\""}, {"media.*.diameter_m", "0.012"},
       {"media.*.count", "70"}, {"media.*.fill_fraction", "0.05"}, {"media.*.material", "\"rubber\""},
-      {"contact.model", "\"linear\""}, {"contact.rolling_friction", "false"}, {"run.spinup_revolutions", "0.5"},
+      {"interactions.*.friction", "0.2"}, {"interactions.*.restitution", "0.6"}, {"interactions.*.rolling_friction", "0.02"},
+      {"interactions.*.kn_N_m", "3e6"}, {"interactions.*.ks_N_m", "2e6"}, {"contact.model", "\"linear\""}, {"contact.rolling_friction", "false"}, {"run.spinup_revolutions", "0.5"},
       {"run.measured_revolutions", "2.0"}, {"run.timestep_s", "1e-6"}, {"run.timestep_safety_factor", "0.15"},
       {"run.seed", "7"}, {"run.threads", "1"}, {"run.samples_per_revolution", "50"},
       {"run.overlap_limit_fraction", "0.3"}, {"run.settle_max_s", "2.0"}, {"run.max_particle_steps", "1e9"},
