@@ -18,6 +18,7 @@ add_library(liftopt_study STATIC
   mill_case.cpp
   evaluation.cpp
   interactions.cpp
+  charge.cpp
   progress.cpp
   calibration/measured_data.cpp
   calibration/parameters.cpp

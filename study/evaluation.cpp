@@ -11,6 +11,7 @@
 #include "core/text.hpp"
 #include "study/progress.hpp"
 #include "study/interactions.hpp"
+#include "study/charge.hpp"
 #include "core/units.hpp"
 #include "core/error.hpp"
 #include "optimizer/archive.hpp"
@@ -279,6 +280,7 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
       spectrum.push_back({{"lower_J", b.lower_J}, {"upper_J", b.upper_J}, {"collisions_per_s", b.collisions_per_s}});
   j["collision_energy_spectrum"] = spectrum;
   j["material_pairs"] = pairs_json(e.mill_case.scene);
+  j["charge_by_size"] = charge_json(c);
   const EmpiricalPower emp = empirical_power(c, e);
   if (emp.ok)
     j["empirical_power_estimates"] = {{"bulk_fill_fraction", emp.bulk_fill}, {"charge_angle_from_vertical_deg", emp.centroid_angle_deg},
@@ -300,7 +302,7 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
      << " M particle-steps/s on " << r.threads << " thread(s), wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
   os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(c.run.settings.measured_revolutions, 6)
      << " revolutions after " << core::format_general(c.run.settings.spinup_revolutions, 6) << " of spin-up); ± is one standard error over revolutions\n";
-  os << pairs_report(e.mill_case.scene) << "\n";
+  os << charge_report(c) << pairs_report(e.mill_case.scene) << "\n";
   auto row = [&](const std::string& name, const dem::Estimate& x, const std::string& unit, int digits = 4) {
     os << "  " << std::left << std::setw(34) << name << std::setw(24) << core::format_estimate(x.mean, x.stderr_, digits) << unit << "\n";
   };

@@ -70,11 +70,22 @@ json resolved_config_json(const MillSpec& c) {
                   {"material", L.material},
                   {"max_height_fraction_of_radius", number(L.max_height_fraction_of_radius)}};
   json media = json::object();
-  for (const auto& m : c.media)
+  for (const auto& m : c.media) {
     media[m.name] = {{"diameter_m", number(m.diameter_m)},
                      {"count", optional(m.count)},
                      {"fill_fraction", optional(m.fill_fraction)},
                      {"material", m.material}};
+    // the charge's newer keys only where given, so that a class given as before keeps its identity
+    if (m.is_ore()) media[m.name]["kind"] = m.kind;
+    if (!m.size_distribution_mm.empty()) {
+      json sizes = json::array();
+      for (const auto& [d_mm, f] : m.size_distribution_mm) sizes.push_back({number(d_mm), number(f)});
+      media[m.name]["size_distribution_mm"] = sizes;
+    }
+    if (m.mass_kg) media[m.name]["mass_kg"] = number(*m.mass_kg);
+    if (m.ball_filling_fraction) media[m.name]["ball_filling_fraction"] = number(*m.ball_filling_fraction);
+    if (m.interstitial_filling) media[m.name]["interstitial_filling"] = number(*m.interstitial_filling);
+  }
   j["media"] = media;
   json materials = json::object();
   for (const auto& [name, m] : c.materials)

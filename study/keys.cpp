@@ -92,11 +92,17 @@ std::vector<KeyInfo> make_table() {
              "tangential stiffness of the pair, used as it is (linear model; default: the two materials' in series)"),
       // [[media]]
       text("media.*.name", {}, "name of the size class (default mediaINDEX)"),
-      number("media.*.diameter_m", "m", 0, 1, true, false, "ball diameter"),
+      text("media.*.kind", {"balls", "ore"}, "grinding balls or ore; both are spheres (default balls)"),
+      number("media.*.diameter_m", "m", 0, 1, true, false, "sphere diameter (or size_distribution_mm = [[d_mm, mass_fraction], ...])"),
       // 0 leaves the class out (e.g. seed 000 Table 3's "big balls only" setups)
-      integer("media.*.count", 0, 5'000'000, "balls of the class (or fill_fraction)"),
+      integer("media.*.count", 0, 5'000'000, "balls of the class (or fill_fraction, mass_kg, ball_filling_fraction, interstitial_filling)"),
       number("media.*.fill_fraction", "", 0, 0.6, true, false, "bulk volume fraction of the mill the class fills (or count)"),
-      text("media.*.material", {}, "material of the balls"),
+      number("media.*.mass_kg", "kg", 0, 1e6, true, false, "total mass of the class, shared over its sizes by mass fraction (balls or ore)"),
+      number("media.*.ball_filling_fraction", "", 0, 0.6, true, false,
+             "J: bulk volume of the class's ball bed over the mill volume pi R^2 L, bed voidage 0.4 (balls)"),
+      number("media.*.interstitial_filling", "", 0, 3, true, false,
+             "U: fraction of the ball bed's voids the ore fills; its bulk volume U x 0.4 x J x pi R^2 L, ore bed voidage 0.4 (ore)"),
+      text("media.*.material", {}, "material of the spheres"),
       // [contact]
       text("contact.model", {"linear", "hertz_mindlin"}, "contact model (default hertz_mindlin)"),
       boolean("contact.rolling_friction", "rolling friction on (default true)"),

@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "core/units.hpp"
+#include "study/charge.hpp"
 
 namespace liftopt::study {
 
@@ -26,14 +27,27 @@ MillCase build_mill_case(const MillSpec& c) {
     index[name] = static_cast<int>(s.materials.size());
     s.materials.push_back(d);
   }
-  for (const MediaSpec& m : c.media) {
-    if (m.count && *m.count == 0) continue;  // a class left out
-    dem::MediaClass k;
-    k.diameter_m = m.diameter_m;
-    k.material = index.at(m.material);
-    k.count = m.count.value_or(0);
-    k.fill_fraction = m.fill_fraction ? *m.fill_fraction * (1 - bed_porosity) : 0;
-    s.media.push_back(k);
+  // a class given by count or fill_fraction goes to the filler as it always has; a graded class, or one given by
+  // its mass, J or U, as one DEM class of whole balls per size (study/charge.hpp)
+  const std::vector<ChargeSize> sizes = resolve_charge(c);
+  std::int64_t resolved_balls = 0;
+  for (std::size_t i = 0; i < c.media.size(); ++i) {
+    const MediaSpec& m = c.media[i];
+    if (m.classic()) {
+      if (m.count && *m.count == 0) continue;  // a class left out
+      dem::MediaClass k;
+      k.diameter_m = m.diameter_m;
+      k.material = index.at(m.material);
+      k.count = m.count.value_or(0);
+      k.fill_fraction = m.fill_fraction ? *m.fill_fraction * (1 - bed_porosity) : 0;
+      s.media.push_back(k);
+      continue;
+    }
+    for (const ChargeSize& z : sizes)
+      if (z.media_index == i && z.count > 0) {
+        s.media.push_back(dem::MediaClass{z.diameter_m, index.at(m.material), z.count, 0});
+        resolved_balls += z.count;
+      }
   }
   for (const InteractionSpec& row : c.interactions) {
     dem::Interaction d;
@@ -59,6 +73,7 @@ MillCase build_mill_case(const MillSpec& c) {
   // under about 200 MB for big mills (44 bytes per particle per snapshot).
   std::int64_t balls = 0;
   for (const auto& m : c.media) balls += m.count.value_or(0);
+  balls += resolved_balls;
   if (balls == 0) balls = 20000;  // fill-fraction media: a conservative guess before filling
   const double samples = st.samples_per_revolution * st.measured_revolutions;
   const double budget = 200e6 / (44.0 * static_cast<double>(balls));

@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "core/text.hpp"
 #include "core/units.hpp"
+#include "study/charge.hpp"
 #include "study/keys.hpp"
 #include "study/lifter_profiles.hpp"
 
@@ -358,6 +359,51 @@ void read_interactions(Reader& r, const Node& doc, MillSpec& c) {
   }
 }
 
+/// size_distribution_mm = [[d_mm, mass_fraction], ...]: positive, distinct diameters within diameter_m's range,
+/// fractions in (0, 1] summing to 1 within 1e-3.
+void read_size_distribution(Reader& r, const Node& n, const std::string& key, MediaSpec& mc) {
+  const Array* rows = n.as_array();
+  if (!rows || rows->empty()) {
+    r.problem(&n, key, "must be a non-empty array of [diameter_mm, mass_fraction] pairs, e.g. [[20, 0.5], [15, 0.5]] (got " + n.shown() + ")");
+    return;
+  }
+  const KeyInfo& d = Reader::info("media.*.diameter_m");
+  std::vector<std::pair<double, double>> sizes;
+  double sum = 0;
+  for (std::size_t k = 0; k < rows->size(); ++k) {
+    const Node& e = (*rows)[k];
+    const std::string at = key + "[" + std::to_string(k) + "]";
+    const Array* pair = e.as_array();
+    const bool numbers = pair && pair->size() == 2 && (*pair)[0].as_double() && (*pair)[1].as_double();
+    if (!numbers) {
+      r.problem(&e, at, "must be a pair [diameter_mm, mass_fraction] of numbers (got " + e.literal() + ")");
+      return;
+    }
+    const double d_mm = *(*pair)[0].as_double(), f = *(*pair)[1].as_double();
+    if (!d.in_range(d_mm / 1000)) {
+      r.problem(&e, at, "diameter out of range (got " + fmt_double(d_mm) + " mm; allowed (0, " + fmt_double(d.max * 1000) + "] mm)");
+      return;
+    }
+    if (!(f > 0 && f <= 1)) {
+      r.problem(&e, at, "mass fraction out of range (got " + fmt_double(f) + "; allowed (0, 1])");
+      return;
+    }
+    for (const auto& [other, _] : sizes)
+      if (other == d_mm) {
+        r.problem(&e, at, "diameter " + fmt_double(d_mm) + " mm is given twice (each size once)");
+        return;
+      }
+    sizes.emplace_back(d_mm, f);
+    sum += f;
+  }
+  if (!(std::abs(sum - 1) <= 1e-3)) {
+    r.problem(&n, key, "the mass fractions sum to " + fmt_double(sum) + " (allowed: 1 within 1e-3)");
+    return;
+  }
+  mc.size_distribution_mm = sizes;
+  for (const auto& [d_mm, _] : sizes) mc.diameter_m = std::max(mc.diameter_m, d_mm / 1000);
+}
+
 void read_media(Reader& r, const Node& doc, MillSpec& c) {
   const Node* n = doc.get("media");
   if (!n) {
@@ -377,11 +423,40 @@ void read_media(Reader& r, const Node& doc, MillSpec& c) {
       continue;
     }
     const Node& m = *e;
-    r.reject_unknown(m, p, section_fields("media.*"));
+    std::vector<std::string> known = section_fields("media.*");
+    known.insert(known.begin() + 3, "size_distribution_mm");  // a list, so not a --set or search key of the table
+    r.reject_unknown(m, p, known);
     MediaSpec mc;
     mc.name = r.string(m, p, "name", false).value_or("media" + std::to_string(i));
-    mc.diameter_m = r.number(m, p, "diameter_m", true).value_or(0);
-    if (r.exactly_one(m, p, "count", "fill_fraction")) {
+    mc.kind = r.string(m, p, "kind", false).value_or("balls");
+    if (m.contains("size_distribution_mm")) {
+      if (m.contains("diameter_m"))
+        r.problem(m.get("diameter_m"), p + "diameter_m", "give either " + p + "diameter_m or " + p + "size_distribution_mm, not both");
+      read_size_distribution(r, *m.get("size_distribution_mm"), p + "size_distribution_mm", mc);
+    } else {
+      mc.diameter_m = r.number(m, p, "diameter_m", true).value_or(0);
+    }
+    // the amount: count or fill_fraction (one diameter, as ever), or mass_kg, ball_filling_fraction, interstitial_filling
+    const std::vector<std::string> amounts = {"count", "fill_fraction", "mass_kg", "ball_filling_fraction", "interstitial_filling"};
+    std::vector<std::string> given;
+    for (const auto& a : amounts)
+      if (m.contains(a)) given.push_back(a);
+    if (given.size() > 1) {
+      r.problem(m.get(given[1]), p + given[1], "give one amount of the class, not " + join(given, " and ") + " (allowed: one of " + join(amounts) + ")");
+    } else if (given.size() == 1 && given[0] != "count" && given[0] != "fill_fraction") {
+      const std::string& a = given[0];
+      if (a == "ball_filling_fraction" && mc.is_ore())
+        r.problem(m.get(a), p + a, "is for balls; give ore as interstitial_filling or mass_kg");
+      else if (a == "interstitial_filling" && !mc.is_ore())
+        r.problem(m.get(a), p + a, "is for ore (kind = \"ore\"); give balls as ball_filling_fraction, mass_kg, count or fill_fraction");
+      if (a == "mass_kg") mc.mass_kg = r.number(m, p, a, true);
+      else if (a == "ball_filling_fraction") mc.ball_filling_fraction = r.number(m, p, a, true);
+      else mc.interstitial_filling = r.number(m, p, a, true);
+    } else if (m.contains("size_distribution_mm")) {
+      const std::string what = "a size distribution is given by its mass: mass_kg, ball_filling_fraction (balls) or interstitial_filling (ore)";
+      if (given.empty()) r.problems.push_back(r.file() + ": " + p + "mass_kg: missing required key (" + what + ")");
+      else r.problem(m.get(given[0]), p + given[0], what);
+    } else if (r.exactly_one(m, p, "count", "fill_fraction")) {
       if (m.contains("count")) {
         // 0 leaves the class out (e.g. seed 000 Table 3's "big balls only" setups, --set media.small.count=0)
         if (auto k = r.integer(m, p, "count", true)) mc.count = static_cast<int>(*k);
@@ -626,6 +701,10 @@ void cross_check(Reader& r, MillSpec& c) {
     }
   }
 
+  for (std::size_t i = 0; i < c.media.size(); ++i)
+    if (c.media[i].interstitial_filling && !(ball_bed_filling(c) > 0))
+      r.problems.push_back(r.file() + ": media[" + std::to_string(i) + "].interstitial_filling: there is no ball bed for the ore to fill "
+                           "(give a class of balls, or the ore's mass_kg)");
   if (!c.media.empty() && std::all_of(c.media.begin(), c.media.end(), [](const MediaSpec& m) { return m.count && *m.count == 0; }))
     r.problems.push_back(r.file() + ": media: every class has count = 0; the mill needs at least one ball");
 

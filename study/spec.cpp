@@ -5,6 +5,7 @@
 
 #include "core/units.hpp"
 #include "objectives/objective_table.hpp"
+#include "study/charge.hpp"
 
 namespace liftopt::study {
 
@@ -19,9 +20,19 @@ double MillSpec::bulk_fill_fraction() const {
   const double mill_volume_m3 = core::pi * mill.diameter_m * mill.diameter_m / 4 * mill.length_m;
   double bulk = 0;
   for (const auto& m : media)
-    bulk += m.count ? *m.count * core::pi / 6 * std::pow(m.diameter_m, 3) / mill_volume_m3 / (1 - bed_porosity)
-                    : m.fill_fraction.value_or(0);
-  return bulk;
+    if (m.classic() && !m.is_ore())
+      bulk += m.count ? *m.count * core::pi / 6 * std::pow(m.diameter_m, 3) / mill_volume_m3 / (1 - bed_porosity)
+                      : m.fill_fraction.value_or(0);
+  if (std::all_of(media.begin(), media.end(), [](const MediaSpec& m) { return m.classic() && !m.is_ore(); })) return bulk;
+  // graded classes and ore: as placed; ore fills the ball bed's voids first and adds bulk only beyond them
+  double ore_bulk = 0;
+  for (const ChargeSize& s : resolve_charge(*this)) {
+    const MediaSpec& m = media[s.media_index];
+    const double solid = s.count * core::pi / 6 * std::pow(s.diameter_m, 3) / mill_volume_m3;
+    if (s.ore) ore_bulk += solid / (1 - ore_bed_porosity);
+    else if (!m.classic()) bulk += solid / (1 - bed_porosity);
+  }
+  return bulk + std::max(0.0, ore_bulk - bed_porosity * ball_bed_filling(*this));
 }
 
 geometry::ValidityLimits MillSpec::validity_limits() const {

@@ -45,13 +45,29 @@ struct InteractionSpec {
   std::string pair_name() const { return material_a < material_b ? material_a + "/" + material_b : material_b + "/" + material_a; }
 };
 
-/// One size class of grinding media.
+/// Voidage of the ore's own bed: ore given as an interstitial filling U fills U x bed_porosity x J x pi R^2 L of
+/// bulk volume, of which 1 - ore_bed_porosity is solid (the usual random packing of a crushed feed, as the ball
+/// bed's; Austin, Klimpel & Luckie 1984 take 0.4 for both beds).
+inline constexpr double ore_bed_porosity = 0.4;
+
+/// One class of the charge: grinding balls or ore, both spheres, of one diameter or a size distribution.
 struct MediaSpec {
   std::string name;
-  double diameter_m = 0;
-  std::optional<int> count;               ///< exactly one of count and fill_fraction
+  std::string kind = "balls";             ///< "balls" or "ore"
+  double diameter_m = 0;                  ///< the one diameter; for a size distribution its largest size
+  /// (diameter mm, mass fraction) of a graded class, fractions summing to 1 (empty: one diameter_m)
+  std::vector<std::pair<double, double>> size_distribution_mm;
+  /// Exactly one of these amounts: count and fill_fraction for one diameter as before; mass_kg (either kind),
+  /// ball_filling_fraction (balls) or interstitial_filling (ore) for a distribution or one diameter.
+  std::optional<int> count;
   std::optional<double> fill_fraction;    ///< bulk volume fraction of the mill the class fills
+  std::optional<double> mass_kg;          ///< total mass of the class
+  std::optional<double> ball_filling_fraction;  ///< J: bulk volume of the class's bed over pi R^2 L (voidage bed_porosity)
+  std::optional<double> interstitial_filling;   ///< U: fraction of the ball bed's voids the ore fills
   std::string material;
+  bool is_ore() const { return kind == "ore"; }
+  /// Given the old way (one diameter, count or fill_fraction): the DEM places it as it always has.
+  bool classic() const { return size_distribution_mm.empty() && (count || fill_fraction); }
 };
 
 struct DrumSpec {
@@ -146,7 +162,8 @@ struct MillSpec {
   geometry::MillGeometry mill_geometry() const;
   double largest_ball_diameter_m() const;
   /// Bulk fill of the charge: solid ball volume over the mill volume pi R^2 L, divided by 1 - bed_porosity
-  /// (fill_fraction media count as given).
+  /// (fill_fraction media count as given), plus the ore's bulk volume beyond the ball bed's voids (ore within
+  /// them adds none).
   double bulk_fill_fraction() const;
   /// The limits the layout is checked against: largest ball, lifters.max_height_fraction_of_radius.
   geometry::ValidityLimits validity_limits() const;

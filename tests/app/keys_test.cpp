@@ -46,7 +46,12 @@ std::string config_text(const std::string& profile, const std::string& key) {
   std::string steel = "[materials.steel]\ndensity_kg_m3 = 7800\npoisson_ratio = 0.3\nkn_N_m = 1e6\nks_N_m = 5e5\n";
   if (keep("materials.steel.shear_modulus_Pa")) steel += "youngs_modulus_Pa = 2e11\n";
   std::string media = "[[media]]\nname = \"balls\"\ndiameter_m = 0.01\nmaterial = \"steel\"\n";
-  media += keep("media.balls.fill_fraction") ? "count = 60\n" : "";
+  const bool count = keep("media.balls.fill_fraction") && keep("media.balls.mass_kg") && keep("media.balls.ball_filling_fraction") &&
+                     keep("media.balls.interstitial_filling");
+  media += count ? "count = 60\n" : "";
+  // ore fills the voids of a ball bed: the class becomes ore beside a class of balls
+  if (key == "media.balls.interstitial_filling")
+    media += "kind = \"ore\"\n\n[[media]]\nname = \"bed\"\ndiameter_m = 0.012\ncount = 60\nmaterial = \"steel\"\n";
   return "[mill]\ndiameter_m = 0.25\nlength_m = 0.1\nspeed_fraction_critical = 0.7\nshell_material = \"steel\"\n\n" + lifters +
          "\n" + steel + "\n[materials.rubber]\ndensity_kg_m3 = 1100\nyoungs_modulus_Pa = 1e7\npoisson_ratio = 0.45\n"
          "kn_N_m = 1e5\nks_N_m = 5e4\n\n" + media;
@@ -76,7 +81,8 @@ std::string valid_value(const study::KeyInfo& k) {
       {"materials.*.ks_N_m", "1e6"}, {"materials.*.youngs_modulus_Pa", "1e11"}, {"materials.*.shear_modulus_Pa", "7e10"},
       {"materials.*.poisson_ratio", "0.25"}, {"materials.*.restitution", "0.7"}, {"materials.*.friction", "0.3"},
       {"materials.*.rolling_friction", "0.05"}, {"media.*.name", "\"big\""}, {"media.*.diameter_m", "0.012"},
-      {"media.*.count", "70"}, {"media.*.fill_fraction", "0.05"}, {"media.*.material", "\"rubber\""},
+      {"media.*.count", "70"}, {"media.*.fill_fraction", "0.05"}, {"media.*.kind", "\"ore\""}, {"media.*.mass_kg", "0.2"},
+      {"media.*.ball_filling_fraction", "0.05"}, {"media.*.interstitial_filling", "0.5"}, {"media.*.material", "\"rubber\""},
       {"interactions.*.friction", "0.2"}, {"interactions.*.restitution", "0.6"}, {"interactions.*.rolling_friction", "0.02"},
       {"interactions.*.kn_N_m", "3e6"}, {"interactions.*.ks_N_m", "2e6"}, {"contact.model", "\"linear\""}, {"contact.rolling_friction", "false"}, {"run.spinup_revolutions", "0.5"},
       {"run.measured_revolutions", "2.0"}, {"run.timestep_s", "1e-6"}, {"run.timestep_safety_factor", "0.15"},
