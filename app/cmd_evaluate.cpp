@@ -88,7 +88,9 @@ void write_pictures(const EvaluateOptions& o, const study::MillSpec& c, const st
     const std::filesystem::path dir(o.plots_dir);  // created before the run
     const std::string what = core::format_number(c.mill.diameter_m * 1e3, 4) + " mm mill, " + speed;
     write_time_series_plot((dir / "power_energy.png").string(), r, "Net power and kinetic energy, " + what);
-    write_collision_spectrum_plot((dir / "collision_spectrum.png").string(), r, "Collision-energy spectrum, " + what);
+    std::vector<std::string> material_names;
+    for (const auto& m : e.mill_case.scene.materials) material_names.push_back(m.name);
+    write_collision_spectrum_plot((dir / "collision_spectrum.png").string(), r, "Collision-energy spectrum, " + what, material_names);
     std::cout << "  wrote " << (dir / "power_energy.png").string() << " and " << (dir / "collision_spectrum.png").string() << "\n";
   }
   if (!o.vtk_dir.empty()) {

@@ -320,7 +320,8 @@ void write_time_series_plot(const std::string& path, const dem::RunRecord& run, 
   });
 }
 
-void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord& run, const std::string& title) {
+void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord& run, const std::string& title,
+                                   const std::vector<std::string>& material_names) {
   const dem::EnergyHistogram& h = run.collision_energy;
   write_picture(path, spectrum_width_px, spectrum_height_px, [&](cairo_t* cr) {
     const double W = spectrum_width_px, H = spectrum_height_px;
@@ -383,6 +384,51 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
       draw_text(cr, ax.x0 + ax.w + 38, legend_y + 17, core::format_number(n * per_s, 3) + " /s", 11, 0, 0.5);
       legend_y += 40;
     }
+    // Where the collisions are between more than one material pair: a dashed series per pair beside the pair
+    // kinds' (the pairs' counts sum to the kinds' in every bin).
+    std::vector<std::pair<std::string, const std::vector<std::uint64_t>*>> pairs;
+    const int nm = h.material_count;
+    for (int a = 0; a < nm; ++a)
+      for (int b = a; b < nm; ++b) {
+        const auto& c = h.counts_by_material_pair[static_cast<std::size_t>(a * nm + b)];
+        if (std::any_of(c.begin(), c.end(), [](std::uint64_t x) { return x > 0; })) {
+          const auto name = [&](int k) { return k < static_cast<int>(material_names.size()) ? material_names[k] : "material " + std::to_string(k); };
+          pairs.emplace_back(name(a) + "/" + name(b), &c);
+        }
+      }
+    static constexpr std::array<Rgb, 6> pair_colours = {
+        {{0.0, 0.55, 0.6}, {0.75, 0.1, 0.35}, {0.5, 0.45, 0.0}, {0.2, 0.2, 0.9}, {0.9, 0.5, 0.0}, {0.3, 0.6, 0.3}}};
+    if (pairs.size() > 1)
+      for (std::size_t q = 0; q < pairs.size(); ++q) {
+        const auto& c = *pairs[q].second;
+        const Rgb col = pair_colours[q % pair_colours.size()];
+        std::uint64_t n = 0;
+        for (auto x : c) n += x;
+        cairo_save(cr);
+        ax.clip(cr);
+        cairo_set_source_rgb(cr, col.r, col.g, col.b);
+        cairo_set_line_width(cr, 1.5);
+        const double dash = 5;
+        cairo_set_dash(cr, &dash, 1, 0);
+        cairo_move_to(cr, ax.X(h.bin_lower_J(kmin)), ax.y0 + ax.h);
+        for (int k = kmin; k <= kmax; ++k) {
+          const double rate = k < static_cast<int>(c.size()) ? c[k] * per_s : 0;
+          const double y = rate > 0 ? ax.Y(rate) : ax.y0 + ax.h + 2;
+          cairo_line_to(cr, ax.X(h.bin_lower_J(k)), y);
+          cairo_line_to(cr, ax.X(h.bin_lower_J(k + 1)), y);
+        }
+        cairo_line_to(cr, ax.X(h.bin_lower_J(kmax + 1)), ax.y0 + ax.h + 2);
+        cairo_stroke(cr);
+        cairo_restore(cr);
+        cairo_set_source_rgb(cr, col.r, col.g, col.b);
+        cairo_rectangle(cr, ax.x0 + ax.w + 14, legend_y, 5, 4);
+        cairo_rectangle(cr, ax.x0 + ax.w + 24, legend_y, 5, 4);
+        cairo_fill(cr);
+        cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+        draw_text(cr, ax.x0 + ax.w + 38, legend_y + 2, pairs[q].first, 12, 0, 0.5);
+        draw_text(cr, ax.x0 + ax.w + 38, legend_y + 17, core::format_number(n * per_s, 3) + " /s", 11, 0, 0.5);
+        legend_y += 34;
+      }
     if (h.lo_J > 0 && kmin == 0)
       draw_text(cr, ax.x0 + ax.w + 14, legend_y + 6, "first bin also holds < " + core::format_number(h.lo_J, 2) + " J", 10, 0, 0);
   });

@@ -40,7 +40,8 @@ double speed_scale_max_m_s(const std::vector<dem::Snapshot>& frames);
 void write_time_series_plot(const std::string& path, const dem::RunRecord& run, const std::string& title);
 
 /// Collisions per second against the energy each dissipated (log-log, the record's log bins), one line per pair kind.
-void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord& run, const std::string& title);
+void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord& run, const std::string& title,
+                                   const std::vector<std::string>& material_names = {});
 
 /// The lifter layout in the mill frame (angle 0), dimensioned: shell diameter, lifter count and spacing, and one
 /// lifter enlarged with its height, base width and face angles.

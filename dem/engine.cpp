@@ -82,6 +82,9 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
     radius_max_m_ = std::max(radius_max_m_, p.radius_m);
     mass_total += m;
   }
+  material_of_input_ = material_;  // input order until the first sort
+  record_.collision_energy.material_count = n_materials_;
+  record_.collision_energy.counts_by_material_pair.resize(static_cast<std::size_t>(n_materials_ * n_materials_));
   if (n_particles_ == 0) radius_min_m_ = radius_max_m_ = 0;
   record_.charge_mass_kg = mass_total;
   skin_m_ = (periodic_ ? settings.periodic_skin_fraction : settings.skin_fraction) * radius_min_m_;

@@ -206,6 +206,8 @@ class Engine {
   void take_snapshot(std::vector<Snapshot>& into);
   void offer_forces();
   void finish_collision(const Collision& c);
+  /// The material of the wall a contact of `kind` (not ball_ball) with wall `index` touches.
+  int wall_material(PairKind kind, int index) const;
 
   const Scene& scene_;
   const Settings& settings_;
@@ -227,6 +229,7 @@ class Engine {
   };
   std::vector<WallBudget> wall_budget_;
   std::vector<int> material_, input_index_;
+  std::vector<int> material_of_input_;  ///< particle material by input index (material_ is in sorted order)
   std::vector<Pos> pos_at_rebuild_m_;  // at the last rebuild (r too, so the update can treat it as a 4-vector)
   std::vector<WallSlot> wall_slots_;        // wall_slots per particle, by input index input_index_ (not moved by the sort)
   std::vector<std::uint8_t> wall_slots_used_;  // wall slots in use per particle (the first wall_slots_used_[i], holes included)

@@ -7,7 +7,17 @@
 
 namespace liftopt::dem::kernel {
 
-void Engine::finish_collision(const Collision& c) {
+int Engine::wall_material(PairKind kind, int index) const {
+  if (kind == PairKind::ball_plane) return scene_.planes[index].material;
+  return mill_material_[static_cast<int>(kind) - 1];  // shell, lifter, lid
+}
+
+void Engine::finish_collision(const Collision& ended) {
+  // its material pair: the collisions end in a fixed order (blocks in order), so the split is deterministic too
+  Collision c = ended;
+  const int a = material_of_input_[c.particle];
+  const int b = c.kind == PairKind::ball_ball ? material_of_input_[c.other] : wall_material(c.kind, c.wall_index);
+  c.material_a = static_cast<std::int16_t>(std::min(a, b)), c.material_b = static_cast<std::int16_t>(std::max(a, b));
   EnergyHistogram& h = record_.collision_energy;
   auto& counts = h.counts[static_cast<int>(c.kind)];
   int bin = 0;
@@ -15,6 +25,9 @@ void Engine::finish_collision(const Collision& c) {
     bin = static_cast<int>(std::floor(std::log10(c.dissipated_J / h.lo_J) * h.bins_per_decade));
   if (static_cast<int>(counts.size()) <= bin) counts.resize(bin + 1, 0);
   ++counts[bin];
+  auto& by_pair = h.counts_by_material_pair[static_cast<std::size_t>(c.material_a * n_materials_ + c.material_b)];
+  if (static_cast<int>(by_pair.size()) <= bin) by_pair.resize(bin + 1, 0);
+  ++by_pair[bin];
   if (!settings_.record_collisions) return;
   if (record_.collisions.size() < settings_.max_collision_records) {
     record_.collisions.push_back(c);

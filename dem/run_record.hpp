@@ -38,6 +38,8 @@ struct Collision {
   float duration_s = 0;
   float dissipated_J = 0;   ///< all mechanisms over the contact's life
   float max_normal_force_N = 0;
+  /// The material pair, the smaller material index first (a wall contact: the particle's and the wall's material).
+  std::int16_t material_a = 0, material_b = 0;
 };
 
 /// Log-binned histogram of per-collision dissipated energy: bin k holds [lo*10^(k/per_decade), ...).
@@ -45,6 +47,10 @@ struct EnergyHistogram {
   double lo_J = 1e-12;
   int bins_per_decade = 5;
   std::array<std::vector<std::uint64_t>, pair_kind_count> counts;  ///< per pair kind; bin 0 also holds < lo
+  /// The same collisions split by material pair instead: [a * material_count + b] for materials a <= b (a wall
+  /// contact's pair is the particle's material and the wall's), the same bins; over all pairs it sums to counts.
+  int material_count = 0;
+  std::vector<std::vector<std::uint64_t>> counts_by_material_pair;
   double bin_lower_J(int k) const;
 };
 

@@ -153,6 +153,39 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
     }
   }
 
+  // The same records by material pair: the spectrum from the complete histogram, the milling rate and impact energy
+  // from the collision log (as impact_energy_rate_W).
+  {
+    const dem::EnergyHistogram& h = run.collision_energy;
+    const int nm = h.material_count;
+    for (int a = 0; a < nm; ++a)
+      for (int b = a; b < nm; ++b) {
+        const auto& counts = h.counts_by_material_pair[static_cast<std::size_t>(a * nm + b)];
+        std::uint64_t n = 0;
+        for (auto x : counts) n += x;
+        if (n == 0) continue;
+        MaterialPairCollisions m;
+        const auto name = [&](int k) { return k < static_cast<int>(scene.materials.size()) ? scene.materials[k].name : std::to_string(k); };
+        m.pair = name(a) + "/" + name(b);
+        const double per_s = run.measured_time_s > 0 ? 1 / run.measured_time_s : 0;
+        m.collisions_per_s = static_cast<double>(n) * per_s;
+        for (std::size_t k = 0; k < o.collision_spectrum.size(); ++k)
+          m.spectrum.push_back({o.collision_spectrum[k].lower_J, o.collision_spectrum[k].upper_J,
+                                k < counts.size() ? static_cast<double>(counts[k]) * per_s : 0});
+        std::vector<double> energy(B.count, 0.0), count(B.count, 0.0), impact(B.count, 0.0), seconds(B.count, B.period_s);
+        for (const dem::Collision& c : run.collisions)
+          if (c.material_a == a && c.material_b == b) {
+            const int batch = B.of(c.begin_s);
+            energy[batch] += c.dissipated_J;
+            count[batch] += 1;
+            if (c.dissipated_J > settings.impact_energy_threshold_J) impact[batch] += c.dissipated_J;
+          }
+        m.milling_rate_J_per_contact = ratio_batches(energy, count);
+        m.impact_energy_rate_W = ratio_batches(impact, seconds);
+        o.collisions_by_material_pair.push_back(std::move(m));
+      }
+  }
+
   // Charge angle from the centre of mass at every sample.
   InstantAverager charge_angle(B.count);
   std::vector<double> charge_angles;

@@ -59,6 +59,17 @@ struct SpectrumBin {
   double collisions_per_s = 0;            ///< all pair kinds
 };
 
+/// The collisions of one material pair (e.g. "steel/ore", a wall's pair "liner/steel"; names in material order).
+struct MaterialPairCollisions {
+  std::string pair;
+  double collisions_per_s = 0;            ///< finished in the window (the histogram: complete)
+  std::vector<SpectrumBin> spectrum;      ///< the pair's share of collision_spectrum, same bins
+  /// Mean energy one collision of the pair dissipated over its life, from the collision log (batch means over
+  /// revolutions by the collision's start): the pair's milling rate per contact.
+  Estimate milling_rate_J_per_contact;
+  Estimate impact_energy_rate_W;          ///< the pair's share of impact_energy_rate_W (the collision log)
+};
+
 /// Every objective and diagnostic of one DEM run.
 struct MillObjectives {
   Estimate net_power_W;                   ///< P = omega T (seed 003 eq 5)
@@ -83,6 +94,8 @@ struct MillObjectives {
   ForceStats forces_ball_ball, forces_ball_wall;
   std::vector<LifterWear> lifters;
   std::vector<SpectrumBin> collision_spectrum;
+  /// The collision records split by material pair, every pair with a collision, in material order.
+  std::vector<MaterialPairCollisions> collisions_by_material_pair;
   double contacts_per_s = 0;              ///< contacts begun per second, all kinds
 };
 

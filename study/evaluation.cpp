@@ -279,6 +279,21 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
     if (b.collisions_per_s > 0)
       spectrum.push_back({{"lower_J", b.lower_J}, {"upper_J", b.upper_J}, {"collisions_per_s", b.collisions_per_s}});
   j["collision_energy_spectrum"] = spectrum;
+  // the same collisions by material pair ("steel/steel", "ore/steel", a wall's "liner/steel")
+  nlohmann::json by_pair = nlohmann::json::object();
+  for (const auto& m : o.collisions_by_material_pair) {
+    nlohmann::json bins = nlohmann::json::array();
+    for (const auto& b : m.spectrum)
+      if (b.collisions_per_s > 0) bins.push_back({{"lower_J", b.lower_J}, {"upper_J", b.upper_J}, {"collisions_per_s", b.collisions_per_s}});
+    by_pair[m.pair] = {{"collisions_per_s", m.collisions_per_s},
+                       {"milling_rate_J_per_contact", number(m.milling_rate_J_per_contact.mean)},
+                       {"milling_rate_stderr_J_per_contact", number(m.milling_rate_J_per_contact.stderr_)},
+                       {"impact_energy_rate_W", number(m.impact_energy_rate_W.mean)},
+                       {"impact_energy_rate_stderr_W", number(m.impact_energy_rate_W.stderr_)},
+                       {"collision_energy_spectrum", bins}};
+  }
+  j["collisions_by_material_pair"] = by_pair;
+  j["collision_log_truncated"] = r.collisions_truncated;
   j["material_pairs"] = pairs_json(e.mill_case.scene);
   j["charge_by_size"] = charge_json(c);
   const EmpiricalPower emp = empirical_power(c, e);
@@ -355,6 +370,10 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
        << " %), Bond " << core::format_number(emp.bond.power_W, 3) << " W" << (emp.bond.within_validity ? "" : " (outside its validity range)")
        << "\n";
   }
+  for (const auto& m : o.collisions_by_material_pair)
+    os << "  collisions " << m.pair << ": " << core::format_number(m.collisions_per_s, 4) << " per s, milling rate "
+       << core::format_estimate(m.milling_rate_J_per_contact.mean, m.milling_rate_J_per_contact.stderr_, 3) << " J per contact, impact energy "
+       << core::format_estimate(m.impact_energy_rate_W.mean, m.impact_energy_rate_W.stderr_, 3) << " W\n";
   if (!o.lifters.empty()) {
     double mean = 0, peak = 0, wear = 0;
     for (const auto& l : o.lifters) mean += l.mean_force_N / o.lifters.size(), peak = std::max(peak, l.peak_force_N),

@@ -13,3 +13,5 @@ liftopt_test(objectives_cli_tests SOURCES trajectory_cli_test.cpp)
 target_compile_definitions(objectives_cli_tests PRIVATE LIFTOPT_BINARY="$<TARGET_FILE:liftopt>")
 target_include_directories(objectives_cli_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/app)
 add_dependencies(objectives_cli_tests liftopt)
+# Collision records by material pair: a short run of a small two-material mill on 1 and 2 threads.
+liftopt_test(objectives_collision_pairs_tests LABEL dem LIBS liftopt::objectives liftopt::dem SOURCES collision_pairs_test.cpp)
