@@ -396,8 +396,8 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
           pairs.emplace_back(name(a) + "/" + name(b), &c);
         }
       }
-    static constexpr std::array<Rgb, 6> pair_colours = {
-        {{0.0, 0.55, 0.6}, {0.75, 0.1, 0.35}, {0.5, 0.45, 0.0}, {0.2, 0.2, 0.9}, {0.9, 0.5, 0.0}, {0.3, 0.6, 0.3}}};
+    static constexpr std::array<Rgb, 8> pair_colours = {{{0.0, 0.55, 0.6}, {0.75, 0.1, 0.35}, {0.5, 0.45, 0.0}, {0.2, 0.2, 0.9},
+                                                         {0.9, 0.5, 0.0}, {0.3, 0.6, 0.3}, {0.45, 0.25, 0.1}, {0.6, 0.6, 0.6}}};
     if (pairs.size() > 1)
       for (std::size_t q = 0; q < pairs.size(); ++q) {
         const auto& c = *pairs[q].second;
