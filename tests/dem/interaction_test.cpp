@@ -81,6 +81,22 @@ TEST(Interaction, APairWithoutARowKeepsTheSmallerOfTheTwoValues) {
   EXPECT_EQ(pair_properties(s, 1, 0).friction, 0.9);
 }
 
+// Hertz-Mindlin: seed 003's damping recovers the pair's restitution within 3 % (impact_test.cpp), so a row's 0.3
+// is told from the rule's min(0.9, 0.8) = 0.8; E* and G* stay the two materials'.
+TEST(Interaction, HertzMindlinTakesTheRowsRestitution) {
+  Scene s = pair_impact(0, 1);
+  s.contact = HertzMindlin{};
+  Interaction row;
+  row.material_a = 0, row.material_b = 1;
+  row.restitution = 0.3;
+  s.interactions.push_back(row);
+  const RunRecord run = simulate(s, rest_settings(2e-3, 1e-7), 1);
+  EXPECT_NEAR(run.final_particles[1].velocity_m_s.x() / v0, 0.3, 0.03 * 0.3);
+  s.interactions.clear();
+  const RunRecord rule = simulate(s, rest_settings(2e-3, 1e-7), 1);
+  EXPECT_NEAR(rule.final_particles[1].velocity_m_s.x() / v0, 0.8, 0.03 * 0.8);
+}
+
 TEST(Interaction, APairGivenTwiceOrAnUnknownMaterialIsAProblemOfTheScene) {
   Scene s = pair_impact(0, 1);
   Interaction ab, ba, bad;
