@@ -185,3 +185,24 @@ TEST(Charge, DistributionErrorsNameTheProblem) {
   EXPECT_TRUE(has_problem(problems_of(base + "kind = \"ore\"\ndiameter_m = 0.005\ninterstitial_filling = 0.5\n"),
                           R"(media\[0\]\.interstitial_filling: there is no ball bed for the ore to fill)"));
 }
+
+// A charge given as before (one diameter, count or fill_fraction) keeps its identity (no key of the newer charge
+// or of the interaction table appears, so stored archives still match) and goes to the filler unchanged.
+TEST(Charge, AClassGivenAsBeforeKeepsItsIdentityAndItsDemClass) {
+  const std::string dir = std::string(LIFTOPT_SOURCE_DIR) + "/configs/";
+  for (const char* name : {"tehran_lab_mill.toml", "li2018_slice.toml", "bian_573.toml"}) {
+    SCOPED_TRACE(name);
+    const study::MillSpec spec = load_config(dir + name);
+    for (const auto& [key, _] : study::evaluation_identity(spec))
+      for (const char* added : {"interactions", ".kind", "size_distribution_mm", "mass_kg", "ball_filling_fraction", "interstitial_filling"})
+        if (key.rfind("config.search.", 0) != 0) {  // a search variable has a kind of its own
+          EXPECT_EQ(key.find(added), std::string::npos) << key;
+        }
+  }
+  const study::MillCase mc = study::build_mill_case(load_config(dir + "tehran_lab_mill.toml"));
+  ASSERT_EQ(mc.scene.media.size(), 2u);
+  EXPECT_EQ(mc.scene.media[0].diameter_m, 0.025);
+  EXPECT_EQ(mc.scene.media[0].count, 90);
+  EXPECT_EQ(mc.scene.media[1].count, 500);
+  EXPECT_EQ(mc.scene.media[1].fill_fraction, 0.0);
+}
