@@ -189,6 +189,8 @@ class Reader {
   }
 
   const std::string& file() const { return file_; }
+  /// Whether `key` was set on top of the file (--set, a design, a sweep point).
+  bool is_set(const std::string& key) const { return set_by_.count(key) > 0; }
 
   /// The key table's entry of a key the reader reads (every such key is in the table: a missing one is a bug).
   static const KeyInfo& info(const std::string& key) {
@@ -334,14 +336,21 @@ void read_interactions(Reader& r, const Node& doc, MillSpec& c) {
     }
     InteractionSpec row;
     row.material_a = key.substr(0, slash), row.material_b = key.substr(slash + 1);
+    // a row made by --set (no line in the file) is named by the --set that made it
+    auto row_problem = [&](const std::string& what) {
+      if (v.where().line == 0)
+        for (auto&& [f, fv] : *v.as_table())
+          if (r.is_set("interactions." + key + "." + f)) return r.problem(&fv, "interactions." + key + "." + f, what);
+      r.problem(&v, at, what);
+    };
     bool good = true;
     for (const std::string& name : {row.material_a, row.material_b})
       if (!c.materials.count(name)) {
-        r.problem(&v, at, "unknown material \"" + name + "\" (defined: " + join(known) + ")");
+        row_problem("unknown material \"" + name + "\" (defined: " + join(known) + ")");
         good = false;
       }
     if (auto [it, fresh] = seen.emplace(row.pair_name(), key); !fresh) {
-      r.problem(&v, at, "the pair is given twice (also as interactions.\"" + it->second + "\"; give each pair once, in either order)");
+      row_problem("the pair is given twice (also as interactions.\"" + it->second + "\"; give each pair once, in either order)");
       good = false;
     }
     const std::string p = "interactions." + key + ".";

@@ -145,6 +145,11 @@ TEST(InteractionsConfig, ABadValueNamesTheKeyTheValueAndTheRange) {
                           R"(--set interactions\.steel/liner\.friction=-1: interactions\.steel/liner\.friction: out of range)"));
 }
 
+TEST(InteractionsConfig, ARowMadeBySetIsNamedByTheSet) {
+  EXPECT_TRUE(has_problem(problems_of(kBase, {"interactions.steel/rubber.friction=0.3"}),
+                          R"(^--set interactions\.steel/rubber\.friction=0\.3: interactions\.steel/rubber\.friction: unknown material "rubber")"));
+}
+
 TEST(InteractionsConfig, EvaluateRefusesABadRowWithExitTwo) {
   std::string text = kBase;
   text.replace(text.find("steel/liner"), 11, "steel/rubber");
