@@ -26,7 +26,8 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   for (int a = 0; a < n_materials_; ++a)
     for (int b = 0; b < n_materials_; ++b) {
       const Material &ma = scene.materials[a], &mb = scene.materials[b];
-      pair_const_[a * n_materials_ + b] = hertz_ ? pair_constants<HertzMindlinModel>(ma, mb) : pair_constants<LinearSpringDashpot>(ma, mb);
+      pair_const_[a * n_materials_ + b] = hertz_ ? pair_constants<HertzMindlinModel>(ma, mb, scene.interaction(a, b))
+                                        : pair_constants<LinearSpringDashpot>(ma, mb, scene.interaction(a, b));
       any_mur = any_mur || pair_const_[a * n_materials_ + b].mur > 0;
     }
   rolling_friction_ = scene.rolling_friction && any_mur;
@@ -86,6 +87,9 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
     radius_max_m_ = std::max(radius_max_m_, p.radius_m);
     mass_total += m;
   }
+  material_of_input_ = material_;  // input order until the first sort
+  record_.collision_energy.material_count = n_materials_;
+  record_.collision_energy.counts_by_material_pair.resize(static_cast<std::size_t>(n_materials_ * n_materials_));
   if (n_particles_ == 0) radius_min_m_ = radius_max_m_ = 0;
   record_.charge_mass_kg = mass_total;
   skin_m_ = (periodic_ ? settings.periodic_skin_fraction : settings.skin_fraction) * radius_min_m_;

@@ -19,6 +19,8 @@ add_library(liftopt_study STATIC
   identity.cpp
   mill_case.cpp
   evaluation.cpp
+  interactions.cpp
+  charge.cpp
   progress.cpp
   calibration/measured_data.cpp
   calibration/parameters.cpp

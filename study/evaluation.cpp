@@ -11,6 +11,8 @@
 #include "core/files.hpp"
 #include "core/text.hpp"
 #include "study/progress.hpp"
+#include "study/interactions.hpp"
+#include "study/charge.hpp"
 #include "core/units.hpp"
 #include "core/error.hpp"
 #include "optimizer/archive.hpp"
@@ -305,6 +307,23 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
     if (b.collisions_per_s > 0)
       spectrum.push_back({{"lower_J", b.lower_J}, {"upper_J", b.upper_J}, {"collisions_per_s", b.collisions_per_s}});
   j["collision_energy_spectrum"] = spectrum;
+  // the same collisions by material pair ("steel/steel", "ore/steel", a wall's "liner/steel")
+  nlohmann::json by_pair = nlohmann::json::object();
+  for (const auto& m : o.collisions_by_material_pair) {
+    nlohmann::json bins = nlohmann::json::array();
+    for (const auto& b : m.spectrum)
+      if (b.collisions_per_s > 0) bins.push_back({{"lower_J", b.lower_J}, {"upper_J", b.upper_J}, {"collisions_per_s", b.collisions_per_s}});
+    by_pair[m.pair] = {{"collisions_per_s", m.collisions_per_s},
+                       {"milling_rate_J_per_contact", number(m.milling_rate_J_per_contact.mean)},
+                       {"milling_rate_stderr_J_per_contact", number(m.milling_rate_J_per_contact.stderr_)},
+                       {"impact_energy_rate_W", number(m.impact_energy_rate_W.mean)},
+                       {"impact_energy_rate_stderr_W", number(m.impact_energy_rate_W.stderr_)},
+                       {"collision_energy_spectrum", bins}};
+  }
+  j["collisions_by_material_pair"] = by_pair;
+  j["collision_log_truncated"] = r.collisions_truncated;
+  j["material_pairs"] = pairs_json(e.mill_case.scene);
+  j["charge_by_size"] = charge_json(c);
   const EmpiricalPower emp = empirical_power(c, e);
   if (emp.ok)
     j["empirical_power_estimates"] = {{"bulk_fill_fraction", emp.bulk_fill}, {"charge_angle_from_vertical_deg", emp.centroid_angle_deg},
@@ -339,7 +358,8 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   os << ", " << r.steps << " steps, " << core::format_number(r.particle_steps_per_second / 1e6, 3)
      << " M particle-steps/s on " << r.threads << " thread(s), wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
   os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(c.run.settings.measured_revolutions, 6)
-     << " revolutions after " << core::format_general(c.run.settings.spinup_revolutions, 6) << " of spin-up); ± is one standard error over revolutions\n\n";
+     << " revolutions after " << core::format_general(c.run.settings.spinup_revolutions, 6) << " of spin-up); ± is one standard error over revolutions\n";
+  os << charge_report(c) << pairs_report(e.mill_case.scene) << "\n";
   auto row = [&](const std::string& name, const dem::Estimate& x, const std::string& unit, int digits = 4) {
     os << "  " << std::left << std::setw(34) << name << std::setw(24) << core::format_estimate(x.mean, x.stderr_, digits) << unit << "\n";
   };
@@ -409,6 +429,10 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
          << " kW/m (its toe " << core::format_number(core::rad_to_deg(emp.morrell->toe_angle_rad), 3) << " deg, shoulder "
          << core::format_number(core::rad_to_deg(emp.morrell->shoulder_angle_rad), 3) << " deg ccw from 3 o'clock)\n";
   }
+  for (const auto& m : o.collisions_by_material_pair)
+    os << "  collisions " << m.pair << ": " << core::format_number(m.collisions_per_s, 4) << " per s, milling rate "
+       << core::format_estimate(m.milling_rate_J_per_contact.mean, m.milling_rate_J_per_contact.stderr_, 3) << " J per contact, impact energy "
+       << core::format_estimate(m.impact_energy_rate_W.mean, m.impact_energy_rate_W.stderr_, 3) << " W\n";
   if (!o.lifters.empty()) {
     double mean = 0, peak = 0, wear = 0;
     for (const auto& l : o.lifters) mean += l.mean_force_N / o.lifters.size(), peak = std::max(peak, l.peak_force_N),

@@ -14,9 +14,10 @@ namespace liftopt::study {
 enum class KeyType { number, integer, text, boolean, points };
 
 struct KeyInfo {
-  /// The key path; a material's keys as "materials.*.FIELD", a media class's as "media.*.FIELD". The lifters
-  /// keys "lifters.FIELD" are the single [lifters] table's and, written lifters.NAME.FIELD, every [[lifters]]
-  /// row's; only a row's name is "lifters.*.name".
+  /// The key path; a material's keys as "materials.*.FIELD", a media class's as "media.*.FIELD", a material
+  /// pair's as "interactions.*.FIELD" (concretely "interactions.steel/liner.friction"). The lifters keys
+  /// "lifters.FIELD" are the single [lifters] table's and, written lifters.NAME.FIELD, every [[lifters]] row's;
+  /// only a row's name is "lifters.*.name".
   std::string_view path;
   KeyType type = KeyType::number;
   std::string_view unit;                 ///< SI unit, "" for a ratio or a count
@@ -42,7 +43,8 @@ struct KeyInfo {
 const std::vector<KeyInfo>& key_table();
 
 /// The entry of a concrete key ("materials.steel.friction", "media.small.count", "media[0].count",
-/// "media.0.count", "lifters.height_m", a row's "lifters.high.height_m"), or nullptr when there is none.
+/// "media.0.count", "interactions.steel/liner.friction", "lifters.height_m", a row's "lifters.high.height_m"),
+/// or nullptr when there is none.
 const KeyInfo* find_key(std::string_view key);
 
 /// The field names of a section ("mill", "lifters", "materials.*", "media.*", "contact", "run"), in table order.

@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "core/text.hpp"
 #include "core/units.hpp"
+#include "study/charge.hpp"
 #include "study/keys.hpp"
 #include "study/lifter_profiles.hpp"
 
@@ -189,6 +190,8 @@ class Reader {
   }
 
   const std::string& file() const { return file_; }
+  /// Whether `key` was set on top of the file (--set, a design, a sweep point).
+  bool is_set(const std::string& key) const { return set_by_.count(key) > 0; }
 
   /// The key table's entry of a key the reader reads (every such key is in the table: a missing one is a bug).
   static const KeyInfo& info(const std::string& key) {
@@ -433,6 +436,105 @@ void read_materials(Reader& r, const Node& doc, MillSpec& c) {
   }
 }
 
+/// [interactions."A/B"]: one row per material pair, each material defined, the pair given once in either order.
+/// Read after the materials and the contact model.
+void read_interactions(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "interactions", "", false);
+  if (!t) return;
+  std::vector<std::string> known;
+  for (const auto& [n, _] : c.materials) known.push_back(n);
+  std::map<std::string, std::string> seen;  // pair name -> the key it was first given as
+  for (auto&& [k, v] : *t->as_table()) {
+    const std::string& key = k;
+    const std::string at = "interactions.\"" + key + "\"";
+    const auto slash = key.find('/');
+    if (slash == std::string::npos || slash == 0 || slash + 1 == key.size() || key.find('/', slash + 1) != std::string::npos) {
+      r.problem(&v, at, "a row's key is two material names joined by '/', e.g. [interactions.\"steel/liner\"] (got \"" + key + "\")");
+      continue;
+    }
+    if (!v.is_table()) {
+      r.problem(&v, at, "must be a table [interactions.\"" + key + "\"] (got " + v.type_name() + ")");
+      continue;
+    }
+    InteractionSpec row;
+    row.material_a = key.substr(0, slash), row.material_b = key.substr(slash + 1);
+    // a row made by --set (no line in the file) is named by the --set that made it
+    auto row_problem = [&](const std::string& what) {
+      if (v.where().line == 0)
+        for (auto&& [f, fv] : *v.as_table())
+          if (r.is_set("interactions." + key + "." + f)) return r.problem(&fv, "interactions." + key + "." + f, what);
+      r.problem(&v, at, what);
+    };
+    bool good = true;
+    for (const std::string& name : {row.material_a, row.material_b})
+      if (!c.materials.count(name)) {
+        row_problem("unknown material \"" + name + "\" (defined: " + join(known) + ")");
+        good = false;
+      }
+    if (auto [it, fresh] = seen.emplace(row.pair_name(), key); !fresh) {
+      row_problem("the pair is given twice (also as interactions.\"" + it->second + "\"; give each pair once, in either order)");
+      good = false;
+    }
+    const std::string p = "interactions." + key + ".";
+    r.reject_unknown(v, p, section_fields("interactions.*"));
+    row.friction = r.number(v, p, "friction", false);
+    row.restitution = r.number(v, p, "restitution", false);
+    row.rolling_friction = r.number(v, p, "rolling_friction", false);
+    row.kn_N_m = r.number(v, p, "kn_N_m", false);
+    row.ks_N_m = r.number(v, p, "ks_N_m", false);
+    if (c.contact.model != "linear")
+      for (const char* f : {"kn_N_m", "ks_N_m"})
+        if (v.contains(f))
+          r.warning(v.get(f), p + f, "not used by contact.model = \"" + c.contact.model + "\" (it keeps the pair's E* and G* from the two materials)");
+    if (good) c.interactions.push_back(row);
+  }
+}
+
+/// size_distribution_mm = [[d_mm, mass_fraction], ...]: positive, distinct diameters within diameter_m's range,
+/// fractions in (0, 1] summing to 1 within 1e-3.
+void read_size_distribution(Reader& r, const Node& n, const std::string& key, MediaSpec& mc) {
+  const Array* rows = n.as_array();
+  if (!rows || rows->empty()) {
+    r.problem(&n, key, "must be a non-empty array of [diameter_mm, mass_fraction] pairs, e.g. [[20, 0.5], [15, 0.5]] (got " + n.shown() + ")");
+    return;
+  }
+  const KeyInfo& d = Reader::info("media.*.diameter_m");
+  std::vector<std::pair<double, double>> sizes;
+  double sum = 0;
+  for (std::size_t k = 0; k < rows->size(); ++k) {
+    const Node& e = (*rows)[k];
+    const std::string at = key + "[" + std::to_string(k) + "]";
+    const Array* pair = e.as_array();
+    const bool numbers = pair && pair->size() == 2 && (*pair)[0].as_double() && (*pair)[1].as_double();
+    if (!numbers) {
+      r.problem(&e, at, "must be a pair [diameter_mm, mass_fraction] of numbers (got " + e.literal() + ")");
+      return;
+    }
+    const double d_mm = *(*pair)[0].as_double(), f = *(*pair)[1].as_double();
+    if (!d.in_range(d_mm / 1000)) {
+      r.problem(&e, at, "diameter out of range (got " + fmt_double(d_mm) + " mm; allowed (0, " + fmt_double(d.max * 1000) + "] mm)");
+      return;
+    }
+    if (!(f > 0 && f <= 1)) {
+      r.problem(&e, at, "mass fraction out of range (got " + fmt_double(f) + "; allowed (0, 1])");
+      return;
+    }
+    for (const auto& [other, _] : sizes)
+      if (other == d_mm) {
+        r.problem(&e, at, "diameter " + fmt_double(d_mm) + " mm is given twice (each size once)");
+        return;
+      }
+    sizes.emplace_back(d_mm, f);
+    sum += f;
+  }
+  if (!(std::abs(sum - 1) <= 1e-3)) {
+    r.problem(&n, key, "the mass fractions sum to " + fmt_double(sum) + " (allowed: 1 within 1e-3)");
+    return;
+  }
+  mc.size_distribution_mm = sizes;
+  for (const auto& [d_mm, _] : sizes) mc.diameter_m = std::max(mc.diameter_m, d_mm / 1000);
+}
+
 void read_media(Reader& r, const Node& doc, MillSpec& c) {
   const Node* n = doc.get("media");
   if (!n) {
@@ -452,11 +554,40 @@ void read_media(Reader& r, const Node& doc, MillSpec& c) {
       continue;
     }
     const Node& m = *e;
-    r.reject_unknown(m, p, section_fields("media.*"));
+    std::vector<std::string> known = section_fields("media.*");
+    known.insert(known.begin() + 3, "size_distribution_mm");  // a list, so not a --set or search key of the table
+    r.reject_unknown(m, p, known);
     MediaSpec mc;
     mc.name = r.string(m, p, "name", false).value_or("media" + std::to_string(i));
-    mc.diameter_m = r.number(m, p, "diameter_m", true).value_or(0);
-    if (r.exactly_one(m, p, "count", "fill_fraction")) {
+    mc.kind = r.string(m, p, "kind", false).value_or("balls");
+    if (m.contains("size_distribution_mm")) {
+      if (m.contains("diameter_m"))
+        r.problem(m.get("diameter_m"), p + "diameter_m", "give either " + p + "diameter_m or " + p + "size_distribution_mm, not both");
+      read_size_distribution(r, *m.get("size_distribution_mm"), p + "size_distribution_mm", mc);
+    } else {
+      mc.diameter_m = r.number(m, p, "diameter_m", true).value_or(0);
+    }
+    // the amount: count or fill_fraction (one diameter, as ever), or mass_kg, ball_filling_fraction, interstitial_filling
+    const std::vector<std::string> amounts = {"count", "fill_fraction", "mass_kg", "ball_filling_fraction", "interstitial_filling"};
+    std::vector<std::string> given;
+    for (const auto& a : amounts)
+      if (m.contains(a)) given.push_back(a);
+    if (given.size() > 1) {
+      r.problem(m.get(given[1]), p + given[1], "give one amount of the class, not " + join(given, " and ") + " (allowed: one of " + join(amounts) + ")");
+    } else if (given.size() == 1 && given[0] != "count" && given[0] != "fill_fraction") {
+      const std::string& a = given[0];
+      if (a == "ball_filling_fraction" && mc.is_ore())
+        r.problem(m.get(a), p + a, "is for balls; give ore as interstitial_filling or mass_kg");
+      else if (a == "interstitial_filling" && !mc.is_ore())
+        r.problem(m.get(a), p + a, "is for ore (kind = \"ore\"); give balls as ball_filling_fraction, mass_kg, count or fill_fraction");
+      if (a == "mass_kg") mc.mass_kg = r.number(m, p, a, true);
+      else if (a == "ball_filling_fraction") mc.ball_filling_fraction = r.number(m, p, a, true);
+      else mc.interstitial_filling = r.number(m, p, a, true);
+    } else if (m.contains("size_distribution_mm")) {
+      const std::string what = "a size distribution is given by its mass: mass_kg, ball_filling_fraction (balls) or interstitial_filling (ore)";
+      if (given.empty()) r.problems.push_back(r.file() + ": " + p + "mass_kg: missing required key (" + what + ")");
+      else r.problem(m.get(given[0]), p + given[0], what);
+    } else if (r.exactly_one(m, p, "count", "fill_fraction")) {
       if (m.contains("count")) {
         // 0 leaves the class out (e.g. seed 000 Table 3's "big balls only" setups, --set media.small.count=0)
         if (auto k = r.integer(m, p, "count", true)) mc.count = static_cast<int>(*k);
@@ -528,6 +659,13 @@ std::vector<std::string> design_keys(const MillSpec& c) {
     for (const auto& k : section_fields("lifters")) keys.push_back(lifter_key(row, k));
   for (const auto& [name, _] : c.materials)
     for (const auto& k : section_fields("materials.*")) keys.push_back("materials." + name + "." + k);
+  // every pair of defined materials as "A/B" in name order, and the rows as the file spells them
+  std::set<std::string> pairs;
+  for (auto a = c.materials.begin(); a != c.materials.end(); ++a)
+    for (auto b = a; b != c.materials.end(); ++b) pairs.insert(a->first + "/" + b->first);
+  for (const InteractionSpec& row : c.interactions) pairs.insert(row.material_a + "/" + row.material_b);
+  for (const auto& pair : pairs)
+    for (const auto& k : section_fields("interactions.*")) keys.push_back("interactions." + pair + "." + k);
   for (std::size_t i = 0; i < c.media.size(); ++i)
     for (const auto& k : section_fields("media.*")) {
       if (k == "name") continue;
@@ -560,7 +698,7 @@ bool check_design_key(Reader& r, const Node& v, const std::string& vkey, const s
     for (const auto& k : keys)
       if (k.rfind(section, 0) == 0 && (section != "media." || !std::isdigit(static_cast<unsigned char>(k[6])))) same.push_back(k);
     what += same.empty() ? " (allowed: keys of [mill], [lifters] (or [[lifters]] rows as lifters.NAME.key), [materials.NAME], "
-                           "[[media]] as media.NAME.key, [contact], [run])"
+                           "[[media]] as media.NAME.key, [interactions.\"A/B\"] as interactions.A/B.key, [contact], [run])"
                          : " (allowed: " + join(same) + ")";
   }
   r.problem(&v, vkey, what);
@@ -696,6 +834,10 @@ void cross_check(Reader& r, MillSpec& c) {
     }
   }
 
+  for (std::size_t i = 0; i < c.media.size(); ++i)
+    if (c.media[i].interstitial_filling && !(ball_bed_filling(c) > 0))
+      r.problems.push_back(r.file() + ": media[" + std::to_string(i) + "].interstitial_filling: there is no ball bed for the ore to fill "
+                           "(give a class of balls, or the ore's mass_kg)");
   if (!c.media.empty() && std::all_of(c.media.begin(), c.media.end(), [](const MediaSpec& m) { return m.count && *m.count == 0; }))
     r.problems.push_back(r.file() + ": media: every class has count = 0; the mill needs at least one ball");
 
@@ -741,7 +883,7 @@ void cross_check(Reader& r, MillSpec& c) {
 MillSpec read_spec(const SpecSource& source) {
   Reader r(source.file, source.set_by);
   const Node& doc = source.document;
-  r.reject_unknown(doc, "", {"mill", "lifters", "media", "materials", "contact", "run", "search"});
+  r.reject_unknown(doc, "", {"mill", "lifters", "media", "materials", "interactions", "contact", "run", "search"});
   MillSpec c;
   c.path = source.file;
   read_materials(r, doc, c);
@@ -749,6 +891,7 @@ MillSpec read_spec(const SpecSource& source) {
   read_lifters(r, doc, c);
   read_media(r, doc, c);
   read_contact(r, doc, c);
+  read_interactions(r, doc, c);
   read_run(r, doc, c);
   read_search(r, doc, c);
   if (r.problems.empty()) cross_check(r, c);
