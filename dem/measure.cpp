@@ -9,6 +9,8 @@ namespace liftopt::dem::kernel {
 
 int Engine::wall_material(PairKind kind, int index) const {
   if (kind == PairKind::ball_plane) return scene_.planes[index].material;
+  // a lifter's material is its row's (index: the lifter's global number)
+  if (kind == PairKind::ball_lifter && index >= 0 && index < static_cast<int>(lifter_material_.size())) return lifter_material_[index];
   return mill_material_[static_cast<int>(kind) - 1];  // shell, lifter, lid
 }
 

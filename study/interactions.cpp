@@ -23,10 +23,11 @@ std::vector<PairInRun> pairs_in_run(const dem::Scene& s) {
     for (int b : balls)
       if (a <= b) add(a, b, "ball-ball");
   if (s.mill) {
-    const bool lifters = s.mill->geometry.lifters.count > 0, lids = !s.mill->geometry.periodic_axial;
+    const bool lids = !s.mill->geometry.periodic_axial;
     for (int a : balls) {
       add(a, s.mill->shell_material, "ball-shell");
-      if (lifters) add(a, s.mill->lifter_material, "ball-lifter");
+      for (std::size_t r = 0; r < s.mill->geometry.lifter_rows.size(); ++r)  // each row's own material
+        if (s.mill->geometry.lifter_rows[r].count > 0) add(a, s.mill->row_material(r), "ball-lifter");
       if (lids) add(a, s.mill->lid_material, "ball-lid");
     }
   }
