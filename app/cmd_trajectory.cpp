@@ -37,8 +37,13 @@ int run_trajectory(const TrajectoryOptions& o) {
         (!lifter || geometry::profile_height_m(c.lifter_rows[i].shape) > geometry::profile_height_m(lifter->shape)))
       lifter = &c.lifter_rows[i], lifter_row = i;
   if (o.friction < 0) {
+    // the ball on the face: the pair's [interactions] row where there is one, as the DEM takes it, else the rule
     const std::string& face = lifter ? lifter->material : c.mill.shell_material;
     friction = std::min(friction, c.materials.at(face).friction);
+    for (const study::InteractionSpec& row : c.interactions)
+      if (row.friction && ((row.material_a == ball->material && row.material_b == face) ||
+                           (row.material_b == ball->material && row.material_a == face)))
+        friction = *row.friction;
   }
   const double h = lifter ? geometry::profile_height_m(lifter->shape) : 0.0;
   std::vector<double> angles_deg = o.face_angles_deg;

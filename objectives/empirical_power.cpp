@@ -124,6 +124,8 @@ MorrellPower morrell_charge_power(double r_m, double L, double N, double phi, do
   const double theta_T = 2.5307 * (1.2796 - J) * (1 - std::exp(-19.42 * (phi_c - phi))) + half_pi;
   const double theta_S = half_pi - (theta_T - half_pi) * ((0.3386 + 0.1041 * phi) + (1.54 - 2.5673 * phi) * J);
   const double sector = 2 * core::pi * J / (2 * core::pi + theta_S - theta_T);
+  // a slow, full mill: the fitted toe and shoulder leave no charge shape (the charge's sector exceeds the mill)
+  require(sector < 1, "the fitted charge sector 2 pi J / (2 pi + theta_S - theta_T)", sector, "< 1 (a slower or fuller mill than Morrell's fit covers)");
   const double r_bar = r_m / 2 * (1 + std::sqrt(1 - sector));
   const double t_c = (2 * core::pi - theta_T + theta_S) / (2 * core::pi * N / 2);
   const double t_f = std::sqrt(2 * r_bar * (std::sin(theta_S) - std::sin(theta_T)) / g);

@@ -132,12 +132,25 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
     o.contacts_per_s = run.measured_time_s > 0 ? begun / run.measured_time_s : 0;
   }
 
-  // Impact energy rate: collisions that dissipated more than the threshold, per second.
+  // Impact energy rate: collisions that dissipated more than the threshold, per second. The log is capped
+  // (Settings::max_collision_records); when it is full it holds the collisions that ended first, so the rate is
+  // taken over the part of the window the log covers (up to the last logged collision's start), each batch over
+  // its covered seconds, rather than the log's energy over the whole window.
+  const double logged_until_s = [&] {
+    if (!run.collisions_truncated) return run.measured_time_s;
+    double t = 0;
+    for (const dem::Collision& c : run.collisions) t = std::max(t, static_cast<double>(c.begin_s));
+    return t;
+  }();
+  std::vector<double> covered_s(B.count, 0.0);
+  for (int b = 0; b < B.count; ++b)
+    covered_s[b] = run.collisions_truncated ? std::clamp(logged_until_s - b * B.period_s, 0.0, B.period_s) : B.period_s;
+  const auto logged = [&](const dem::Collision& c) { return !run.collisions_truncated || c.begin_s < logged_until_s; };
   {
-    std::vector<double> energy(B.count, 0.0), seconds(B.count, B.period_s);
+    std::vector<double> energy(B.count, 0.0);
     for (const dem::Collision& c : run.collisions)
-      if (c.dissipated_J > settings.impact_energy_threshold_J) energy[B.of(c.begin_s)] += c.dissipated_J;
-    o.impact_energy_rate_W = ratio_batches(energy, seconds);
+      if (logged(c) && c.dissipated_J > settings.impact_energy_threshold_J) energy[B.of(c.begin_s)] += c.dissipated_J;
+    o.impact_energy_rate_W = ratio_batches(energy, covered_s);
   }
 
   // Collision-energy spectrum, all pair kinds, per second of window.
@@ -172,16 +185,16 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
         for (std::size_t k = 0; k < o.collision_spectrum.size(); ++k)
           m.spectrum.push_back({o.collision_spectrum[k].lower_J, o.collision_spectrum[k].upper_J,
                                 k < counts.size() ? static_cast<double>(counts[k]) * per_s : 0});
-        std::vector<double> energy(B.count, 0.0), count(B.count, 0.0), impact(B.count, 0.0), seconds(B.count, B.period_s);
+        std::vector<double> energy(B.count, 0.0), count(B.count, 0.0), impact(B.count, 0.0);
         for (const dem::Collision& c : run.collisions)
-          if (c.material_a == a && c.material_b == b) {
+          if (c.material_a == a && c.material_b == b && logged(c)) {
             const int batch = B.of(c.begin_s);
             energy[batch] += c.dissipated_J;
             count[batch] += 1;
             if (c.dissipated_J > settings.impact_energy_threshold_J) impact[batch] += c.dissipated_J;
           }
         m.milling_rate_J_per_contact = ratio_batches(energy, count);
-        m.impact_energy_rate_W = ratio_batches(impact, seconds);
+        m.impact_energy_rate_W = ratio_batches(impact, covered_s);
         o.collisions_by_material_pair.push_back(std::move(m));
       }
   }

@@ -53,8 +53,15 @@ std::vector<ChargeSize> resolve_class(const MillSpec& c, std::size_t index, doub
       const double ball = rho * sphere_volume_m3(s.diameter_m);
       s.target_mass_kg = s.fraction_requested * M;
       const double want = s.target_mass_kg + carry;
-      s.count = ball > 0 ? static_cast<int>(std::max(0LL, std::llround(want / ball))) : 0;
-      carry = want - s.count * ball;
+      // in double first: an amount of fine ore can ask for more spheres than an int holds
+      const double n = ball > 0 ? std::max(0.0, std::round(want / ball)) : 0;
+      if (n > max_balls_per_size) {
+        s.count_asked = n;  // refused by the config reader, before any DEM time
+        s.count = 0;
+      } else {
+        s.count = static_cast<int>(n);
+      }
+      carry = want - n * ball;
     }
   }
   double total = 0;

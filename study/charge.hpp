@@ -10,6 +10,9 @@
 namespace liftopt::study {
 
 /// One size of one class, with its whole count.
+/// The most balls of one size a class may ask for, by count or by amount (as media.*.count's range).
+inline constexpr double max_balls_per_size = 5'000'000;
+
 struct ChargeSize {
   std::string media;            ///< the class's name
   std::size_t media_index = 0;  ///< its index in MillSpec::media
@@ -19,6 +22,8 @@ struct ChargeSize {
   double fraction_requested = 1;  ///< mass fraction of the class the config asks for this size
   double target_mass_kg = 0;      ///< fraction x the class's mass (0 for a class given by count or fill_fraction)
   int count = 0;                  ///< whole balls placed
+  /// The count the amount asks for when it is beyond max_balls_per_size (count is then 0): read_spec refuses it.
+  double count_asked = 0;
   double mass_kg = 0;             ///< count x the ball's mass
   double fraction_placed = 1;     ///< mass / the class's placed mass
 };

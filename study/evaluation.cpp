@@ -91,14 +91,18 @@ EmpiricalPower empirical_power(const MillSpec& c, const Evaluation& e) {
     out.bond = objectives::bond_ball_mill_power(c.mill.diameter_m, out.bulk_fill, std::min(c.mill.speed_fraction_critical, 1.19),
                                                 c.largest_ball_diameter_m(), m);
     out.ok = true;
-    if (out.bulk_fill < 0.6 && c.mill.speed_fraction_critical < 1) {
-      // rho_c: the charge's mass over its bulk volume J pi R^2 L, as Morrell's charge density
-      const double rho_c = m / (out.bulk_fill * core::pi * R * R * c.mill.length_m);
-      out.morrell = objectives::morrell_charge_power(R, c.mill.length_m, c.mill.speed_rpm / 60, c.mill.speed_fraction_critical,
-                                                     out.bulk_fill, rho_c);
-    }
   } catch (const std::exception&) {
     out.ok = false;  // outside a formula's domain: no estimate, not an error of the run
+  }
+  if (out.ok && out.bulk_fill < 0.6 && c.mill.speed_fraction_critical < 1) {
+    try {
+      // rho_c: the charge's mass over its bulk volume J pi R^2 L, as Morrell's charge density
+      const double rho_c = e.run.charge_mass_kg / (out.bulk_fill * core::pi * R * R * c.mill.length_m);
+      out.morrell = objectives::morrell_charge_power(R, c.mill.length_m, c.mill.speed_rpm / 60, c.mill.speed_fraction_critical,
+                                                     out.bulk_fill, rho_c);
+    } catch (const std::exception&) {
+      out.morrell.reset();  // outside Morrell's fit (a slow, full mill): the other estimates stand
+    }
   }
   return out;
 }

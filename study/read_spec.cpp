@@ -249,17 +249,17 @@ class LifterTableReader final : public LifterTable {
     r_.problem(t_.get(field), prefix_ + std::string(field), what);
   }
   void warning(std::string_view field, const std::string& what) override {
-    r_.warning(t_.get(field), "lifters." + std::string(field), what);
+    r_.warning(t_.get(field), prefix_ + std::string(field), what);
   }
   std::optional<std::string> text(std::string_view field, bool required) override {
-    return r_.string(t_, "lifters.", std::string(field), required);
+    return r_.string(t_, prefix_, std::string(field), required);
   }
   std::optional<std::vector<std::vector<double>>> rows(std::string_view field, std::size_t min_columns,
                                                        std::size_t max_columns) override {
-    const std::string key = "lifters." + std::string(field);
+    const std::string key = prefix_ + std::string(field);  // a row's key is named as lifters.NAME.FIELD
     const Node* n = t_.get(field);
     if (!n) return std::nullopt;
-    const std::string allowed = Reader::info(key).allowed();
+    const std::string allowed = Reader::info("lifters." + std::string(field)).allowed();
     const Array* a = n->as_array();
     if (!a || a->empty()) {
       r_.problem(n, key, "must be a non-empty list of points (got " + n->shown() + "; allowed: " + allowed + ")");
@@ -838,6 +838,16 @@ void cross_check(Reader& r, MillSpec& c) {
     if (c.media[i].interstitial_filling && !(ball_bed_filling(c) > 0))
       r.problems.push_back(r.file() + ": media[" + std::to_string(i) + "].interstitial_filling: there is no ball bed for the ore to fill "
                            "(give a class of balls, or the ore's mass_kg)");
+  for (const ChargeSize& s : resolve_charge(c)) {
+    const std::string size = "media[" + std::to_string(s.media_index) + "]: " + fmt_double(s.diameter_m * 1e3) + " mm";
+    if (s.count_asked > 0)
+      r.problems.push_back(r.file() + ": " + size + ": the amount given makes " + fmt_double(s.count_asked) +
+                           " spheres of this size (allowed: at most " + fmt_double(max_balls_per_size) +
+                           " per size; give a coarser size or a smaller amount)");
+    else if (s.count == 0 && s.fraction_requested > 0 && s.target_mass_kg > 0)
+      r.warnings.push_back(r.file() + ": warning: " + size + ": its share " + fmt_double(100 * s.fraction_requested) +
+                           " % rounds to no ball (the class's mass goes to its larger sizes)");
+  }
   if (!c.media.empty() && std::all_of(c.media.begin(), c.media.end(), [](const MediaSpec& m) { return m.count && *m.count == 0; }))
     r.problems.push_back(r.file() + ": media: every class has count = 0; the mill needs at least one ball");
 

@@ -186,6 +186,20 @@ TEST(Charge, DistributionErrorsNameTheProblem) {
                           R"(media\[0\]\.interstitial_filling: there is no ball bed for the ore to fill)"));
 }
 
+// An amount that asks for more spheres of a size than a class may have (fine ore by mass: 2.8e9 spheres of
+// 0.5 mm, beyond an int) is refused before any DEM time, not wrapped round to a negative count; a size whose
+// share rounds to no ball is warned about.
+TEST(Charge, AnAmountOfTooManySpheresIsRefusedAndASizeOfNoBallIsWarned) {
+  const std::string ore = kMill + "\n[[media]]\nkind = \"ore\"\nsize_distribution_mm = [[0.5, 1.0]]\nmass_kg = 500\nmaterial = \"ore\"\n";
+  EXPECT_TRUE(has_problem(problems_of(ore), R"(case\.toml: media\[0\]: 0\.5 mm: the amount given makes 28\d{8} spheres of this size \(allowed: at most 5000000 per size)"));
+  // 0.1 % of 2 kg is 2 g, a third of a 12 mm steel ball (7.06 g): it rounds to none
+  const std::string tiny = kMill + "\n[[media]]\nsize_distribution_mm = [[12, 0.001], [20, 0.999]]\nmass_kg = 2.0\nmaterial = \"steel\"\n";
+  const study::MillSpec spec = load_config(write_temp("tiny.toml", tiny));
+  bool warned = false;
+  for (const auto& w : spec.warnings) warned = warned || w.find("media[0]: 12 mm: its share 0.1 % rounds to no ball") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
 // A charge given as before (one diameter, count or fill_fraction) keeps its identity (no key of the newer charge
 // or of the interaction table appears, so stored archives still match) and goes to the filler unchanged.
 TEST(Charge, AClassGivenAsBeforeKeepsItsIdentityAndItsDemClass) {

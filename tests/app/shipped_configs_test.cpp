@@ -43,6 +43,9 @@ std::string short_run(const std::string& path) {
     const auto& m = c.media[i];
     if (m.count) os << "--set media." << i << ".count=" << (*m.count == 0 ? 0 : std::max(2, *m.count / 20)) << " ";
     else if (m.fill_fraction) os << "--set media." << i << ".fill_fraction=" << *m.fill_fraction / 20 << " ";
+    else if (m.mass_kg) os << "--set media." << i << ".mass_kg=" << *m.mass_kg / 20 << " ";
+    else if (m.ball_filling_fraction) os << "--set media." << i << ".ball_filling_fraction=" << *m.ball_filling_fraction / 20 << " ";
+    // interstitial_filling: a share of the (smaller) ball bed's voids, so the ore shrinks with it
   }
   os << "--set run.spinup_revolutions=0 --set run.measured_revolutions=0.05 --set run.allow_energy_mismatch=true";
   return os.str();

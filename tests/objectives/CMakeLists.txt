@@ -1,7 +1,7 @@
 # tests for the objectives layer (see tests/CMakeLists.txt for liftopt_test)
 liftopt_test(objectives_tests LIBS liftopt::objectives SOURCES trajectory_test.cpp empirical_power_test.cpp objective_table_test.cpp)
 # Toe and shoulder of the bed on synthetic snapshots (no DEM run; fast).
-liftopt_test(objectives_bed_tests LIBS liftopt::objectives liftopt::dem SOURCES bed_test.cpp)
+liftopt_test(objectives_bed_tests LIBS liftopt::objectives liftopt::dem SOURCES bed_test.cpp impact_rate_test.cpp)
 # Trend tests: short DEM runs of small mills (about a minute in all on 2 cores).
 liftopt_test(objectives_trend_tests LABEL dem LIBS liftopt::objectives liftopt::dem SOURCES trend_test.cpp)
 # Golden regression test on a small fixed-seed mill (tests/data/golden_small_mill.json; regenerate with

@@ -134,6 +134,8 @@ TEST(MorrellPower, ChargeShapeFollowsMorrellsFit) {
   EXPECT_GT(lo::morrell_charge_power(2.5, 1.0, 0.32, 0.98, 0.55, 4680).toe_angle_rad, pi / 2);
   EXPECT_THROW(lo::morrell_charge_power(2.5, 1.0, 0.24, 0.75, 0.7, 4680), liftopt::core::InputError);
   EXPECT_THROW(lo::morrell_charge_power(2.5, 1.0, 0.24, 1.1, 0.3, 4680), liftopt::core::InputError);
+  // phi = 0.4 at J = 0.5: the fitted sector 2 pi J / (2 pi + theta_S - theta_T) is 1.03, no charge shape
+  EXPECT_THROW(lo::morrell_charge_power(2.5, 1.0, 0.13, 0.4, 0.5, 4680), liftopt::core::InputError);
 }
 
 // Two independent fits to industrial ball mills must roughly agree where both hold: for a 5 m mill at 32 % bulk
