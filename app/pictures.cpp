@@ -186,7 +186,7 @@ double speed_m_s(const dem::ParticleState& q) {
   return std::sqrt(double(q.vx_m_s) * q.vx_m_s + double(q.vy_m_s) * q.vy_m_s + double(q.vz_m_s) * q.vz_m_s);
 }
 
-std::string mm(double m) { return core::format_number(m * 1e3, 3) + " mm"; }
+std::string mm(double m) { return core::format_general(m * 1e3, 4) + " mm"; }  // 5000 mm, not 5e+03
 std::string deg(double rad) { return core::format_number(core::rad_to_deg(rad), 3) + "°"; }
 
 }  // namespace

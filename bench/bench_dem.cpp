@@ -12,8 +12,9 @@
 //   bench_dem industrial [THREADS] [REVS]
 //                        configs/industrial_ball_mill.toml as `liftopt evaluate` runs it, through the config
 //                        reader; REVS measured revolutions (default: the config's), spin-up as the config says
-//   bench_dem scale [THREADS]  the same mill as slices 0.1x, 1x and 10x as thick (about 10^3, 10^4 and 10^5
-//                        particles), 0.05 revolution of spin-up and 0.05 measured: cost per particle-step
+//   bench_dem scale [THREADS]  the same mill with about 10^3 (a 0.19 m slice at 4 % filling), 10^4 (as shipped)
+//                        and 10^5 balls (a 2.56 m slice), settling only settle_min_s, 0.05 revolution of spin-up and 0.05 measured:
+//                        cost per particle-step against the particle count
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -219,12 +220,13 @@ void ring_check(int threads) {
 // The shipped industrial config, read as `liftopt evaluate` reads it (its own time step, settling and contact
 // settings), with the slice `thickness_factor` times as thick (the charge scales with it: fill fractions and
 // masses are per mill volume).
-study::MillCase industrial_case(double thickness_factor) {
+study::MillCase industrial_case(double thickness_factor, double ball_filling = 0) {
   std::vector<std::string> overrides;
   if (thickness_factor != 1) {
     const study::MillSpec base = app::load_config(LIFTOPT_SOURCE_DIR "/configs/industrial_ball_mill.toml");
     overrides.push_back("mill.length_m=" + std::to_string(base.mill.length_m * thickness_factor));
   }
+  if (ball_filling > 0) overrides.push_back("media.balls.ball_filling_fraction=" + std::to_string(ball_filling));
   return study::build_mill_case(app::load_config(LIFTOPT_SOURCE_DIR "/configs/industrial_ball_mill.toml", overrides));
 }
 
@@ -239,9 +241,15 @@ int main(int argc, char** argv) {
   }
   if (which == "scale") {
     const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
-    for (double f : {0.1, 1.0, 10.0}) {
-      const study::MillCase c = industrial_case(f);
-      run(f < 1 ? "x0.1" : f > 1 ? "x10" : "x1", c.scene, threads, 0.05, 0.05, c.settings);
+    // about 10^3, 10^4 and 10^5 balls: a periodic slice must be at least twice the interaction range (0.6 x the
+    // config's 0.32 m is the thinnest), so the 10^3 case is that slice with a 4 % ball filling instead of 32 %
+    const struct { const char* name; double thickness, filling; } cases[] = {{"1e3", 0.6, 0.04}, {"1e4", 1, 0}, {"1e5", 8, 0}};
+    for (const auto& k : cases) {
+      study::MillCase c = industrial_case(k.thickness, k.filling);
+      // a cost measurement, not a figure: settle only the minimum time (the charge still moving when the mill
+      // starts changes the rate little), so the 10^5-particle case takes minutes, not tens of them
+      c.settings.settle_kinetic_energy_per_particle_J = 1e300;
+      run(k.name, c.scene, threads, 0.05, 0.05, c.settings);
     }
     return 0;
   }

@@ -198,17 +198,17 @@ TEST(KeyTable, EveryKeyRoundTripsThroughSetAndTheSearchSpace) {
   }
 }
 
-// The README's config reference names every key of the table (a key added to the table and not to the manual
-// fails here).
-TEST(KeyTable, TheReadmeNamesEveryKey) {
-  std::ifstream in(std::string(LIFTOPT_SOURCE_DIR) + "/README.md");
-  const std::string readme((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto from = readme.find("## Config"), to = readme.find("## How to read the objectives");
-  ASSERT_NE(from, std::string::npos);
-  const std::string reference = readme.substr(from, to - from);
+// The config reference (docs/config.md, which the README points to) names every key of the table, in backticks
+// (`lifters.height_m`, or a section's `friction`): a key added to the table and not to the manual fails here.
+TEST(KeyTable, TheConfigReferenceNamesEveryKey) {
+  std::ifstream in(std::string(LIFTOPT_SOURCE_DIR) + "/docs/config.md");
+  const std::string reference((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_NE(reference.find("| key | meaning |"), std::string::npos);
   for (const study::KeyInfo& k : study::key_table()) {
     const std::string field(k.field());
-    EXPECT_NE(reference.find(field), std::string::npos) << k.path << " is not in the README's config reference";
+    const bool named = reference.find("`" + field + "`") != std::string::npos ||
+                       reference.find("." + field + "`") != std::string::npos;
+    EXPECT_TRUE(named) << k.path << " is not in docs/config.md";
   }
 }
 
