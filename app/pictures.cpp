@@ -351,6 +351,18 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
     const double ylo = std::floor(std::log10(rmin)) - 0.1, yhi = std::ceil(std::log10(rmax)) + 0.1;
     const Axes ax{96, 60, W - 96 - 170, H - 60 - 62, xlo, xhi, ylo, yhi, true, true};
     ax.draw(cr, "energy dissipated in one collision (J)", "collisions per second per bin (1/s)");
+    // One series as a step line over the bins; empty bins drop to the bottom of the axes (log scale has no zero).
+    const auto step_line = [&](const std::vector<std::uint64_t>& c) {
+      cairo_move_to(cr, ax.X(h.bin_lower_J(kmin)), ax.y0 + ax.h);
+      for (int k = kmin; k <= kmax; ++k) {
+        const double rate = k < static_cast<int>(c.size()) ? c[k] * per_s : 0;
+        const double y = rate > 0 ? ax.Y(rate) : ax.y0 + ax.h + 2;
+        cairo_line_to(cr, ax.X(h.bin_lower_J(k)), y);
+        cairo_line_to(cr, ax.X(h.bin_lower_J(k + 1)), y);
+      }
+      cairo_line_to(cr, ax.X(h.bin_lower_J(kmax + 1)), ax.y0 + ax.h + 2);
+      cairo_stroke(cr);
+    };
     static constexpr std::array<Rgb, dem::pair_kind_count> colours = {
         {{0.1, 0.3, 0.75}, {0.1, 0.6, 0.2}, {0.85, 0.3, 0.05}, {0.55, 0.2, 0.65}, {0.4, 0.4, 0.4}}};
     double legend_y = ax.y0 + 10;
@@ -363,16 +375,7 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
       ax.clip(cr);
       cairo_set_source_rgb(cr, colours[kind].r, colours[kind].g, colours[kind].b);
       cairo_set_line_width(cr, 2);
-      // A step line over the bins; empty bins drop to the bottom of the axes (log scale has no zero).
-      cairo_move_to(cr, ax.X(h.bin_lower_J(kmin)), ax.y0 + ax.h);
-      for (int k = kmin; k <= kmax; ++k) {
-        const double rate = k < static_cast<int>(c.size()) ? c[k] * per_s : 0;
-        const double y = rate > 0 ? ax.Y(rate) : ax.y0 + ax.h + 2;
-        cairo_line_to(cr, ax.X(h.bin_lower_J(k)), y);
-        cairo_line_to(cr, ax.X(h.bin_lower_J(k + 1)), y);
-      }
-      cairo_line_to(cr, ax.X(h.bin_lower_J(kmax + 1)), ax.y0 + ax.h + 2);
-      cairo_stroke(cr);
+      step_line(c);
       cairo_restore(cr);
       cairo_set_source_rgb(cr, colours[kind].r, colours[kind].g, colours[kind].b);
       cairo_rectangle(cr, ax.x0 + ax.w + 14, legend_y, 18, 4);
@@ -410,15 +413,7 @@ void write_collision_spectrum_plot(const std::string& path, const dem::RunRecord
         cairo_set_line_width(cr, 1.5);
         const double dash = 5;
         cairo_set_dash(cr, &dash, 1, 0);
-        cairo_move_to(cr, ax.X(h.bin_lower_J(kmin)), ax.y0 + ax.h);
-        for (int k = kmin; k <= kmax; ++k) {
-          const double rate = k < static_cast<int>(c.size()) ? c[k] * per_s : 0;
-          const double y = rate > 0 ? ax.Y(rate) : ax.y0 + ax.h + 2;
-          cairo_line_to(cr, ax.X(h.bin_lower_J(k)), y);
-          cairo_line_to(cr, ax.X(h.bin_lower_J(k + 1)), y);
-        }
-        cairo_line_to(cr, ax.X(h.bin_lower_J(kmax + 1)), ax.y0 + ax.h + 2);
-        cairo_stroke(cr);
+        step_line(c);
         cairo_restore(cr);
         cairo_set_source_rgb(cr, col.r, col.g, col.b);
         cairo_rectangle(cr, ax.x0 + ax.w + 14, legend_y, 5, 4);
