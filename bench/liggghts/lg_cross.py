@@ -690,7 +690,7 @@ def cmd_compare(a):
     sp = g(lo, "measured_particle_steps_per_second") / g(lg, "particle_steps_per_second")
     sp_all = g(lo, "particle_steps_per_second") / g(lg, "particle_steps_per_second_whole_run")
     print(f"speed ratio liftopt / LIGGGHTS (particle-steps per second, 1 core, measured window): {sp:.2f}x  "
-          f"(target >= 12x); whole runs: {sp_all:.2f}x")
+          f"(target >= 20x; whole runs >= 15x); whole runs: {sp_all:.2f}x")
     # each process' CPU/wall ratio (from `lg_cross.py exec`): below ~0.9 the machine was busy during that run
     lo_times = os.path.join(os.path.dirname(os.path.abspath(a.liftopt)), "liftopt.times.json")
     cpw_lg = lg.get("cpu_per_wall")
