@@ -160,7 +160,7 @@ struct ThreadBatch {
 class Engine {
  public:
   Engine(const Scene& scene, const Settings& settings, std::vector<Particle> parts, double dt, std::uint64_t seed);
-  RunRecord run(const Progress* progress);
+  RunRecord run(const Progress* progress, const StopTest* stop = nullptr);
 
  private:
   // phases
@@ -296,8 +296,10 @@ class Engine {
            rotational_J_s = 0, dissipated_J = 0, contacts_ball_ball_s = 0, contacts_ball_wall_s = 0, x_cm_m_s = 0,
            y_cm_m_s = 0, collisions_begun = 0;
     double time_s = 0;
-  } batch_integrals_, sample_integrals_;
+  } batch_integrals_, sample_integrals_, sub_integrals_;
   std::vector<Integrals> finished_batches_;
+  std::vector<Integrals> finished_sub_batches_;  // an adaptive run's batches of Settings::batches_per_revolution a revolution
+  int current_batch_ = 0;  // the batch (whole revolution) of the window being measured: finished batches so far
   std::vector<double> lifter_force_time_integral_N_s_, lifter_peak_force_N_, lifter_dissipated_J_;
   int samples_taken_ = 0;
   double mechanical_energy_start_J_ = 0;  // KE + PE + contact elastic_energy_J at the window start

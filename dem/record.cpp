@@ -26,9 +26,48 @@ Estimate batch_means(std::span<const double> v) {
   return e;
 }
 
+Estimate window_estimate(std::span<const double> rev, std::span<const double> sub) {
+  Estimate e = batch_means(rev);
+  if (sub.size() < 2 || sub.size() <= rev.size()) return e;
+  const Estimate s = batch_means(sub);
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < sub.size(); ++i) {
+    den += (sub[i] - s.mean) * (sub[i] - s.mean);
+    if (i + 1 < sub.size()) num += (sub[i] - s.mean) * (sub[i + 1] - s.mean);
+  }
+  const double r = std::clamp(den > 0 ? num / den : 0.0, 0.0, 0.9);
+  const double sub_se = s.stderr_ * std::sqrt((1 + r) / (1 - r));
+  if (!(e.stderr_ >= sub_se)) {  // a NaN revolutions' error (under two revolutions) takes the finer one
+    e.stderr_ = sub_se;
+    e.batches = s.batches;
+  }
+  return e;
+}
+
+double student_t_one_sigma(int dof) {
+  // t(0.841345, dof) by numerical integration of the t density; above 30 the Cornish-Fisher expansion
+  // z + (z^3 + z) / (4 dof) + (5 z^5 + 16 z^3 + 3 z) / (96 dof^2) at z = 1, within 1e-4 there
+  static constexpr double table[30] = {1.8373, 1.3213, 1.1969, 1.1416, 1.1105, 1.0906, 1.0767, 1.0665, 1.0587, 1.0526,
+                                       1.0476, 1.0434, 1.0400, 1.0370, 1.0345, 1.0322, 1.0303, 1.0286, 1.0270, 1.0256,
+                                       1.0244, 1.0232, 1.0222, 1.0213, 1.0204, 1.0196, 1.0189, 1.0182, 1.0175, 1.0169};
+  if (dof < 1) return INFINITY;
+  if (dof <= 30) return table[dof - 1];
+  const double v = dof;
+  return 1 + 0.5 / v + 0.25 / (v * v);
+}
+
 double rayleigh_time_s(const Material& m, double radius_m) {
   // seed 003 eq 6
   return core::pi * radius_m * std::sqrt(m.density_kg_m3 / shear_modulus_Pa(m)) / (0.1631 * m.poisson_ratio + 0.8766);
+}
+
+std::string_view stop_reason_name(StopReason r) {
+  switch (r) {
+    case StopReason::fixed_length: return "fixed length";
+    case StopReason::precision_reached: return "precision reached";
+    case StopReason::maximum_reached: return "maximum revolutions reached";
+  }
+  return "?";
 }
 
 double EnergyHistogram::bin_lower_J(int k) const { return lo_J * std::pow(10.0, static_cast<double>(k) / bins_per_decade); }
@@ -123,6 +162,8 @@ std::vector<std::string> Settings::problems() const {
   if (samples_per_revolution < 1) p.push_back("samples_per_revolution must be >= 1");
   if (!(spinup_s >= 0) || !(measured_s >= 0) || !(sample_interval_s >= 0)) p.push_back("durations must be >= 0");
   if (batches < 1) p.push_back("batches must be >= 1");
+  if (batches_per_revolution < 1) p.push_back("batches_per_revolution must be >= 1");
+  if (!(spinup_change_tolerance > 0)) p.push_back("spinup_change_tolerance must be > 0");
   if (!(overlap_limit_fraction > 0 && overlap_limit_fraction < 1)) p.push_back("overlap_limit_fraction must be in (0, 1)");
   if (!(settle_max_s > 0) || !(settle_min_s >= 0)) p.push_back("settle times must be positive");
   if (final_revolution_frames < 0) p.push_back("final_revolution_frames must be >= 0");

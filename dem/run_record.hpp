@@ -2,6 +2,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dem/estimate.hpp"
@@ -87,6 +88,15 @@ struct LifterLoad {
   double impact_power_W = 0;     ///< impact_energy / window
 };
 
+/// Why a run's measured window ended.
+enum class StopReason {
+  fixed_length,       ///< no stop test: the window Settings::measured_revolutions (or measured_s) asks for
+  precision_reached,  ///< the stop test passed at the end of a whole revolution
+  maximum_reached,    ///< an adaptive run that measured floor(measured_revolutions) without passing it
+};
+/// "fixed length", "precision reached", "maximum revolutions reached".
+std::string_view stop_reason_name(StopReason r);
+
 /// Everything a run produced. Estimates are batch means over revolutions (or Settings::batches).
 struct RunRecord {
   // --- numerics
@@ -109,6 +119,13 @@ struct RunRecord {
   double measured_time_s = 0;
   double mill_speed_rad_s = 0;
   double charge_mass_kg = 0;
+  // --- run length
+  StopReason stop_reason = StopReason::fixed_length;
+  double spinup_revolutions = 0;     ///< spun up (0 for a mill at rest)
+  double measured_revolutions = 0;   ///< measured
+  /// Batches per revolution of the estimates (Settings::batches_per_revolution in an adaptive run, 1 otherwise):
+  /// the objectives batch their own figures the same way.
+  int batches_per_revolution = 1;
   // --- power and torque
   Estimate torque_N_m;                               ///< walls on charge, about +z
   std::array<Estimate, wall_kind_count> torque_by_wall_N_m;  ///< by WallKind: shell, lifter, lid, plane

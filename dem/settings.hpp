@@ -54,6 +54,17 @@ struct Settings {
   double spinup_revolutions = 1;    ///< discarded
   double measured_revolutions = 3;  ///< measured window; one batch per whole revolution (under 1: one batch)
   int samples_per_revolution = 100;  ///< time-series samples (torque, power, energy) per revolution
+  // --- adaptive run length (simulate() given a StopTest): spin-up and window in whole revolutions, at most
+  // ceil(spinup_revolutions) (at least 1) and floor(measured_revolutions)
+  /// Batches per revolution behind an adaptive run's standard errors (dem/estimate.hpp window_estimate): the
+  /// study takes one lifter pitch, where the liner repeats itself; 1 = whole revolutions only.
+  int batches_per_revolution = 1;
+  /// Steady-state test of an adaptive spin-up: it ends at the end of revolution r >= 2 once the revolution means
+  /// of the net power and of the kinetic energy have each changed by at most this fraction of their value since
+  /// revolution r - 1 (the first revolution has nothing to compare with, so it is never the last unless the
+  /// maximum is one). 5 % is twice the revolution-to-revolution scatter of the Tehran lab mill's kinetic energy
+  /// (2.3 %, net power 1.2 %) and far below the climb of a charge still being lifted into motion.
+  double spinup_change_tolerance = 0.05;
   // --- mill at rest: phases in seconds
   double spinup_s = 0;
   double measured_s = 0;

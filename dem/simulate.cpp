@@ -127,7 +127,7 @@ void Engine::check_step(const StepAcc& s) {
 }
 
 // ---------------------------------------------------------------- the run
-RunRecord Engine::run(const Progress* progress) {
+RunRecord Engine::run(const Progress* progress, const StopTest* stop) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   auto last_report = t0;
@@ -140,19 +140,33 @@ RunRecord Engine::run(const Progress* progress) {
   const bool settle = !scene_.media.empty() || settings_.settle_given_particles;
   const std::int64_t settle_cap = static_cast<std::int64_t>(std::ceil(settings_.settle_max_s / dt_s_));
   const std::int64_t settle_min = static_cast<std::int64_t>(std::ceil(settings_.settle_min_s / dt_s_));
-  const double spin_len = rotating ? settings_.spinup_revolutions * period : settings_.spinup_s;
-  const double window_len = rotating ? settings_.measured_revolutions * period : settings_.measured_s;
+  // An adaptive run (a stop test and a turning mill) counts both phases in whole revolutions, so that every
+  // batch and every test sees the lifters in the same positions: the spin-up at least one revolution (a charge
+  // is never measured before it has been turned once) and at most ceil(spinup_revolutions), the window at least
+  // one and at most floor(measured_revolutions); both may end earlier at a revolution's end.
+  const bool adaptive = stop && *stop && rotating;
+  const double spin_revs = adaptive ? std::max(1.0, std::ceil(settings_.spinup_revolutions)) : settings_.spinup_revolutions;
+  const double window_revs = adaptive ? std::max(1.0, std::floor(settings_.measured_revolutions)) : settings_.measured_revolutions;
+  const double spin_len = rotating ? spin_revs * period : settings_.spinup_s;
+  const double window_len = rotating ? window_revs * period : settings_.measured_s;
   const std::int64_t spin_steps = static_cast<std::int64_t>(std::llround(spin_len / dt_s_));
   const std::int64_t window_steps = static_cast<std::int64_t>(std::llround(window_len / dt_s_));
   // batches: one per whole revolution when at least one is measured (a batch of a fraction of a revolution would
   // see the lifters in other positions than its neighbours; a fractional remainder of the window is simulated and
   // counted in the window totals, not in the batch means); otherwise Settings::batches equal parts
-  const bool whole_revs = rotating && settings_.measured_revolutions >= 1;
-  const int nb = whole_revs ? static_cast<int>(std::floor(settings_.measured_revolutions))
-                            : (rotating ? 1 : settings_.batches);
+  const bool whole_revs = rotating && window_revs >= 1;
+  const int nb = whole_revs ? static_cast<int>(std::floor(window_revs)) : (rotating ? 1 : settings_.batches);
+  auto revolution_end = [&](std::int64_t r) { return static_cast<std::int64_t>(std::llround(static_cast<double>(r) * period / dt_s_)); };
   auto batch_end_of = [&](int b) -> std::int64_t {  // end (exclusive, steps into the window) of batch b
-    if (whole_revs) return std::min(window_steps, static_cast<std::int64_t>(std::llround((b + 1) * period / dt_s_)));
+    if (whole_revs) return std::min(window_steps, revolution_end(b + 1));
     return b + 1 == nb ? window_steps : window_steps * (b + 1) / nb;
+  };
+  // An adaptive run's finer batches: Settings::batches_per_revolution a revolution (one lifter pitch, where the
+  // liner repeats itself), ending with each revolution exactly where its batch ends.
+  const int per_rev = adaptive ? settings_.batches_per_revolution : 1;
+  auto sub_end_of = [&](std::int64_t q) -> std::int64_t {
+    if ((q + 1) % per_rev == 0) return std::min(window_steps, revolution_end((q + 1) / per_rev));
+    return std::min(window_steps, static_cast<std::int64_t>(std::llround(static_cast<double>(q + 1) * period / (per_rev * dt_s_))));
   };
   const std::int64_t sample_every =
       rotating ? std::max<std::int64_t>(1, std::llround(period / settings_.samples_per_revolution / dt_s_))
@@ -200,13 +214,38 @@ RunRecord Engine::run(const Progress* progress) {
   phase_ = Phase::spinup;
   omega_rad_s_ = omega;
   spin_start_step_ = step_;
+  // Adaptive: the steady-state test at each revolution's end compares the revolution means of the net power and
+  // the kinetic energy with the previous revolution's (Settings::spinup_change_tolerance).
+  std::int64_t spun = 0;
+  std::int64_t spin_revs_done = 0;
+  double rev_torque_N_m_s = 0, rev_kinetic_J_s = 0, rev_time_s = 0, last_power_W = NAN, last_kinetic_J = NAN;
   for (std::int64_t k = 0; k < spin_steps; ++k) {
     step();
+    ++spun;
+    if (adaptive) {
+      const StepAcc& s = step_total_;
+      double torque = s.torque[0];
+      for (int w = 1; w < wall_kind_count; ++w) torque += s.torque[w];
+      rev_torque_N_m_s += torque * dt_s_;
+      rev_kinetic_J_s += (s.kinetic_translational_J + s.kinetic_rotational_J) * dt_s_;
+      rev_time_s += dt_s_;
+      if (k + 1 == revolution_end(spin_revs_done + 1)) {
+        ++spin_revs_done;
+        const double power = omega * rev_torque_N_m_s / rev_time_s, kinetic = rev_kinetic_J_s / rev_time_s;
+        const double tol = settings_.spinup_change_tolerance;
+        const bool steady = spin_revs_done >= 2 && std::abs(power - last_power_W) <= tol * std::abs(power) &&
+                            std::abs(kinetic - last_kinetic_J) <= tol * std::abs(kinetic);
+        last_power_W = power, last_kinetic_J = kinetic;
+        rev_torque_N_m_s = rev_kinetic_J_s = rev_time_s = 0;
+        if (steady) break;
+      }
+    }
     if ((k & 255) == 0)
       report("spinup", rotating ? static_cast<double>(k) * dt_s_ / period : static_cast<double>(k) * dt_s_,
-             rotating ? settings_.spinup_revolutions : spin_len, static_cast<double>(spin_steps - k + window_steps));
+             rotating ? spin_revs : spin_len, static_cast<double>(spin_steps - k + window_steps));
   }
-  record_.spinup_time_s = dt_s_ * static_cast<double>(spin_steps);
+  record_.spinup_time_s = dt_s_ * static_cast<double>(spun);
+  record_.spinup_revolutions = rotating ? record_.spinup_time_s / period : 0;
   // --- measured window
   phase_ = Phase::measure;
   measuring_ = true;
@@ -217,15 +256,61 @@ RunRecord Engine::run(const Progress* progress) {
   bool first = true;
   std::int64_t batch_end = batch_end_of(0);
   int batch_k = 0;
+  std::int64_t sub_k = 0, sub_end = sub_end_of(0);
   std::array<std::uint64_t, pair_kind_count> begun{};
   // Picture frames: frame j of N follows window step W - S + round((j + 1) S / N), W the window's steps and S one
   // revolution's (or W if the window is shorter), so the N frames split the last revolution evenly, the last at the end.
+  // An adaptive window does not know which revolution is its last until it ends: it takes the frames of every
+  // revolution the same way and keeps those of the one it stops after.
   const std::int64_t frame_span = rotating ? std::min<std::int64_t>(window_steps, std::llround(period / dt_s_)) : window_steps;
   std::vector<std::int64_t> frame_steps;
-  for (int j = 0; j < settings_.final_revolution_frames; ++j)
-    frame_steps.push_back(std::max<std::int64_t>(1, window_steps - frame_span + std::llround(static_cast<double>(frame_span) * (j + 1) /
-                                                                                           settings_.final_revolution_frames)));
+  auto frames_over = [&](std::int64_t begin, std::int64_t span) {
+    frame_steps.clear();
+    for (int j = 0; j < settings_.final_revolution_frames; ++j)
+      frame_steps.push_back(std::max<std::int64_t>(1, begin + std::llround(static_cast<double>(span) * (j + 1) /
+                                                                              settings_.final_revolution_frames)));
+  };
+  if (adaptive) frames_over(0, revolution_end(1));
+  else frames_over(window_steps - frame_span, frame_span);
   std::size_t next_frame = 0;
+  // The estimates of the window so far (at its end, and for the stop test at each revolution's end).
+  auto summarise = [&](std::int64_t steps_done) {
+    record_.measured_time_s = dt_s_ * static_cast<double>(steps_done);
+    record_.measured_steps = steps_done;
+    record_.mill_speed_rad_s = omega;
+    record_.measured_revolutions = rotating ? record_.measured_time_s / period : 0;
+    record_.batches_per_revolution = per_rev;
+    auto est = [&](auto get) {
+      std::vector<double> v, sub;
+      for (const Integrals& b : finished_batches_)
+        if (b.time_s > 0) v.push_back(get(b) / b.time_s);
+      if (!adaptive) return batch_means(v);
+      for (const Integrals& b : finished_sub_batches_)
+        if (b.time_s > 0) sub.push_back(get(b) / b.time_s);
+      return window_estimate(v, sub);
+    };
+    record_.torque_N_m = est([](const Integrals& b) { return b.torque_N_m_s; });
+    for (int w = 0; w < wall_kind_count; ++w) record_.torque_by_wall_N_m[w] = est([w](const Integrals& b) { return b.torque_by_wall_N_m_s[w]; });
+    record_.net_power_W = est([omega](const Integrals& b) { return omega * b.torque_N_m_s; });
+    record_.net_power_work_W = est([](const Integrals& b) { return b.wall_work_J; });
+    record_.kinetic_energy_J = est([](const Integrals& b) { return b.kinetic_J_s; });
+    record_.rotational_energy_J = est([](const Integrals& b) { return b.rotational_J_s; });
+    record_.translational_energy_J = est([](const Integrals& b) { return b.kinetic_J_s - b.rotational_J_s; });
+    record_.dissipation_W = est([](const Integrals& b) { return b.dissipated_J; });
+    record_.contacts_ball_ball = est([](const Integrals& b) { return b.contacts_ball_ball_s; });
+    record_.contacts_ball_wall = est([](const Integrals& b) { return b.contacts_ball_wall_s; });
+    record_.x_cm_m = est([](const Integrals& b) { return b.x_cm_m_s; });
+    record_.y_cm_m = est([](const Integrals& b) { return b.y_cm_m_s; });
+    record_.dissipated_J = diss;
+    record_.collisions_begun = begun;
+    std::uint64_t nbeg = 0;
+    for (auto x : begun) nbeg += x;
+    record_.collisions_per_s = record_.measured_time_s > 0 ? static_cast<double>(nbeg) / record_.measured_time_s : 0;
+  };
+  Integrals* const integrals[3] = {&batch_integrals_, &sample_integrals_, &sub_integrals_};
+  const int integral_count = adaptive ? 3 : 2;
+  std::int64_t window_done = window_steps;
+  record_.stop_reason = adaptive ? StopReason::maximum_reached : StopReason::fixed_length;
   for (std::int64_t k = 0; k < window_steps; ++k) {
     step();
     const StepAcc& s = step_total_;
@@ -240,7 +325,8 @@ RunRecord Engine::run(const Progress* progress) {
     double torque = s.torque[0];
     for (int w = 1; w < wall_kind_count; ++w) torque += s.torque[w];
     work += s.wall_power_W * dt_s_;
-    for (Integrals* in : {&batch_integrals_, &sample_integrals_}) {
+    for (int t = 0; t < integral_count; ++t) {
+      Integrals* in = integrals[t];
       in->torque_N_m_s += torque * dt_s_;
       for (int w = 0; w < wall_kind_count; ++w) in->torque_by_wall_N_m_s[w] += s.torque[w] * dt_s_;
       in->wall_work_J += s.wall_power_W * dt_s_;
@@ -263,48 +349,48 @@ RunRecord Engine::run(const Progress* progress) {
     }
     if ((k + 1) % sample_every == 0) take_sample(s);
     for (; next_frame < frame_steps.size() && frame_steps[next_frame] == k + 1; ++next_frame) take_snapshot(record_.frames);
+    if (adaptive && k + 1 == sub_end) {
+      finished_sub_batches_.push_back(sub_integrals_);
+      sub_integrals_ = Integrals{};
+      sub_end = sub_end_of(++sub_k);
+    }
+    bool revolution_done = false;
     if (batch_k < nb && k + 1 == batch_end) {
       finished_batches_.push_back(batch_integrals_);
       batch_integrals_ = Integrals{};
       ++batch_k;
+      current_batch_ = batch_k;
+      revolution_done = true;
       if (batch_k < nb) batch_end = batch_end_of(batch_k);
+    }
+    if (adaptive && revolution_done) {
+      summarise(k + 1);
+      if ((*stop)(record_)) {
+        record_.stop_reason = StopReason::precision_reached;
+        window_done = k + 1;
+        break;
+      }
+      if (batch_k < nb) {  // the next revolution's frames replace this one's
+        record_.frames.clear();
+        frames_over(k + 1, batch_end - (k + 1));
+        next_frame = 0;
+      }
     }
     if ((k & 255) == 0)
       report("measure", rotating ? static_cast<double>(k) * dt_s_ / period : static_cast<double>(k) * dt_s_,
-             rotating ? settings_.measured_revolutions : window_len, static_cast<double>(window_steps - k));
+             rotating ? window_revs : window_len, static_cast<double>(window_steps - k));
   }
   const auto t1 = clock::now();
   // --- summary
-  const double T = dt_s_ * static_cast<double>(window_steps);
-  record_.measured_time_s = T;
-  record_.measured_steps = window_steps;
+  summarise(window_done);
+  const double T = record_.measured_time_s;
   record_.steps = step_;
-  record_.mill_speed_rad_s = omega;
   record_.wall_seconds = std::chrono::duration<double>(t1 - t0).count();
   record_.measured_wall_seconds = std::chrono::duration<double>(t1 - tw0).count();
   record_.particle_steps_per_second = static_cast<double>(n_particles_) * static_cast<double>(step_) / std::max(1e-12, record_.wall_seconds);
   record_.measured_particle_steps_per_second =
       static_cast<double>(n_particles_) * static_cast<double>(record_.measured_steps) / std::max(1e-12, record_.measured_wall_seconds);
   record_.neighbour_rebuilds = rebuilds_;
-  auto est = [&](auto get) {
-    std::vector<double> v;
-    for (const Integrals& b : finished_batches_)
-      if (b.time_s > 0) v.push_back(get(b) / b.time_s);
-    return batch_means(v);
-  };
-  record_.torque_N_m = est([](const Integrals& b) { return b.torque_N_m_s; });
-  for (int w = 0; w < wall_kind_count; ++w) record_.torque_by_wall_N_m[w] = est([w](const Integrals& b) { return b.torque_by_wall_N_m_s[w]; });
-  record_.net_power_W = est([omega](const Integrals& b) { return omega * b.torque_N_m_s; });
-  record_.net_power_work_W = est([](const Integrals& b) { return b.wall_work_J; });
-  record_.kinetic_energy_J = est([](const Integrals& b) { return b.kinetic_J_s; });
-  record_.rotational_energy_J = est([](const Integrals& b) { return b.rotational_J_s; });
-  record_.translational_energy_J = est([](const Integrals& b) { return b.kinetic_J_s - b.rotational_J_s; });
-  record_.dissipation_W = est([](const Integrals& b) { return b.dissipated_J; });
-  record_.contacts_ball_ball = est([](const Integrals& b) { return b.contacts_ball_ball_s; });
-  record_.contacts_ball_wall = est([](const Integrals& b) { return b.contacts_ball_wall_s; });
-  record_.x_cm_m = est([](const Integrals& b) { return b.x_cm_m_s; });
-  record_.y_cm_m = est([](const Integrals& b) { return b.y_cm_m_s; });
-  record_.dissipated_J = diss;
   record_.wall_work_J = work;
   double dtot = 0;
   for (const auto& row : diss)
@@ -315,10 +401,6 @@ RunRecord Engine::run(const Progress* progress) {
   record_.delta_mechanical_energy_J = (step_total_.kinetic_translational_J + step_total_.kinetic_rotational_J + step_total_.pe + step_total_.elastic_energy_J) - mechanical_energy_start_J_;
   record_.energy_balance_error =
       work != 0 ? (work - dtot - record_.delta_mechanical_energy_J) / std::abs(work) : 0;
-  record_.collisions_begun = begun;
-  std::uint64_t nbeg = 0;
-  for (auto b : begun) nbeg += b;
-  record_.collisions_per_s = T > 0 ? static_cast<double>(nbeg) / T : 0;
   record_.lifter_loads.resize(n_lifters_);
   for (int l = 0; l < n_lifters_; ++l) {
     record_.lifter_loads[l].mean_force_N = T > 0 ? lifter_force_time_integral_N_s_[l] / T : 0;
@@ -421,14 +503,14 @@ double automatic_timestep_s(const Scene& scene, const Settings& settings) {
   return timestep_for(scene, settings, all_particles(scene, 1));
 }
 
-RunRecord simulate(const Scene& scene, const Settings& settings, std::uint64_t seed, const Progress* progress) {
+RunRecord simulate(const Scene& scene, const Settings& settings, std::uint64_t seed, const Progress* progress, const StopTest* stop) {
   std::vector<std::string> problems = scene.problems();
   for (std::string& s : settings.problems()) problems.push_back("settings: " + s);
   if (!problems.empty()) throw core::InputError(problems);
   std::vector<Particle> parts = all_particles(scene, seed);
   const double dt = timestep_for(scene, settings, parts);
   Engine engine(scene, settings, std::move(parts), dt, seed);
-  RunRecord r = engine.run(progress);
+  RunRecord r = engine.run(progress, stop);
   if (std::holds_alternative<HertzMindlin>(scene.contact) && r.particles > 0) r.rayleigh_time_s = rayleigh_min(scene, r.final_particles);
   return r;
 }

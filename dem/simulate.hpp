@@ -44,10 +44,22 @@ struct Progress {
   double interval_s = 1.0;
 };
 
+/// The stop test of an adaptive run: called at the end of every whole revolution of the measured window with the
+/// record so far (its estimates, samples, snapshots and collisions over the revolutions measured, batched as
+/// RunRecord::batches_per_revolution says); true ends the window there. The kernel knows no objectives: the
+/// caller decides what precision is enough. It is called from the thread that called simulate().
+using StopTest = std::function<bool(const RunRecord& so_far)>;
+
 /// Runs scene with settings: fills Scene::media into the mill, settles, spins up and measures.
+/// With a `stop` test (a rotating mill only) the run is adaptive: the spin-up runs whole revolutions until the
+/// steady-state test of Settings::spinup_change_tolerance passes (at least one, at most
+/// ceil(spinup_revolutions)), and the window whole revolutions until `stop` says so or floor(measured_revolutions)
+/// are measured (RunRecord::stop_reason says which), its standard errors from Settings::batches_per_revolution
+/// batches a revolution (dem/estimate.hpp window_estimate).
 /// Throws core::InputError for an invalid scene or settings, core::RunError when the run goes wrong
 /// (NaN, overlap beyond Settings::overlap_limit_fraction, a particle leaving the mill, settling that never ends).
-RunRecord simulate(const Scene& scene, const Settings& settings, std::uint64_t seed, const Progress* progress = nullptr);
+RunRecord simulate(const Scene& scene, const Settings& settings, std::uint64_t seed, const Progress* progress = nullptr,
+                   const StopTest* stop = nullptr);
 
 /// The particles Scene::media describes, placed without overlap (random sequential placement, seeded) in the
 /// lower part of the mill clear of shell, lifters and lids (mill frame at angle 0 = lab frame at t = 0).

@@ -15,10 +15,12 @@ namespace {
 
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
-/// Batch index (whole revolution of the window) of a time since the window start.
+/// Batch index of a time since the window start: a whole revolution of the window, or in an adaptive run one of
+/// its RunRecord::batches_per_revolution parts (a lifter pitch).
 struct Batches {
   double period_s;
   int count;
+  int per_revolution = 1;
   int of(double t) const { return std::clamp(static_cast<int>(std::floor(t / period_s)), 0, count - 1); }
 };
 
@@ -26,41 +28,58 @@ Batches batches_of(const dem::RunRecord& run) {
   if (run.mill_speed_rad_s > 0) {
     const double period = 2 * core::pi / run.mill_speed_rad_s;
     const int n = std::max(1, static_cast<int>(std::lround(run.measured_time_s / period)));
-    return {run.measured_time_s / n, n};
+    const int per = std::max(1, run.batches_per_revolution);
+    return {run.measured_time_s / (n * per), n * per, per};
   }
   const int n = 4;
-  return {std::max(run.measured_time_s, 1e-30) / n, n};
+  return {std::max(run.measured_time_s, 1e-30) / n, n, 1};
 }
 
-/// Batch means of per-batch sums num/den (a ratio estimate per batch).
-Estimate ratio_batches(const std::vector<double>& num, const std::vector<double>& den) {
-  std::vector<double> v;
+/// The estimate of per-batch sums num/den (a ratio estimate per batch): each revolution's ratio of its sums and,
+/// with finer batches, theirs (dem::window_estimate; with one batch a revolution, batch means of the ratios).
+Estimate ratio_batches(const std::vector<double>& num, const std::vector<double>& den, int per_revolution = 1) {
+  std::vector<double> v, rev;
   for (std::size_t i = 0; i < num.size(); ++i)
     if (den[i] > 0) v.push_back(num[i] / den[i]);
   if (v.empty()) return {nan, nan, 0};
-  return dem::batch_means(v);
+  if (per_revolution <= 1) return dem::batch_means(v);
+  for (std::size_t r = 0; r + per_revolution <= num.size(); r += per_revolution) {
+    double n = 0, d = 0;
+    for (int k = 0; k < per_revolution; ++k) n += num[r + k], d += den[r + k];
+    if (d > 0) rev.push_back(n / d);
+  }
+  return dem::window_estimate(rev, v);
 }
 
-/// Batch means of values observed at instants (each batch: the mean of its observations).
+/// Batch means of values observed at instants (each batch: the mean of its observations; with finer batches than
+/// revolutions, dem::window_estimate of the revolutions' and theirs).
 class InstantAverager {
  public:
-  explicit InstantAverager(int batches) : sum_(batches, 0.0), n_(batches, 0) {}
+  explicit InstantAverager(int batches, int per_revolution = 1) : sum_(batches, 0.0), n_(batches, 0), per_(std::max(1, per_revolution)) {}
   void add(int batch, double value) {
     if (!std::isfinite(value)) return;
     sum_[batch] += value;
     n_[batch] += 1;
   }
   Estimate estimate() const {
-    std::vector<double> v;
+    std::vector<double> v, rev;
     for (std::size_t i = 0; i < sum_.size(); ++i)
       if (n_[i] > 0) v.push_back(sum_[i] / n_[i]);
     if (v.empty()) return {nan, nan, 0};
-    return dem::batch_means(v);
+    if (per_ == 1) return dem::batch_means(v);
+    for (std::size_t r = 0; r + per_ <= sum_.size(); r += per_) {
+      double s = 0;
+      int n = 0;
+      for (int k = 0; k < per_; ++k) s += sum_[r + k], n += n_[r + k];
+      if (n > 0) rev.push_back(s / n);
+    }
+    return dem::window_estimate(rev, v);
   }
 
  private:
   std::vector<double> sum_;
   std::vector<int> n_;
+  int per_ = 1;
 };
 
 double percentile(std::vector<double> v, double p) {
@@ -128,7 +147,7 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
       begun += s.collisions_begun;
       previous_t = s.time_s;
     }
-    o.milling_rate_J_per_contact = ratio_batches(energy, contacts);
+    o.milling_rate_J_per_contact = ratio_batches(energy, contacts, B.per_revolution);
     o.contacts_per_s = run.measured_time_s > 0 ? begun / run.measured_time_s : 0;
   }
 
@@ -150,7 +169,7 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
     std::vector<double> energy(B.count, 0.0);
     for (const dem::Collision& c : run.collisions)
       if (logged(c) && c.dissipated_J > settings.impact_energy_threshold_J) energy[B.of(c.begin_s)] += c.dissipated_J;
-    o.impact_energy_rate_W = ratio_batches(energy, covered_s);
+    o.impact_energy_rate_W = ratio_batches(energy, covered_s, B.per_revolution);
   }
 
   // Collision-energy spectrum, all pair kinds, per second of window.
@@ -193,14 +212,14 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
             count[batch] += 1;
             if (c.dissipated_J > settings.impact_energy_threshold_J) impact[batch] += c.dissipated_J;
           }
-        m.milling_rate_J_per_contact = ratio_batches(energy, count);
-        m.impact_energy_rate_W = ratio_batches(impact, covered_s);
+        m.milling_rate_J_per_contact = ratio_batches(energy, count, B.per_revolution);
+        m.impact_energy_rate_W = ratio_batches(impact, covered_s, B.per_revolution);
         o.collisions_by_material_pair.push_back(std::move(m));
       }
   }
 
   // Charge angle from the centre of mass at every sample.
-  InstantAverager charge_angle(B.count);
+  InstantAverager charge_angle(B.count, B.per_revolution);
   std::vector<double> charge_angles;
   for (const dem::Sample& s : run.samples) {
     const double a = position_angle_deg(s.x_cm_m, s.y_cm_m);
@@ -211,7 +230,8 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
   o.charge_angle_deg.mean = wrap_360(o.charge_angle_deg.mean);
 
   // Snapshot analyses: free flight, rigid rotation with the shell, shoulder and toe, lift height.
-  InstantAverager airborne(B.count), rigid(B.count), rigid_upper(B.count), lift(B.count);
+  InstantAverager airborne(B.count, B.per_revolution), rigid(B.count, B.per_revolution), rigid_upper(B.count, B.per_revolution),
+      lift(B.count, B.per_revolution);
   o.shoulder_angle_deg = o.toe_angle_deg = {nan, nan, 0};
   if (!run.snapshots.empty() && has_mill) {
     const std::size_t n = run.snapshots.front().particles.size();

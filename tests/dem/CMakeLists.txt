@@ -8,5 +8,6 @@ liftopt_test(dem_tests LIBS liftopt::dem OpenMP::OpenMP_CXX SOURCES
   run_test.cpp
   periodic_test.cpp
   frames_test.cpp
+  estimate_test.cpp
   SLOW Mill.* Energy.ClosedBox* Run.* Frames.*
 )
