@@ -206,6 +206,34 @@ std::vector<std::string> layout_problems(const MillSpec& config) {
   return problems;
 }
 
+std::vector<StopTarget> stop_targets(const MillSpec& c) {
+  std::vector<StopTarget> out;
+  const SearchSpec& S = c.search;
+  if (S.objectives.empty()) {
+    if (c.run.target_relative_stderr > 0) out.push_back({"net_power", c.run.target_relative_stderr});
+    return out;
+  }
+  for (const ObjectiveSpec& o : S.objectives) {
+    double x = c.run.target_relative_stderr;
+    if (S.target_relative_stderr > 0) x = S.target_relative_stderr;
+    if (auto it = S.objective_target_relative_stderr.find(o.name); it != S.objective_target_relative_stderr.end()) x = it->second;
+    if (x > 0 && std::none_of(out.begin(), out.end(), [&](const StopTarget& t) { return t.objective == o.name; }))
+      out.push_back({o.name, x});
+  }
+  return out;
+}
+
+bool precision_reached(const objectives::MillObjectives& o, const std::vector<StopTarget>& targets) {
+  for (const StopTarget& t : targets) {
+    const objectives::ObjectiveInfo* info = objectives::find_objective(t.objective);
+    if (!info) return false;
+    const dem::Estimate x = info->value(o);
+    if (!std::isfinite(x.mean) || !std::isfinite(x.stderr_) || x.batches < stop_min_batches) return false;
+    if (!(x.stderr_ * dem::student_t_one_sigma(x.batches - 1) <= t.relative_stderr * std::abs(x.mean))) return false;
+  }
+  return true;
+}
+
 Evaluation evaluate_config(const MillSpec& config, bool show_progress, int picture_frames) {
   ProgressOptions p;
   p.mode = show_progress ? ProgressOptions::Mode::automatic : ProgressOptions::Mode::none;
@@ -227,7 +255,15 @@ Evaluation evaluate_config(const MillSpec& config, const ProgressOptions& progre
   scale.particles = plan.particles;
   scale.timestep_s = plan.timestep_s;
   const ProgressReporter reporter(progress, core::stderr_is_terminal(), scale);
-  e.run = dem::simulate(e.mill_case.scene, e.mill_case.settings, e.mill_case.seed, reporter.progress());
+  // Adaptive length: at each whole revolution of the window the objectives of the revolutions so far (the kernel's
+  // estimates, the samples, snapshots and collisions measured) against the targets; computing them once a
+  // revolution costs milliseconds against the revolution's seconds.
+  const std::vector<StopTarget> targets = stop_targets(config);
+  const dem::Scene& scene = e.mill_case.scene;
+  const dem::StopTest stop = [&](const dem::RunRecord& so_far) {
+    return precision_reached(objectives::compute_objectives(so_far, scene), targets);
+  };
+  e.run = dem::simulate(e.mill_case.scene, e.mill_case.settings, e.mill_case.seed, reporter.progress(), targets.empty() ? nullptr : &stop);
   reporter.finish();
   e.objectives = objectives::compute_objectives(e.run, e.mill_case.scene);
   if (const EnergyCheck energy = check_energy_balance(config, e.run); !energy.ok)
@@ -274,6 +310,19 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
   j["measured_wall_seconds"] = number(r.measured_wall_seconds);
   j["measured_particle_steps_per_second"] = number(r.measured_particle_steps_per_second);
   j["measured_time_s"] = r.measured_time_s;
+  // how long the run was and why: fixed, or adaptive (run.target_relative_stderr, search.target_relative_stderr)
+  {
+    nlohmann::json length{{"stop_reason", std::string(dem::stop_reason_name(r.stop_reason))},
+                          {"spinup_revolutions", r.spinup_revolutions},
+                          {"measured_revolutions", r.measured_revolutions},
+                          {"spinup_revolutions_max", c.run.settings.spinup_revolutions},
+                          {"measured_revolutions_max", c.run.settings.measured_revolutions},
+                          {"batches_per_revolution", r.batches_per_revolution}};
+    nlohmann::json targets = nlohmann::json::object();
+    for (const StopTarget& t : stop_targets(c)) targets[t.objective] = t.relative_stderr;
+    length["target_relative_stderr"] = targets;
+    j["run_length"] = length;
+  }
   j["charge_mass_kg"] = r.charge_mass_kg;
   j["energy_balance"] = {{"wall_work_J", r.wall_work_J}, {"dissipated_J", r.dissipated_total_J},
                          {"delta_mechanical_energy_J", r.delta_mechanical_energy_J},
@@ -361,8 +410,16 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   if (r.rayleigh_time_s > 0) os << " (" << core::format_number(r.timestep_s / r.rayleigh_time_s, 2) << " of the Rayleigh time)";
   os << ", " << r.steps << " steps, " << core::format_number(r.particle_steps_per_second / 1e6, 3)
      << " M particle-steps/s on " << r.threads << " thread(s), wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
-  os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(c.run.settings.measured_revolutions, 6)
-     << " revolutions after " << core::format_general(c.run.settings.spinup_revolutions, 6) << " of spin-up); ± is one standard error over revolutions\n";
+  if (r.stop_reason == dem::StopReason::fixed_length) {
+    os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(c.run.settings.measured_revolutions, 6)
+       << " revolutions after " << core::format_general(c.run.settings.spinup_revolutions, 6) << " of spin-up); ± is one standard error over revolutions\n";
+  } else {
+    os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(r.measured_revolutions, 6)
+       << " revolutions of at most " << core::format_general(std::floor(c.run.settings.measured_revolutions), 6) << " after "
+       << core::format_general(r.spinup_revolutions, 6) << " of spin-up): " << dem::stop_reason_name(r.stop_reason) << ", target relative standard error";
+    for (const StopTarget& t : stop_targets(c)) os << " " << t.objective << " " << core::format_number(100 * t.relative_stderr, 3) << " %";
+    os << "; ± is one standard error over " << r.batches_per_revolution << " batches a revolution (at least the revolutions' own)\n";
+  }
   os << charge_report(c) << pairs_report(e.mill_case.scene) << "\n";
   auto row = [&](const std::string& name, const dem::Estimate& x, const std::string& unit, int digits = 4) {
     os << "  " << std::left << std::setw(34) << name << std::setw(24) << core::format_estimate(x.mean, x.stderr_, digits) << unit << "\n";

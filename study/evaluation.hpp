@@ -58,6 +58,26 @@ EnergyCheck check_energy_balance(const MillSpec& config, const dem::RunRecord& r
 /// Every error of the config's lifter layout (geometry validity rules), as messages naming the rule.
 std::vector<std::string> layout_problems(const MillSpec& config);
 
+/// An objective an adaptive run stops on and the relative standard error it must reach.
+struct StopTarget {
+  std::string objective;         ///< "net_power"
+  double relative_stderr = 0;    ///< 0.01
+};
+
+/// The stop objectives of a config's runs, the same for evaluate and for each candidate of a search: every
+/// [search] objective with search.target_relative_stderr's value for it (a number for all of them, or a table's
+/// entry for the objectives it names) or else run.target_relative_stderr; without [search] objectives, net_power with run.target_relative_stderr. Empty:
+/// a fixed-length run.
+std::vector<StopTarget> stop_targets(const MillSpec& config);
+
+/// Fewest batches whose standard error the stop test trusts: a batch-means variance from fewer degrees of
+/// freedom is so uncertain (a chi-square of 1 or 2) that a sequential test would stop on an unlucky small one.
+inline constexpr int stop_min_batches = 4;
+
+/// The stop test: each target's objective has a finite mean, a standard error from at least stop_min_batches
+/// batches, and stderr x dem::student_t_one_sigma(batches - 1) <= relative_stderr x |mean|.
+bool precision_reached(const objectives::MillObjectives& o, const std::vector<StopTarget>& targets);
+
 /// Runs the DEM for a config (after checking its layout; an invalid one throws core::InputError) and computes its objectives. `show_progress`: progress on stderr
 /// (ProgressOptions::Mode::automatic).
 /// `picture_frames` > 0 also records that many particle frames over the last revolution (RunRecord::frames).

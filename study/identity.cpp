@@ -138,6 +138,9 @@ json resolved_config_json(const MillSpec& c) {
               {"max_particle_steps", number(R.max_particle_steps)},
               {"energy_balance_tolerance", number(R.energy_balance_tolerance)},
               {"allow_energy_mismatch", R.allow_energy_mismatch}};
+  // adaptive run length only where asked for, so that a fixed-length config keeps the identity it had; a
+  // different target (or none) is a different evaluation
+  if (R.target_relative_stderr > 0) j["run"]["target_relative_stderr"] = number(R.target_relative_stderr);
   const auto& S = c.search;
   json vars = json::object();
   for (const auto& v : S.variables) {
@@ -159,6 +162,12 @@ json resolved_config_json(const MillSpec& c) {
                  {"initial_designs", S.initial_designs},
                  {"batch", S.batch},
                  {"budget", S.budget}};
+  if (S.target_relative_stderr > 0) j["search"]["target_relative_stderr"] = number(S.target_relative_stderr);
+  if (!S.objective_target_relative_stderr.empty()) {
+    json t = json::object();
+    for (const auto& [name, x] : S.objective_target_relative_stderr) t[name] = number(x);
+    j["search"]["objective_target_relative_stderr"] = t;
+  }
   return j;
 }
 

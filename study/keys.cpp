@@ -127,6 +127,8 @@ std::vector<KeyInfo> make_table() {
       number("run.energy_balance_tolerance", "", 0, 1, true, false,
              "largest energy-balance mismatch, as a fraction of the walls' work (default 0.05)"),
       boolean("run.allow_energy_mismatch", "a run beyond the tolerance is flagged but not a failed evaluation (default false)"),
+      number("run.target_relative_stderr", "", 0, 1, true, false,
+             "adaptive run length: stop at the first whole revolution where every stop objective's standard error is at most this fraction of its mean"),
   };
   // The lifter dimensions: a shared key names the profiles whose readers read it (none when every profile does);
   // each profile's own keys follow the shared ones, profiles in name order (the order messages list keys in).

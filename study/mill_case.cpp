@@ -7,7 +7,19 @@
 #include "core/units.hpp"
 #include "study/charge.hpp"
 
+#include <numeric>
+
 namespace liftopt::study {
+
+int pitch_batches_per_revolution(const MillSpec& c) {
+  int g = 0;
+  for (const LiftersSpec& row : c.lifter_rows)
+    if (row.count > 0) g = std::gcd(g, row.count);
+  if (g == 0) return 4;
+  for (int k = std::min(g, 8); k > 1; --k)
+    if (g % k == 0) return k;
+  return 1;
+}
 
 MillCase build_mill_case(const MillSpec& c) {
   MillCase mc;
@@ -81,6 +93,7 @@ MillCase build_mill_case(const MillSpec& c) {
   const double samples = st.samples_per_revolution * st.measured_revolutions;
   const double budget = 200e6 / (44.0 * static_cast<double>(balls));
   st.snapshot_every_samples = std::max(2, static_cast<int>(std::ceil(samples / std::max(budget, 1.0))));
+  st.batches_per_revolution = pitch_batches_per_revolution(c);
   mc.seed = static_cast<std::uint64_t>(c.run.seed);
   return mc;
 }

@@ -629,6 +629,12 @@ void read_run(Reader& r, const Node& doc, MillSpec& c) {
   R.max_particle_steps = r.number(*t, p, "max_particle_steps", false).value_or(R.max_particle_steps);
   R.energy_balance_tolerance = r.number(*t, p, "energy_balance_tolerance", false).value_or(R.energy_balance_tolerance);
   R.allow_energy_mismatch = r.boolean(*t, p, "allow_energy_mismatch").value_or(R.allow_energy_mismatch);
+  R.target_relative_stderr = r.number(*t, p, "target_relative_stderr", false).value_or(0.0);
+  // The adaptive window runs whole revolutions (dem/simulate.hpp): a maximum under one would measure none.
+  if (R.target_relative_stderr > 0 && R.settings.measured_revolutions < 1)
+    r.problem(t->get("measured_revolutions") ? t->get("measured_revolutions") : t->get("target_relative_stderr"), p + "measured_revolutions",
+              "with run.target_relative_stderr the window runs whole revolutions: the maximum must be at least 1 (got " +
+                  fmt_double(R.settings.measured_revolutions) + ")");
   if (R.settings.timestep_fraction > 0.35)
     r.warning(t->get("timestep_safety_factor"), p + "timestep_safety_factor",
               "above 0.35 of the critical time step; results may depend on the step (got " + fmt_double(R.settings.timestep_fraction) + ")");
@@ -718,6 +724,30 @@ void read_search(Reader& r, const Node& doc, MillSpec& c) {
   for (auto&& [k, v] : *t->as_table()) {
     const std::string& key = k;
     if (key == "initial_designs" || key == "batch" || key == "budget") continue;
+    if (key == "target_relative_stderr") {
+      // a number for every searched objective, or { name = target, ... } for the objectives it names
+      auto target = [&](const Node& e, const std::string& what) -> std::optional<double> {
+        const std::optional<double> x = e.is_number() ? e.as_double() : std::nullopt;
+        if (!x || !(*x > 0 && *x <= 1)) {
+          r.problem(&e, what, "must be a relative standard error in (0, 1] (got " + e.shown() + ")");
+          return std::nullopt;
+        }
+        return x;
+      };
+      if (v.is_table()) {
+        for (auto&& [name, e] : *v.as_table()) {
+          const std::string n = name;
+          if (std::find(objective_names.begin(), objective_names.end(), n) == objective_names.end()) {
+            r.problem(&e, p + key + "." + n, "unknown objective (allowed: " + join(objective_names) + ")");
+            continue;
+          }
+          if (const auto x = target(e, p + key + "." + n)) S.objective_target_relative_stderr[n] = *x;
+        }
+      } else if (const auto x = target(v, p + key)) {
+        S.target_relative_stderr = *x;
+      }
+      continue;
+    }
     if (key == "reference_point") {
       const Array* arr = v.as_array();
       bool good = arr && !arr->empty();
@@ -754,7 +784,7 @@ void read_search(Reader& r, const Node& doc, MillSpec& c) {
     // A design variable: "section.key" = { min, max } (integer bounds make it an integer) or [choices].
     const std::string vkey = p + "\"" + key + "\"";
     if (key.find('.') == std::string::npos) {
-      r.problem(&v, p + key, "unknown key (known: objectives, reference_point, initial_designs, batch, budget, or a quoted design key "
+      r.problem(&v, p + key, "unknown key (known: objectives, reference_point, initial_designs, batch, budget, target_relative_stderr, or a quoted design key "
                              "such as \"lifters.height_m\")");
       continue;
     }
@@ -801,6 +831,15 @@ void read_search(Reader& r, const Node& doc, MillSpec& c) {
     }
     S.variables.push_back(var);
   }
+  // a per-objective precision is for an objective the search has (a misspelt or dropped one would be ignored)
+  for (const auto& [name, _] : S.objective_target_relative_stderr)
+    if (std::none_of(S.objectives.begin(), S.objectives.end(), [&](const ObjectiveSpec& o) { return o.name == name; })) {
+      std::vector<std::string> searched;
+      for (const ObjectiveSpec& o : S.objectives) searched.push_back(o.name);
+      const Node* table = t->get("target_relative_stderr");
+      r.problem(table ? table->get(name) : nullptr, p + "target_relative_stderr." + name,
+                "not a searched objective (searched: " + (searched.empty() ? std::string("none") : join(searched)) + ")");
+    }
 }
 
 void cross_check(Reader& r, MillSpec& c) {

@@ -121,6 +121,10 @@ struct RunSpec {
   double energy_balance_tolerance = 0.05;
   /// true: a run beyond energy_balance_tolerance is still flagged but does not fail an evaluation of a search.
   bool allow_energy_mismatch = false;
+  /// > 0: adaptive run length (dem::simulate's StopTest): settings.measured_revolutions becomes a maximum and the
+  /// run stops at a whole revolution once each stop objective (study/evaluation.hpp stop_targets) has a
+  /// relative standard error at most this. 0: fixed length.
+  double target_relative_stderr = 0;
 };
 
 /// The speed the run-length estimate assumes: particle-steps per second on one thread (the README measures
@@ -151,6 +155,10 @@ struct SearchSpec {
   /// Hypervolume reference point, one value per objective in its own unit and direction (a maximised
   /// objective's value is its worst acceptable one); empty: fixed from the initial design.
   std::vector<double> reference_point;
+  /// search.target_relative_stderr: the precision of every searched objective's runs (0: not given), and per
+  /// objective (its table form); either replaces run.target_relative_stderr for the objectives it covers.
+  double target_relative_stderr = 0;
+  std::map<std::string, double> objective_target_relative_stderr;
 };
 
 /// A whole mill study, checked: the mill, its lifters and charge, the contact model, the run and the search.

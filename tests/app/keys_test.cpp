@@ -96,7 +96,8 @@ std::string valid_value(const study::KeyInfo& k) {
       {"run.measured_revolutions", "2.0"}, {"run.timestep_s", "1e-6"}, {"run.timestep_safety_factor", "0.15"},
       {"run.seed", "7"}, {"run.threads", "1"}, {"run.samples_per_revolution", "50"},
       {"run.overlap_limit_fraction", "0.3"}, {"run.settle_max_s", "2.0"}, {"run.max_particle_steps", "1e9"},
-      {"run.energy_balance_tolerance", "0.1"}, {"run.allow_energy_mismatch", "true"}};
+      {"run.energy_balance_tolerance", "0.1"}, {"run.allow_energy_mismatch", "true"},
+      {"run.target_relative_stderr", "0.02"}};
   const auto it = chosen.find(std::string(k.path));
   return it == chosen.end() ? "" : it->second;
 }
