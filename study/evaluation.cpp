@@ -415,7 +415,7 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
        << " revolutions after " << core::format_general(c.run.settings.spinup_revolutions, 6) << " of spin-up); ± is one standard error over revolutions\n";
   } else {
     os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(r.measured_revolutions, 6)
-       << " revolutions of at most " << core::format_general(std::floor(c.run.settings.measured_revolutions), 6) << " after "
+       << (std::abs(r.measured_revolutions - 1) < 1e-3 ? " revolution" : " revolutions") << " of at most " << core::format_general(std::floor(c.run.settings.measured_revolutions), 6) << " after "
        << core::format_general(r.spinup_revolutions, 6) << " of spin-up): " << dem::stop_reason_name(r.stop_reason) << ", target relative standard error";
     for (const StopTarget& t : stop_targets(c)) os << " " << t.objective << " " << core::format_number(100 * t.relative_stderr, 3) << " %";
     os << "; ± is one standard error over " << r.batches_per_revolution << " batches a revolution (at least the revolutions' own)\n";
