@@ -285,6 +285,7 @@ class Engine {
   std::int64_t step_ = 0, spin_start_step_ = 0, window_start_step_ = 0;
   Phase phase_ = Phase::settle;
   bool measuring_ = false;
+  int current_batch_ = 0;  // the window batch being measured (a finished collision's batch)
   std::vector<StepAcc> block_acc_;  // per block
   StepAcc step_total_;
   bool rebuild_due_ = true;

@@ -30,6 +30,15 @@ void Engine::finish_collision(const Collision& ended) {
   auto& by_pair = h.counts_by_material_pair[static_cast<std::size_t>(c.material_a * n_materials_ + c.material_b)];
   if (static_cast<int>(by_pair.size()) <= bin) by_pair.resize(bin + 1, 0);
   ++by_pair[bin];
+  auto& batches = record_.collision_energy_by_batch;
+  while (static_cast<int>(batches.size()) <= current_batch_) {
+    EnergyHistogram e;
+    e.lo_J = h.lo_J, e.bins_per_decade = h.bins_per_decade;
+    batches.push_back(std::move(e));
+  }
+  auto& in_batch = batches[static_cast<std::size_t>(current_batch_)].counts[static_cast<int>(c.kind)];
+  if (static_cast<int>(in_batch.size()) <= bin) in_batch.resize(bin + 1, 0);
+  ++in_batch[bin];
   if (!settings_.record_collisions) return;
   if (record_.collisions.size() < settings_.max_collision_records) {
     record_.collisions.push_back(c);

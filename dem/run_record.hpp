@@ -133,6 +133,10 @@ struct RunRecord {
   std::vector<Collision> collisions;                 ///< capped at Settings::max_collision_records
   bool collisions_truncated = false;
   EnergyHistogram collision_energy;
+  /// The same spectra per batch of the window (counts per pair kind only; a collision belongs to the batch in which
+  /// it ends), for the standard errors of what is derived from them (objectives/grinding). An entry beyond the
+  /// batches holds the collisions of the window's fractional remainder.
+  std::vector<EnergyHistogram> collision_energy_by_batch;
   std::vector<Snapshot> snapshots;
   std::vector<Snapshot> frames;                      ///< Settings::final_revolution_frames, for pictures
   ForceSamples forces_ball_ball, forces_ball_wall;

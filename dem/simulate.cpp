@@ -267,6 +267,7 @@ RunRecord Engine::run(const Progress* progress) {
       finished_batches_.push_back(batch_integrals_);
       batch_integrals_ = Integrals{};
       ++batch_k;
+      current_batch_ = batch_k;
       if (batch_k < nb) batch_end = batch_end_of(batch_k);
     }
     if ((k & 255) == 0)
