@@ -2,6 +2,7 @@
 add_library(liftopt_app STATIC
   config.cpp
   cmd_evaluate.cpp
+  cmd_grind.cpp
   cmd_sweep.cpp
   cmd_trajectory.cpp
   cmd_optimize.cpp

@@ -9,6 +9,7 @@
 #include "study/read_spec.hpp"
 #include "app/commands.hpp"
 #include "study/evaluation.hpp"
+#include "study/ore.hpp"
 #include "app/canvas.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
@@ -137,7 +138,13 @@ int run_evaluate(const EvaluateOptions& o) {
   progress.line_interval_s = o.progress_interval_s;
   const study::Evaluation e = study::evaluate_config(config, progress, frames ? o.snapshots : 0);
   std::cout << study::evaluation_report(config, e);
-  if (!o.json_path.empty()) core::write_file_atomically(o.json_path, study::evaluation_json(config, e).dump(2) + "\n");
+  if (e.objectives.grinding) std::cout << study::grinding_report(*e.objectives.grinding, e.run.wall_seconds);
+  if (!o.json_path.empty()) {
+    nlohmann::json j = study::evaluation_json(config, e);
+    // what `grind --from` needs to redo the grind for another ore
+    if (e.objectives.grinding) j["grinding"] = study::grinding_json(*e.objectives.grinding, e.run);
+    core::write_file_atomically(o.json_path, j.dump(2) + "\n");
+  }
   if (!o.csv_path.empty()) core::write_file_atomically(o.csv_path, study::time_series_csv(e));
   write_pictures(o, config, e);
   // The figures and files are kept for diagnosis, but a run whose energy books do not close went numerically

@@ -38,6 +38,15 @@ struct EvaluateOptions {
 };
 int run_evaluate(const EvaluateOptions& o);
 
+struct GrindOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::string from_json;    ///< empty: run the DEM; else an evaluation JSON (evaluate --json) whose spectra are used
+  std::string json_path;    ///< empty: none; else the grinding figures as JSON
+  bool quiet = false;
+};
+int run_grind(const GrindOptions& o);
+
 /// Reads a design file: one `section.key = value` per line (TOML value syntax), # comments; returns each line
 /// with its position (file:line, for messages) and its typed value.
 struct DesignLine {

@@ -70,6 +70,14 @@ int main(int argc, char** argv) {
   evaluate->add_option("--plots", ev.plots_dir, "folder for power_energy.png (against time) and collision_spectrum.png");
   evaluate->add_option("--vtk", ev.vtk_dir, "folder for ParaView files: particles_NNN.vtp, mill_NNN.vtp, liftopt.pvd");
 
+  app::GrindOptions gd;
+  CLI::App* grind = app.add_subcommand("grind", "batch grind of the config's [ore] with breakage rates from the DEM's collision spectra");
+  grind->add_option("config", gd.config, "mill configuration (TOML)")->required();
+  add_set_option(grind, gd.overrides);
+  grind->add_option("--from", gd.from_json, "an evaluation JSON (evaluate --json) whose spectra are used instead of a new DEM run");
+  grind->add_option("--json", gd.json_path, "write the grinding figures as JSON");
+  grind->add_flag("--quiet", gd.quiet, "no progress on stderr (a DEM run without --from)");
+
   app::SweepOptions sw;
   CLI::App* sweep = app.add_subcommand("sweep", "full-factorial runs over config keys, tabulated like seed 000 Figure 4");
   sweep->add_option("config", sw.config, "mill configuration (TOML)")->required();
@@ -156,6 +164,7 @@ int main(int argc, char** argv) {
     if (*geometry) return app::run_geometry(geo);
     if (*evaluate) return app::run_evaluate(ev);
     if (*sweep) return app::run_sweep(sw);
+    if (*grind) return app::run_grind(gd);
     if (*trajectory) return app::run_trajectory(tr);
     if (*optimize) return app::run_optimize(op);
     if (*pareto) return app::run_pareto(pa);

@@ -1,9 +1,11 @@
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "dem/run_record.hpp"
 #include "geometry/profiles.hpp"
+#include "objectives/grinding/grinding.hpp"
 
 /// What the search optimises, computed from a DEM run (DESIGN.md section 4). Every figure is over the measured
 /// window only, with a standard error from batch means over whole revolutions.
@@ -97,6 +99,12 @@ struct MillObjectives {
   /// The collision records split by material pair, every pair with a collision, in material order.
   std::vector<MaterialPairCollisions> collisions_by_material_pair;
   double contacts_per_s = 0;              ///< contacts begun per second, all kinds
+  /// Grinding (objectives/grinding): the batch grind of the ore with breakage rates from the collision spectra;
+  /// NaN without grinding balls. Production of ore finer than ore.product_size at the start of the grind, t/h
+  /// (of the simulated charge: a periodic slice's, a lab mill's); specific energy to the target P80, kWh/t.
+  Estimate grinding_rate_t_h{NAN, NAN, 0};
+  Estimate specific_energy_kWh_t{NAN, NAN, 0};
+  std::optional<grinding::GrindingFigures> grinding;
 };
 
 /// Objectives of a finished run of `scene` (its materials give the masses, its mill the geometry).

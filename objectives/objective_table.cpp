@@ -7,7 +7,7 @@
 namespace liftopt::objectives {
 namespace {
 
-constexpr std::array<ObjectiveInfo, 5> table = {{
+constexpr std::array<ObjectiveInfo, 7> table = {{
     {"net_power", "W", "net_power_W", "net_power_stderr_W", "net power", "net power (torque x omega)", "W", 4,
      "power the drive puts into the charge, omega times the torque on the shell and lifters (seed 003 eq 5)",
      [](const MillObjectives& o) { return o.net_power_W; }},
@@ -25,6 +25,15 @@ constexpr std::array<ObjectiveInfo, 5> table = {{
      "impact energy rate", "W", 3,
      "energy dissipated per second in collisions above the breakage threshold (ObjectiveSettings)",
      [](const MillObjectives& o) { return o.impact_energy_rate_W; }},
+    {"grinding_rate", "t/h", "grinding_rate_t_h", "grinding_rate_stderr_t_h", "grinding rate",
+     "grinding rate (finer than ore.product_size)", "t/h", 3,
+     "ore made finer than [ore].product_size_um per hour at the start of a batch grind of the feed, breakage rates "
+     "from the collision spectra (objectives/grinding)",
+     [](const MillObjectives& o) { return o.grinding_rate_t_h; }},
+    {"specific_energy", "kWh/t", "specific_energy_kWh_t", "specific_energy_stderr_kWh_t", "specific energy",
+     "specific energy to the target P80", "kWh/t", 3,
+     "net power x batch grinding time to [ore].target_P80_um / ore mass (objectives/grinding)",
+     [](const MillObjectives& o) { return o.specific_energy_kWh_t; }},
 }};
 
 }  // namespace

@@ -2,6 +2,7 @@
 # evaluation (run + objectives), and calibration against measured power. Knows nothing of TOML or the command line.
 add_library(liftopt_study STATIC
   spec.cpp
+  ore.cpp
   document.cpp
   keys.cpp
   lifter_profiles.cpp

@@ -1,4 +1,5 @@
 #include "study/evaluation.hpp"
+#include "study/ore.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -230,6 +231,7 @@ Evaluation evaluate_config(const MillSpec& config, const ProgressOptions& progre
   e.run = dem::simulate(e.mill_case.scene, e.mill_case.settings, e.mill_case.seed, reporter.progress());
   reporter.finish();
   e.objectives = objectives::compute_objectives(e.run, e.mill_case.scene);
+  add_grinding(e.objectives, config, e.run);
   if (const EnergyCheck energy = check_energy_balance(config, e.run); !energy.ok)
     std::cerr << "liftopt: " << config.path << ": warning: " << energy.message() << ": the run is numerically suspect\n";
   return e;

@@ -1,4 +1,5 @@
 #include "study/identity.hpp"
+#include "study/ore.hpp"
 
 #include <cmath>
 #include <variant>
@@ -138,6 +139,8 @@ json resolved_config_json(const MillSpec& c) {
               {"max_particle_steps", number(R.max_particle_steps)},
               {"energy_balance_tolerance", number(R.energy_balance_tolerance)},
               {"allow_energy_mismatch", R.allow_energy_mismatch}};
+  // decides the grinding objectives; a config without [ore] keeps the identity it had before grinding existed
+  if (c.ore_given) j["ore"] = ore_json(c.ore);
   const auto& S = c.search;
   json vars = json::object();
   for (const auto& v : S.variables) {

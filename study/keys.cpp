@@ -127,6 +127,24 @@ std::vector<KeyInfo> make_table() {
       number("run.energy_balance_tolerance", "", 0, 1, true, false,
              "largest energy-balance mismatch, as a fraction of the walls' work (default 0.05)"),
       boolean("run.allow_energy_mismatch", "a run beyond the tolerance is flagged but not a failed evaluation (default false)"),
+      // [ore]: the grinding model (objectives/grinding); defaults in objectives/grinding/ore.hpp with their sources
+      number("ore.A", "%", 0, 100, true, false, "JK t10 = A (1 - exp(-b Ecs)): largest t10 (default 60)"),
+      number("ore.b", "t/kWh", 0, 100, true, false, "JK t10 = A (1 - exp(-b Ecs)): slope, Ecs in kWh/t (default 0.667: A x b = 40)"),
+      number("ore.density_kg_m3", "kg/m^3", 500, 25000, false, false, "solid density of the ore (default 2700)"),
+      number("ore.top_size_mm", "mm", 0.01, 1000, false, false, "upper bound of the coarsest size class (default 4)"),
+      integer("ore.size_classes", 4, 80, "classes of the sqrt(2) series from the top size, the finest the pan (default 20)"),
+      text("ore.feed_form", {"rosin_rammler", "gaudin_schuhmann"}, "feed size distribution (default rosin_rammler)"),
+      number("ore.feed_F80_mm", "mm", 0, 1000, true, false, "80 % passing size of the feed (default 2)"),
+      number("ore.feed_modulus", "", 0, 10, true, false, "spread of the feed distribution: Rosin-Rammler or Gaudin-Schuhmann modulus (default 1)"),
+      text("ore.breakage_function", {"t10_rosin_rammler", "austin"}, "t10 -> tn family of an event's progeny, or Austin's fixed B (default t10_rosin_rammler)"),
+      number("ore.breakage_beta", "", 0, 10, true, false, "t10_rosin_rammler modulus; austin's coarse exponent beta (default 1; austin 3)"),
+      number("ore.breakage_phi", "", 0, 1, false, false, "austin only: weight of the fine term (default 0.5)"),
+      number("ore.breakage_gamma", "", 0, 10, true, false, "austin only: fine exponent (default 1)"),
+      number("ore.target_P80_um", "um", 0, 1e6, true, false, "the grind's target P80 (default 150)"),
+      number("ore.product_size_um", "um", 0, 1e6, true, false, "grinding_rate counts ore made finer than this (default 75)"),
+      number("ore.interstitial_filling", "", 0, 3, true, false, "U: fraction of the ball bed's voids the ore fills; the ore hold-up (default 1)"),
+      number("ore.monolayer_packing", "", 0, 1, true, false, "covered area fraction of the monolayer a collision nips (default 0.6)"),
+      number("ore.max_grind_time_h", "h", 0, 1e4, true, false, "the batch grind gives up here (default 24)"),
   };
   // The lifter dimensions: a shared key names the profiles whose readers read it (none when every profile does);
   // each profile's own keys follow the shared ones, profiles in name order (the order messages list keys in).

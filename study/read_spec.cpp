@@ -634,6 +634,42 @@ void read_run(Reader& r, const Node& doc, MillSpec& c) {
               "above 0.35 of the critical time step; results may depend on the step (got " + fmt_double(R.settings.timestep_fraction) + ")");
 }
 
+void read_ore(Reader& r, const Node& doc, MillSpec& c) {
+  const Node* t = r.table(doc, "ore", "", false);
+  if (!t) return;
+  const std::string p = "ore.";
+  c.ore_given = true;
+  const std::size_t problems_before = r.problems.size();
+  r.reject_unknown(*t, p, section_fields("ore"));
+  objectives::grinding::Ore& o = c.ore;
+  o.A_percent = r.number(*t, p, "A", false).value_or(o.A_percent);
+  o.b_t_kWh = r.number(*t, p, "b", false).value_or(o.b_t_kWh);
+  o.density_kg_m3 = r.number(*t, p, "density_kg_m3", false).value_or(o.density_kg_m3);
+  o.top_size_m = r.number(*t, p, "top_size_mm", false).value_or(o.top_size_m * 1e3) * 1e-3;
+  o.classes = static_cast<int>(r.integer(*t, p, "size_classes", false).value_or(o.classes));
+  const std::string form = r.string(*t, p, "feed_form", false).value_or("rosin_rammler");
+  o.feed.form = form == "gaudin_schuhmann" ? objectives::grinding::Feed::Form::gaudin_schuhmann : objectives::grinding::Feed::Form::rosin_rammler;
+  o.feed.F80_m = r.number(*t, p, "feed_F80_mm", false).value_or(o.feed.F80_m * 1e3) * 1e-3;
+  o.feed.modulus = r.number(*t, p, "feed_modulus", false).value_or(o.feed.modulus);
+  const std::string family = r.string(*t, p, "breakage_function", false).value_or("t10_rosin_rammler");
+  const bool austin = family == "austin";
+  o.appearance.family = austin ? objectives::grinding::Appearance::Family::austin : objectives::grinding::Appearance::Family::rosin_rammler;
+  // Austin's coarse exponent is typically 2.5-5 (Austin, Klimpel & Luckie 1984, recalled): 3 when not given
+  o.appearance.beta = r.number(*t, p, "breakage_beta", false).value_or(austin ? 3.0 : o.appearance.beta);
+  for (const char* k : {"breakage_phi", "breakage_gamma"})
+    if (!austin && t->get(k)) r.warning(t->get(k), p + k, "used by breakage_function = \"austin\" only: ignored (got breakage_function = \"" + family + "\")");
+  o.appearance.phi = r.number(*t, p, "breakage_phi", false).value_or(o.appearance.phi);
+  o.appearance.gamma = r.number(*t, p, "breakage_gamma", false).value_or(o.appearance.gamma);
+  o.target_P80_m = r.number(*t, p, "target_P80_um", false).value_or(o.target_P80_m * 1e6) * 1e-6;
+  o.product_size_m = r.number(*t, p, "product_size_um", false).value_or(o.product_size_m * 1e6) * 1e-6;
+  o.interstitial_filling = r.number(*t, p, "interstitial_filling", false).value_or(o.interstitial_filling);
+  o.monolayer_packing = r.number(*t, p, "monolayer_packing", false).value_or(o.monolayer_packing);
+  o.max_time_s = r.number(*t, p, "max_grind_time_h", false).value_or(o.max_time_s / 3600) * 3600;
+  if (r.problems.size() != problems_before) return;
+  // the cross-checks (feed inside the classes, target finer than the feed) point at the table
+  for (const std::string& problem : objectives::grinding::ore_problems(o)) r.problems.push_back(r.where(t, "ore") + ": " + problem);
+}
+
 /// Levenshtein distance (insertions, deletions, substitutions), for "did you mean".
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
@@ -674,6 +710,7 @@ std::vector<std::string> design_keys(const MillSpec& c) {
     }
   for (const auto& k : section_fields("contact")) keys.push_back("contact." + k);
   for (const auto& k : section_fields("run")) keys.push_back("run." + k);
+  for (const auto& k : section_fields("ore")) keys.push_back("ore." + k);
   return keys;
 }
 
@@ -893,7 +930,7 @@ void cross_check(Reader& r, MillSpec& c) {
 MillSpec read_spec(const SpecSource& source) {
   Reader r(source.file, source.set_by);
   const Node& doc = source.document;
-  r.reject_unknown(doc, "", {"mill", "lifters", "media", "materials", "interactions", "contact", "run", "search"});
+  r.reject_unknown(doc, "", {"mill", "lifters", "media", "materials", "interactions", "contact", "run", "ore", "search"});
   MillSpec c;
   c.path = source.file;
   read_materials(r, doc, c);
@@ -903,6 +940,7 @@ MillSpec read_spec(const SpecSource& source) {
   read_contact(r, doc, c);
   read_interactions(r, doc, c);
   read_run(r, doc, c);
+  read_ore(r, doc, c);
   read_search(r, doc, c);
   if (r.problems.empty()) cross_check(r, c);
   if (!r.problems.empty()) throw core::InputError(r.problems);

@@ -10,6 +10,7 @@
 #include "geometry/profiles.hpp"
 #include "dem/settings.hpp"
 #include "geometry/validity.hpp"
+#include "objectives/grinding/ore.hpp"
 #include "study/document.hpp"
 
 /// The mill study: the typed, checked specification of a mill, its charge, the run and the search, independent of
@@ -166,6 +167,9 @@ struct MillSpec {
   std::vector<InteractionSpec> interactions;  ///< at most one row per material pair
   ContactSpec contact;
   RunSpec run;
+  /// The ore the grinding figures are computed for ([ore]; its defaults when the table is absent).
+  objectives::grinding::Ore ore;
+  bool ore_given = false;  ///< the config has an [ore] table (only then is the ore part of a run's identity)
   SearchSpec search;
   std::vector<std::string> warnings;  ///< legal but suspicious values
 

@@ -4,10 +4,10 @@
 # progress lines); the rest check input and output in milliseconds.
 liftopt_test(app_tests LIBS liftopt_app
   SOURCES config_test.cpp keys_test.cpp interactions_test.cpp charge_test.cpp identity_test.cpp cli_test.cpp calibration_test.cpp sweep_test.cpp progress_test.cpp shipped_configs_test.cpp
-          lifter_rows_test.cpp polyline_cli_test.cpp
+          lifter_rows_test.cpp polyline_cli_test.cpp grinding_cli_test.cpp
   SLOW Calibrate.* Cli.CalibrateResumes* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate* LifterRowsRun.*
        Configs/ShippedConfig.EvaluateShortRun/* Configs/ShippedConfig.SweepShortRun/*
-       Configs/ShippedConfig.OptimizeAndParetoShortRun/* PolylineCli.Evaluate*
+       Configs/ShippedConfig.OptimizeAndParetoShortRun/* PolylineCli.Evaluate* GrindCli.FromAStoredRun*
   CLI Commands/*)
 target_compile_definitions(app_tests PRIVATE LIFTOPT_BINARY="$<TARGET_FILE:liftopt>")
 add_dependencies(app_tests liftopt)

@@ -163,7 +163,7 @@ TEST(BadInput, UnknownKeyNamesTheKnownOnes) {
 
 TEST(BadInput, UnknownTopLevelTable) {
   const auto p = problems_of(std::string(kMinimal) + "\n[contct]\nmodel = \"linear\"\n");
-  EXPECT_TRUE(has_problem(p, R"(contct: unknown key \(known: mill, lifters, media, materials, interactions, contact, run, search\))"));
+  EXPECT_TRUE(has_problem(p, R"(contct: unknown key \(known: mill, lifters, media, materials, interactions, contact, run, ore, search\))"));
 }
 
 TEST(BadInput, MissingRequiredKey) {

@@ -96,7 +96,12 @@ std::string valid_value(const study::KeyInfo& k) {
       {"run.measured_revolutions", "2.0"}, {"run.timestep_s", "1e-6"}, {"run.timestep_safety_factor", "0.15"},
       {"run.seed", "7"}, {"run.threads", "1"}, {"run.samples_per_revolution", "50"},
       {"run.overlap_limit_fraction", "0.3"}, {"run.settle_max_s", "2.0"}, {"run.max_particle_steps", "1e9"},
-      {"run.energy_balance_tolerance", "0.1"}, {"run.allow_energy_mismatch", "true"}};
+      {"run.energy_balance_tolerance", "0.1"}, {"run.allow_energy_mismatch", "true"},
+      {"ore.A", "70"}, {"ore.b", "1.2"}, {"ore.density_kg_m3", "2650"}, {"ore.top_size_mm", "5.0"}, {"ore.size_classes", "24"},
+      {"ore.feed_form", "\"gaudin_schuhmann\""}, {"ore.feed_F80_mm", "1.5"}, {"ore.feed_modulus", "0.8"},
+      {"ore.breakage_function", "\"austin\""}, {"ore.breakage_beta", "2.0"}, {"ore.breakage_phi", "0.4"},
+      {"ore.breakage_gamma", "0.8"}, {"ore.target_P80_um", "120"}, {"ore.product_size_um", "100"},
+      {"ore.interstitial_filling", "0.8"}, {"ore.monolayer_packing", "0.5"}, {"ore.max_grind_time_h", "12"}};
   const auto it = chosen.find(std::string(k.path));
   return it == chosen.end() ? "" : it->second;
 }

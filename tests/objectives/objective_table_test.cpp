@@ -17,7 +17,8 @@ lo::MillObjectives distinct_objectives() {
   double x = 1;
   for (lo::Estimate* e : {&o.net_power_W, &o.net_power_work_W, &o.kinetic_energy_J, &o.milling_rate_J_per_contact,
                           &o.impact_energy_rate_W, &o.cataracting_fraction, &o.rigid_fraction, &o.shoulder_angle_deg,
-                          &o.toe_angle_deg, &o.charge_angle_deg, &o.relative_lifting_height}) {
+                          &o.toe_angle_deg, &o.charge_angle_deg, &o.relative_lifting_height,
+                          &o.grinding_rate_t_h, &o.specific_energy_kWh_t}) {
     *e = {x, x + 0.5, 3};
     x += 1;
   }
@@ -34,7 +35,9 @@ TEST(ObjectiveTable, EachRowReadsItsOwnFigure) {
       {"kinetic_energy", o.kinetic_energy_J},
       {"milling_rate", o.milling_rate_J_per_contact},
       {"cataracting_fraction", o.cataracting_fraction},
-      {"impact_energy_rate", o.impact_energy_rate_W}};
+      {"impact_energy_rate", o.impact_energy_rate_W},
+      {"grinding_rate", o.grinding_rate_t_h},
+      {"specific_energy", o.specific_energy_kWh_t}};
   ASSERT_EQ(lo::objective_table().size(), expected.size());
   for (const lo::ObjectiveInfo& row : lo::objective_table()) {
     SCOPED_TRACE(std::string(row.name));
@@ -50,7 +53,7 @@ TEST(ObjectiveTable, EachRowReadsItsOwnFigure) {
 TEST(ObjectiveTable, KeepsTheOrderOfTheSweepColumns) {
   std::string names;
   for (const lo::ObjectiveInfo& row : lo::objective_table()) names += std::string(row.name) + " ";
-  EXPECT_EQ(names, "net_power kinetic_energy milling_rate cataracting_fraction impact_energy_rate ");
+  EXPECT_EQ(names, "net_power kinetic_energy milling_rate cataracting_fraction impact_energy_rate grinding_rate specific_energy ");
 }
 
 // Names and JSON keys are unique; the JSON keys are the name with the unit's suffix, and the standard error's key

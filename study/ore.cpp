@@ -1,0 +1,200 @@
+#include "study/ore.hpp"
+
+#include <cmath>
+
+#include "core/units.hpp"
+#include "study/charge.hpp"
+
+namespace liftopt::study {
+
+objectives::grinding::CaptureSetup capture_setup(const MillSpec& config) {
+  objectives::grinding::CaptureSetup s;
+  double balls = 0, radius_sum = 0, ball_volume = 0, ore_mass = 0;
+  for (const ChargeSize& z : resolve_charge(config)) {
+    if (z.ore) {
+      ore_mass += z.mass_kg;
+      continue;
+    }
+    balls += z.count;
+    radius_sum += z.count * z.diameter_m / 2;
+    const auto m = config.materials.find(z.material);
+    if (m != config.materials.end() && m->second.density_kg_m3 > 0) ball_volume += z.mass_kg / m->second.density_kg_m3;
+  }
+  s.ball_radius_m = balls > 0 ? radius_sum / balls : 0;
+  s.ore_mass_kg = ore_mass > 0 ? ore_mass : 0.4 * config.ore.interstitial_filling * ball_volume * config.ore.density_kg_m3;
+  return s;
+}
+
+void add_grinding(objectives::MillObjectives& o, const MillSpec& config, const dem::RunRecord& run) {
+  const objectives::grinding::CaptureSetup s = capture_setup(config);
+  if (!(s.ball_radius_m > 0) || !(s.ore_mass_kg > 0)) return;
+  o.grinding = objectives::grinding::grinding_figures(config.ore, s, run);
+  o.grinding_rate_t_h = o.grinding->grinding_rate_t_h;
+  o.specific_energy_kWh_t = o.grinding->specific_energy_kWh_t;
+}
+
+}  // namespace liftopt::study
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/text.hpp"
+
+namespace liftopt::study {
+namespace {
+
+std::string est(const dem::Estimate& e, int digits = 3) { return core::format_estimate(e.mean, e.stderr_, digits); }
+std::string num(double x, int digits = 3) { return core::format_number(x, digits); }
+
+nlohmann::json histogram_json(const dem::EnergyHistogram& h) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int q = 0; q < dem::pair_kind_count; ++q)
+    if (!h.counts[static_cast<std::size_t>(q)].empty()) j[std::string(dem::pair_kind_names[static_cast<std::size_t>(q)])] = h.counts[static_cast<std::size_t>(q)];
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json ore_json(const objectives::grinding::Ore& o) {
+  namespace gr = objectives::grinding;
+  return {{"A_percent", o.A_percent},
+          {"b_t_kWh", o.b_t_kWh},
+          {"density_kg_m3", o.density_kg_m3},
+          {"top_size_m", o.top_size_m},
+          {"size_classes", o.classes},
+          {"feed_form", o.feed.form == gr::Feed::Form::rosin_rammler ? "rosin_rammler" : "gaudin_schuhmann"},
+          {"feed_F80_m", o.feed.F80_m},
+          {"feed_modulus", o.feed.modulus},
+          {"breakage_function", o.appearance.family == gr::Appearance::Family::austin ? "austin" : "t10_rosin_rammler"},
+          {"breakage_beta", o.appearance.beta},
+          {"breakage_phi", o.appearance.phi},
+          {"breakage_gamma", o.appearance.gamma},
+          {"target_P80_m", o.target_P80_m},
+          {"product_size_m", o.product_size_m},
+          {"interstitial_filling", o.interstitial_filling},
+          {"monolayer_packing", o.monolayer_packing},
+          {"max_grind_time_s", o.max_time_s}};
+}
+
+std::string grinding_report(const objectives::grinding::GrindingFigures& g, const double dem_wall_s) {
+  namespace gr = objectives::grinding;
+  const gr::Ore& o = g.ore;
+  const gr::GrindResult& w = g.window;
+  std::ostringstream os;
+  os << "grinding (batch grind, breakage rates from the collision spectra; objectives/grinding):\n";
+  os << "  ore                          A = " << num(o.A_percent) << " %, b = " << num(o.b_t_kWh) << " t/kWh, "
+     << num(o.density_kg_m3, 4) << " kg/m^3, feed F80 " << num(o.feed.F80_m * 1e3) << " mm, "
+     << (o.appearance.family == gr::Appearance::Family::austin ? "Austin B" : "t10 Rosin-Rammler progeny") << "\n";
+  os << "  ore hold-up                  " << num(g.setup.ore_mass_kg) << " kg (balls' mean diameter " << num(g.setup.ball_radius_m * 2e3)
+     << " mm)\n";
+  os << "  time to P80 = " << num(o.target_P80_m * 1e6) << " um        " << est({g.time_to_target_s.mean / 60, g.time_to_target_s.stderr_ / 60, 0})
+     << " min" << (std::isfinite(g.time_to_target_s.mean) ? "" : " (not reached in ore.max_grind_time_h)") << "\n";
+  os << "  specific energy to it        " << est(g.specific_energy_kWh_t) << " kWh/t (net power " << num(w.net_power_W, 4) << " W)\n";
+  os << "  grinding rate (-" << num(o.product_size_m * 1e6) << " um)     " << est(g.grinding_rate_t_h) << " t/h at the start\n";
+  os << "  P80 against time:";
+  for (std::size_t i = 0; i < w.states.size(); ++i)
+    os << (i ? ", " : " ") << num(w.states[i].time_s / 60) << " min " << num(w.P80_m[i] * 1e6) << " um";
+  os << "\n";
+  os << "  class [um]          S [1/min]          feed [%]  at " << num(w.states.size() > 4 ? w.states[4].time_s / 60 : 0) << " min [%]\n";
+  const std::size_t at = w.states.size() > 4 ? 4 : w.states.size() - 1;
+  for (int i = 0; i < w.classes.size(); ++i) {
+    std::vector<double> by_batch;
+    for (const auto& s : g.S_per_s_by_batch) by_batch.push_back(s[static_cast<std::size_t>(i)] * 60);
+    const dem::Estimate S = dem::batch_means(by_batch);
+    std::ostringstream range;
+    range << (i + 1 < w.classes.size() ? num(w.classes.lower_m(i) * 1e6, 4) : std::string("0")) << "-" << num(w.classes.upper_m[static_cast<std::size_t>(i)] * 1e6, 4);
+    std::string r = range.str(), s = i + 1 < w.classes.size() ? core::format_estimate(w.kinetics.S_per_s[static_cast<std::size_t>(i)] * 60, S.stderr_, 3) : "(pan)";
+    r.resize(std::max<std::size_t>(r.size(), 18), ' ');
+    s.resize(std::max<std::size_t>(s.size(), 19), ' ');
+    os << "  " << r << "  " << s << num(w.feed[static_cast<std::size_t>(i)] * 100) << "      "
+       << num(w.states[at].mass_fraction[static_cast<std::size_t>(i)] * 100) << "\n";
+  }
+  os << "  PBM cost                     " << num(g.pbm_wall_s * 1e3) << " ms";
+  if (dem_wall_s > 0) os << " (" << num(100 * g.pbm_wall_s / dem_wall_s, 2) << " % of the DEM run's " << num(dem_wall_s) << " s)";
+  os << "\n";
+  return os.str();
+}
+
+nlohmann::json grinding_json(const objectives::grinding::GrindingFigures& g, const dem::RunRecord& run) {
+  const auto& w = g.window;
+  nlohmann::json j;
+  j["ore_hold_up_kg"] = g.setup.ore_mass_kg;
+  j["ball_radius_m"] = g.setup.ball_radius_m;
+  auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  j["time_to_target_s"] = finite(g.time_to_target_s.mean);
+  j["time_to_target_stderr_s"] = finite(g.time_to_target_s.stderr_);
+  nlohmann::json classes = nlohmann::json::array();
+  for (int i = 0; i < w.classes.size(); ++i)
+    classes.push_back({{"upper_m", w.classes.upper_m[static_cast<std::size_t>(i)]}, {"S_per_s", w.kinetics.S_per_s[static_cast<std::size_t>(i)]},
+                       {"feed_fraction", w.feed[static_cast<std::size_t>(i)]}});
+  j["classes"] = classes;
+  nlohmann::json states = nlohmann::json::array();
+  for (std::size_t i = 0; i < w.states.size(); ++i)
+    states.push_back({{"time_s", w.states[i].time_s}, {"P80_m", finite(w.P80_m[i])}, {"mass_fraction", w.states[i].mass_fraction}});
+  j["batch_grind"] = states;
+  j["S_per_s_by_batch"] = g.S_per_s_by_batch;
+  // no wall time here: the JSON of a run is the same bit for bit on any machine (the report prints the PBM's cost)
+  nlohmann::json sp;
+  sp["lo_J"] = run.collision_energy.lo_J;
+  sp["bins_per_decade"] = run.collision_energy.bins_per_decade;
+  sp["measured_time_s"] = run.measured_time_s;
+  sp["mill_speed_rad_s"] = run.mill_speed_rad_s;
+  sp["net_power_W"] = run.net_power_W.mean;
+  sp["net_power_stderr_W"] = finite(run.net_power_W.stderr_);
+  sp["window"] = histogram_json(run.collision_energy);
+  nlohmann::json batches = nlohmann::json::array();
+  for (const auto& h : run.collision_energy_by_batch) batches.push_back(histogram_json(h));
+  sp["batches"] = batches;
+  j["spectra"] = sp;
+  return j;
+}
+
+dem::RunRecord spectra_from_json(const nlohmann::json& doc, const std::string& path) {
+  const auto fail = [&](const std::string& key, const std::string& what) -> void {
+    throw core::InputError(path + ": " + key + ": " + what + " (write the file with `liftopt evaluate CONFIG --json " + path + "`)");
+  };
+  if (!doc.is_object() || !doc.contains("grinding") || !doc["grinding"].is_object() || !doc["grinding"].contains("spectra"))
+    fail("grinding.spectra", "missing: not an evaluation JSON with grinding figures");
+  const nlohmann::json& sp = doc["grinding"]["spectra"];
+  dem::RunRecord r;
+  auto number = [&](const char* key) {
+    if (!sp.contains(key) || !sp[key].is_number()) fail(std::string("grinding.spectra.") + key, "missing or not a number");
+    return sp[key].get<double>();
+  };
+  r.collision_energy.lo_J = number("lo_J");
+  r.collision_energy.bins_per_decade = static_cast<int>(number("bins_per_decade"));
+  if (!(r.collision_energy.lo_J > 0) || r.collision_energy.bins_per_decade < 1) fail("grinding.spectra.lo_J", "not a histogram's bins");
+  r.measured_time_s = number("measured_time_s");
+  r.mill_speed_rad_s = number("mill_speed_rad_s");
+  r.net_power_W.mean = number("net_power_W");
+  r.net_power_W.stderr_ = sp.contains("net_power_stderr_W") && sp["net_power_stderr_W"].is_number() ? sp["net_power_stderr_W"].get<double>() : NAN;
+  auto histogram = [&](const nlohmann::json& h, const std::string& key) {
+    dem::EnergyHistogram e;
+    e.lo_J = r.collision_energy.lo_J, e.bins_per_decade = r.collision_energy.bins_per_decade;
+    if (!h.is_object()) fail(key, "not an object of pair kinds");
+    for (auto it = h.begin(); it != h.end(); ++it) {
+      int q = -1;
+      for (int k = 0; k < dem::pair_kind_count; ++k)
+        if (dem::pair_kind_names[static_cast<std::size_t>(k)] == it.key()) q = k;
+      if (q < 0) fail(key + "." + it.key(), "unknown pair kind");
+      if (!it.value().is_array()) fail(key + "." + it.key(), "not a list of counts");
+      for (const auto& c : it.value()) {
+        if (!c.is_number_unsigned() && !(c.is_number_integer() && c.get<long long>() >= 0)) fail(key + "." + it.key(), "a count that is not a whole number >= 0");
+        e.counts[static_cast<std::size_t>(q)].push_back(c.get<std::uint64_t>());
+      }
+    }
+    return e;
+  };
+  if (!sp.contains("window")) fail("grinding.spectra.window", "missing");
+  const dem::EnergyHistogram whole = histogram(sp["window"], "grinding.spectra.window");
+  r.collision_energy.counts = whole.counts;
+  if (sp.contains("batches")) {
+    if (!sp["batches"].is_array()) fail("grinding.spectra.batches", "not a list");
+    for (std::size_t b = 0; b < sp["batches"].size(); ++b)
+      r.collision_energy_by_batch.push_back(histogram(sp["batches"][b], "grinding.spectra.batches[" + std::to_string(b) + "]"));
+  }
+  return r;
+}
+
+}  // namespace liftopt::study

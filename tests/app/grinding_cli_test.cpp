@@ -1,0 +1,108 @@
+// The [ore] table's checks (file:line, exit 2, before any DEM time) and the grind command, run as a user would.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "run_liftopt.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path dir() {
+  const fs::path d = fs::temp_directory_path() / ("liftopt_grinding_cli_test_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+std::string write(const std::string& name, const std::string& text) {
+  const fs::path p = dir() / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+// A small mill (0.25 m, 4 lifters, 60 balls of 10 mm) measured for a twentieth of a revolution, then `ore`.
+std::string config(const std::string& ore) {
+  return "[mill]\ndiameter_m = 0.25\nlength_m = 0.1\nspeed_fraction_critical = 0.7\nshell_material = \"steel\"\n\n"
+         "[lifters]\ncount = 4\nprofile = \"rectangular\"\nheight_m = 0.012\nwidth_m = 0.01\nmaterial = \"steel\"\n\n"
+         "[materials.steel]\ndensity_kg_m3 = 7800\nyoungs_modulus_Pa = 1e8\npoisson_ratio = 0.3\n\n"
+         "[[media]]\nname = \"balls\"\ndiameter_m = 0.01\ncount = 60\nmaterial = \"steel\"\n\n"
+         "[run]\nspinup_revolutions = 0\nmeasured_revolutions = 0.05\nallow_energy_mismatch = true\n\n" + ore;
+}
+
+bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+}  // namespace
+
+// A value out of range names the file, line and column, the key, the value and the allowed range; nothing runs.
+TEST(GrindingConfig, AnOreValueOutOfRangeIsRefusedWithItsLine) {
+  const std::string cfg = write("bad_A.toml", config("[ore]\nA = 150\nb = -1\n"));
+  const cli_testing::Result r = cli_testing::run("evaluate " + cfg + " --quiet");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(has(r.output, "bad_A.toml:31:5: ore.A: out of range (got 150; allowed (0, 100] %)")) << r.output;
+  EXPECT_TRUE(has(r.output, "bad_A.toml:32:5: ore.b: out of range (got -1; allowed (0, 100] t/kWh)")) << r.output;
+  EXPECT_FALSE(has(r.output, "net power")) << r.output;
+}
+
+// The cross-checks point at the table: a feed coarser than the top class, a target in the pan.
+TEST(GrindingConfig, AFeedAboveTheTopSizeAndATargetInThePanAreRefused) {
+  const std::string cfg = write("bad_feed.toml", config("[ore]\ntop_size_mm = 2\nfeed_F80_mm = 3\nsize_classes = 6\ntarget_P80_um = 100\n"));
+  const cli_testing::Result r = cli_testing::run("grind " + cfg + " --quiet");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(has(r.output, "bad_feed.toml:30:1: ore.feed_F80_mm: at or above the top size (got 3 mm; allowed below ore.top_size_mm = 2 mm)")) << r.output;
+  EXPECT_TRUE(has(r.output, "ore.target_P80_um: within the pan of the size classes (got 100 um")) << r.output;
+}
+
+// Unknown keys are errors (a typo could cost a whole search), choices are listed.
+TEST(GrindingConfig, AnUnknownOreKeyAndAnUnknownFamilyAreRefused) {
+  const std::string cfg = write("typo.toml", config("[ore]\nA_percent = 50\nbreakage_function = \"whiten\"\n"));
+  const cli_testing::Result r = cli_testing::run("evaluate " + cfg + " --quiet");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(has(r.output, "ore.A_percent: unknown key (known: A, b, density_kg_m3,")) << r.output;
+  EXPECT_TRUE(has(r.output, "ore.breakage_function: unknown value (got \"whiten\"; allowed: t10_rosin_rammler, austin)")) << r.output;
+}
+
+// grind --from a file that is no evaluation JSON with grinding figures: refused, naming the file and the key.
+TEST(GrindCli, FromAJsonWithoutSpectraIsRefused) {
+  const std::string cfg = write("plain.toml", config(""));
+  const std::string json = write("other.json", "{\"net_power_W\": 3}\n");
+  const cli_testing::Result r = cli_testing::run("grind " + cfg + " --from " + json);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(has(r.output, "other.json: grinding.spectra: missing")) << r.output;
+  const cli_testing::Result missing = cli_testing::run("grind " + cfg + " --from " + (dir() / "none.json").string());
+  EXPECT_EQ(missing.status, 2) << missing.output;
+  EXPECT_TRUE(has(missing.output, "none.json: cannot read the evaluation JSON (--from)")) << missing.output;
+}
+
+// evaluate writes the grinding figures and the spectra; grind --from them with the same ore gives the same
+// figures without a DEM run, and a softer ore (twice b) grinds faster on the same spectra.
+TEST(GrindCli, FromAStoredRunRedoesTheGrindForAChangedOre) {
+  const std::string cfg = write("run.toml", config(""));
+  const std::string json = (dir() / "run.json").string();
+  const cli_testing::Result ev = cli_testing::run("evaluate " + cfg + " --quiet --json " + json);
+  ASSERT_EQ(ev.status, 0) << ev.output;
+  EXPECT_TRUE(has(ev.output, "specific energy to it")) << ev.output;
+  std::ifstream in(json);
+  const nlohmann::json stored = nlohmann::json::parse(in);
+  ASSERT_TRUE(stored.contains("grinding"));
+  ASSERT_TRUE(stored.contains("grinding_rate_t_h"));
+  const std::string same_json = (dir() / "same.json").string(), soft_json = (dir() / "soft.json").string();
+  const cli_testing::Result same = cli_testing::run("grind " + cfg + " --from " + json + " --json " + same_json);
+  ASSERT_EQ(same.status, 0) << same.output;
+  EXPECT_TRUE(has(same.output, "grinding rate (-75 um)")) << same.output;
+  EXPECT_TRUE(has(same.output, " t/h at the start")) << same.output;
+  std::ifstream s_in(same_json);
+  const nlohmann::json s = nlohmann::json::parse(s_in);
+  EXPECT_EQ(s["classes"].dump(), stored["grinding"]["classes"].dump());
+  EXPECT_EQ(s["time_to_target_s"].dump(), stored["grinding"]["time_to_target_s"].dump());
+  const cli_testing::Result soft = cli_testing::run("grind " + cfg + " --set ore.b=1.334 --from " + json + " --json " + soft_json);
+  ASSERT_EQ(soft.status, 0) << soft.output;
+  std::ifstream f_in(soft_json);
+  const nlohmann::json f = nlohmann::json::parse(f_in);
+  EXPECT_GT(f["classes"][0]["S_per_s"].get<double>(), 1.5 * s["classes"][0]["S_per_s"].get<double>());
+  EXPECT_LT(f["time_to_target_s"].get<double>(), s["time_to_target_s"].get<double>());
+}
