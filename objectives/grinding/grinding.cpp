@@ -20,7 +20,9 @@ struct WindowBatches {
 WindowBatches window_batches(const dem::RunRecord& run) {
   if (!(run.mill_speed_rad_s > 0) || !(run.measured_time_s > 0)) return {};
   const double period = 2 * core::pi / run.mill_speed_rad_s;
-  const int whole = static_cast<int>(std::floor(run.measured_time_s / period + 1e-6));
+  // the window is a whole number of steps, within half a step of the revolutions asked for: a window of 3
+  // revolutions may be 2.99999 of them
+  const int whole = static_cast<int>(std::floor(run.measured_time_s / period + 1e-3));
   if (whole < 1) return {1, run.measured_time_s};
   return {whole, period};
 }

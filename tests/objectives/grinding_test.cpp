@@ -249,3 +249,28 @@ TEST(GrindingOre, FeedFormsPassEightyPercentAtF80) {
   EXPECT_NEAR(std::accumulate(m.begin(), m.end(), 0.0), 1.0, 1e-12);
   EXPECT_TRUE(gr::ore_problems(ore).empty());
 }
+
+// A window of three revolutions is a whole number of time steps, so it may fall short of 3 periods by part of a
+// step (2.99999 revolutions in a lab-mill run): it still has three batches, each graded on its own spectra.
+TEST(GrindingGrind, AWindowAHairShortOfWholeRevolutionsKeepsEveryBatch) {
+  gr::Ore ore;
+  gr::CaptureSetup s;
+  s.ball_radius_m = 0.01;
+  s.ore_mass_kg = 2;
+  liftopt::dem::RunRecord run;
+  run.mill_speed_rad_s = 7.0;
+  run.measured_time_s = 3 * 2 * liftopt::core::pi / 7.0 * (1 - 2e-6);
+  run.net_power_W = {10, 0.1, 3};
+  run.collision_energy.counts[0].assign(51, 0);
+  run.collision_energy.counts[0][50] = 3000;
+  for (int b = 0; b < 3; ++b) {
+    liftopt::dem::EnergyHistogram h;
+    h.counts[0].assign(51, 0);
+    h.counts[0][50] = 900 + 100 * b;
+    run.collision_energy_by_batch.push_back(h);
+  }
+  const gr::GrindingFigures g = gr::grinding_figures(ore, s, run);
+  ASSERT_EQ(g.S_per_s_by_batch.size(), 3u);
+  EXPECT_LT(g.S_per_s_by_batch[0][0], g.S_per_s_by_batch[2][0]);
+  EXPECT_TRUE(std::isfinite(g.specific_energy_kWh_t.stderr_));
+}
