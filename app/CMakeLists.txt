@@ -3,6 +3,7 @@ add_library(liftopt_app STATIC
   config.cpp
   cmd_evaluate.cpp
   cmd_grind.cpp
+  grinding_plots.cpp
   cmd_sweep.cpp
   cmd_trajectory.cpp
   cmd_optimize.cpp

@@ -14,6 +14,7 @@
 #include "core/files.hpp"
 #include "core/text.hpp"
 #include "app/pictures.hpp"
+#include "app/grinding_plots.hpp"
 #include "app/vtk.hpp"
 #include "core/error.hpp"
 #include "geometry/mesh.hpp"
@@ -98,6 +99,11 @@ void write_pictures(const EvaluateOptions& o, const study::MillSpec& c, const st
     for (const auto& m : e.mill_case.scene.materials) material_names.push_back(m.name);
     write_collision_spectrum_plot((dir / "collision_spectrum.png").string(), r, "Collision-energy spectrum, " + what, material_names);
     std::cout << "  wrote " << (dir / "power_energy.png").string() << " and " << (dir / "collision_spectrum.png").string() << "\n";
+    if (e.objectives.grinding) {
+      write_grinding_passing_plot((dir / "grinding_passing.png").string(), *e.objectives.grinding, "Batch grind of the ore, " + what);
+      write_breakage_rate_plot((dir / "breakage_rates.png").string(), *e.objectives.grinding, "Breakage rates from the collision spectra, " + what);
+      std::cout << "  wrote " << (dir / "grinding_passing.png").string() << " and " << (dir / "breakage_rates.png").string() << "\n";
+    }
   }
   if (!o.vtk_dir.empty()) {
     std::vector<std::string> names;

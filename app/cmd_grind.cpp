@@ -1,12 +1,14 @@
 // liftopt grind: the grinding model (population balance with breakage rates from the collision spectra) for the
 // ore of a config, from a stored evaluation's spectra (--from) or from a fresh DEM run.
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
 #include "app/config.hpp"
+#include "app/grinding_plots.hpp"
 #include "core/error.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
@@ -16,10 +18,23 @@
 
 namespace liftopt::app {
 
+namespace {
+
+void write_plots(const GrindOptions& o, const objectives::grinding::GrindingFigures& g) {
+  if (o.plots_dir.empty()) return;
+  const std::filesystem::path dir(o.plots_dir);
+  write_grinding_passing_plot((dir / "grinding_passing.png").string(), g, "Batch grind of the ore");
+  write_breakage_rate_plot((dir / "breakage_rates.png").string(), g, "Breakage rates from the collision spectra");
+  std::cout << "  wrote " << (dir / "grinding_passing.png").string() << " and " << (dir / "breakage_rates.png").string() << "\n";
+}
+
+}  // namespace
+
 int run_grind(const GrindOptions& o) {
   const study::MillSpec config = study::read_spec(load_config_source(o.config, o.overrides));
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   core::check_output_path("--json", o.json_path, {".json"});
+  core::check_output_folder("--plots", o.plots_dir);
   objectives::grinding::CaptureSetup setup = study::capture_setup(config);
   if (o.from_json.empty()) {
     // no stored run: the DEM first (with its own checks), then the same grind
@@ -28,6 +43,8 @@ int run_grind(const GrindOptions& o) {
     const study::Evaluation e = study::evaluate_config(config, progress, 0);
     if (!e.objectives.grinding) throw core::InputError(config.path + ": the charge has no grinding balls: nothing to grind with");
     std::cout << study::grinding_report(*e.objectives.grinding, e.run.wall_seconds);
+    core::prepare_output_folder("--plots", o.plots_dir);
+    write_plots(o, *e.objectives.grinding);
     if (!o.json_path.empty()) core::write_file_atomically(o.json_path, study::grinding_json(*e.objectives.grinding, e.run).dump(2) + "\n");
     return 0;
   }
@@ -53,6 +70,8 @@ int run_grind(const GrindOptions& o) {
     throw core::InputError(config.path + ": the charge has no grinding balls: nothing to grind with");
   const objectives::grinding::GrindingFigures g = objectives::grinding::grinding_figures(config.ore, setup, run);
   std::cout << study::grinding_report(g, 0);
+  core::prepare_output_folder("--plots", o.plots_dir);
+  write_plots(o, g);
   if (!o.json_path.empty()) core::write_file_atomically(o.json_path, study::grinding_json(g, run).dump(2) + "\n");
   return 0;
 }

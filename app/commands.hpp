@@ -43,6 +43,7 @@ struct GrindOptions {
   std::vector<std::string> overrides;
   std::string from_json;    ///< empty: run the DEM; else an evaluation JSON (evaluate --json) whose spectra are used
   std::string json_path;    ///< empty: none; else the grinding figures as JSON
+  std::string plots_dir;    ///< empty: none; else grinding_passing.png and breakage_rates.png in it
   bool quiet = false;
 };
 int run_grind(const GrindOptions& o);

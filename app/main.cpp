@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
   add_set_option(grind, gd.overrides);
   grind->add_option("--from", gd.from_json, "an evaluation JSON (evaluate --json) whose spectra are used instead of a new DEM run");
   grind->add_option("--json", gd.json_path, "write the grinding figures as JSON");
+  grind->add_option("--plots", gd.plots_dir, "folder for grinding_passing.png (passing against size over time) and breakage_rates.png (S against size)");
   grind->add_flag("--quiet", gd.quiet, "no progress on stderr (a DEM run without --from)");
 
   app::SweepOptions sw;

@@ -105,4 +105,14 @@ TEST(GrindCli, FromAStoredRunRedoesTheGrindForAChangedOre) {
   const nlohmann::json f = nlohmann::json::parse(f_in);
   EXPECT_GT(f["classes"][0]["S_per_s"].get<double>(), 1.5 * s["classes"][0]["S_per_s"].get<double>());
   EXPECT_LT(f["time_to_target_s"].get<double>(), s["time_to_target_s"].get<double>());
+  // --plots: the passing curves and the rates, as PNG
+  const fs::path plots = dir() / "plots";
+  const cli_testing::Result p = cli_testing::run("grind " + cfg + " --from " + json + " --plots " + plots.string());
+  ASSERT_EQ(p.status, 0) << p.output;
+  for (const char* name : {"grinding_passing.png", "breakage_rates.png"}) {
+    std::ifstream png(plots / name, std::ios::binary);
+    char magic[4] = {};
+    png.read(magic, 4);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG") << name;
+  }
 }

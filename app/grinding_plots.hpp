@@ -1,0 +1,15 @@
+#pragma once
+#include <string>
+
+#include "objectives/grinding/grinding.hpp"
+
+/// The grinding model's pictures (PNG or SVG by the extension).
+namespace liftopt::app {
+
+/// Cumulative passing (%) against size (log axis) of the feed and of the batch grind at its report times.
+void write_grinding_passing_plot(const std::string& path, const objectives::grinding::GrindingFigures& g, const std::string& title);
+
+/// Specific breakage rate S_i (1/min, log) against the class's representative size (log), with the batches' spread.
+void write_breakage_rate_plot(const std::string& path, const objectives::grinding::GrindingFigures& g, const std::string& title);
+
+}  // namespace liftopt::app
