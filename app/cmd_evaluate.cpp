@@ -9,10 +9,12 @@
 #include "study/read_spec.hpp"
 #include "app/commands.hpp"
 #include "study/evaluation.hpp"
+#include "study/ore.hpp"
 #include "app/canvas.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
 #include "app/pictures.hpp"
+#include "app/grinding_plots.hpp"
 #include "app/vtk.hpp"
 #include "core/error.hpp"
 #include "geometry/mesh.hpp"
@@ -97,6 +99,11 @@ void write_pictures(const EvaluateOptions& o, const study::MillSpec& c, const st
     for (const auto& m : e.mill_case.scene.materials) material_names.push_back(m.name);
     write_collision_spectrum_plot((dir / "collision_spectrum.png").string(), r, "Collision-energy spectrum, " + what, material_names);
     std::cout << "  wrote " << (dir / "power_energy.png").string() << " and " << (dir / "collision_spectrum.png").string() << "\n";
+    if (e.objectives.grinding) {
+      write_grinding_passing_plot((dir / "grinding_passing.png").string(), *e.objectives.grinding, "Batch grind of the ore, " + what);
+      write_breakage_rate_plot((dir / "breakage_rates.png").string(), *e.objectives.grinding, "Breakage rates from the collision spectra, " + what);
+      std::cout << "  wrote " << (dir / "grinding_passing.png").string() << " and " << (dir / "breakage_rates.png").string() << "\n";
+    }
   }
   if (!o.vtk_dir.empty()) {
     std::vector<std::string> names;
@@ -137,7 +144,13 @@ int run_evaluate(const EvaluateOptions& o) {
   progress.line_interval_s = o.progress_interval_s;
   const study::Evaluation e = study::evaluate_config(config, progress, frames ? o.snapshots : 0);
   std::cout << study::evaluation_report(config, e);
-  if (!o.json_path.empty()) core::write_file_atomically(o.json_path, study::evaluation_json(config, e).dump(2) + "\n");
+  if (e.objectives.grinding) std::cout << study::grinding_report(*e.objectives.grinding, e.run.wall_seconds);
+  if (!o.json_path.empty()) {
+    nlohmann::json j = study::evaluation_json(config, e);
+    // what `grind --from` needs to redo the grind for another ore
+    if (e.objectives.grinding) j["grinding"] = study::grinding_json(*e.objectives.grinding, e.run);
+    core::write_file_atomically(o.json_path, j.dump(2) + "\n");
+  }
   if (!o.csv_path.empty()) core::write_file_atomically(o.csv_path, study::time_series_csv(e));
   write_pictures(o, config, e);
   // The figures and files are kept for diagnosis, but a run whose energy books do not close went numerically

@@ -1,4 +1,5 @@
 #include "study/identity.hpp"
+#include "study/ore.hpp"
 
 #include <cmath>
 #include <variant>
@@ -141,6 +142,8 @@ json resolved_config_json(const MillSpec& c) {
   // adaptive run length only where asked for, so that a fixed-length config keeps the identity it had; a
   // different target (or none) is a different evaluation
   if (R.target_relative_stderr > 0) j["run"]["target_relative_stderr"] = number(R.target_relative_stderr);
+  // decides the grinding objectives; a config without [ore] keeps the identity it had before grinding existed
+  if (c.ore_given) j["ore"] = ore_json(c.ore);
   const auto& S = c.search;
   json vars = json::object();
   for (const auto& v : S.variables) {
