@@ -126,7 +126,9 @@ std::vector<std::string> Settings::problems() const {
   if (!(overlap_limit_fraction > 0 && overlap_limit_fraction < 1)) p.push_back("overlap_limit_fraction must be in (0, 1)");
   if (!(settle_max_s > 0) || !(settle_min_s >= 0)) p.push_back("settle times must be positive");
   if (final_revolution_frames < 0) p.push_back("final_revolution_frames must be >= 0");
-  if (!(settle_kinetic_energy_per_particle_J > 0)) p.push_back("settle_kinetic_energy_per_particle_J must be > 0");
+  if (!(settle_kinetic_energy_per_particle_J >= 0) || !(settle_kinetic_energy_fraction >= 0) ||
+      !(settle_kinetic_energy_per_particle_J > 0 || settle_kinetic_energy_fraction > 0))
+    p.push_back("settle_kinetic_energy_per_particle_J and settle_kinetic_energy_fraction must be >= 0, not both 0");
   return p;
 }
 

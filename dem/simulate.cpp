@@ -180,16 +180,21 @@ RunRecord Engine::run(const Progress* progress) {
   window_start_step_ = 0;
   if (settle) {
     phase_ = Phase::settle;
+    // the settled test (Settings::settle_kinetic_energy_fraction): mean m g r over the particles
+    double mgr = 0;
+    for (int i = 0; i < n_particles_; ++i) mgr += mass_kg_[i] * pos_m_[i].r;
+    mgr *= scene_.gravity_m_s2.norm() / std::max(1, n_particles_);
+    const double settled_J = std::max(settings_.settle_kinetic_energy_per_particle_J, settings_.settle_kinetic_energy_fraction * mgr);
     for (std::int64_t k = 0;; ++k) {
       step();
-      if (k >= settle_min && k % 100 == 0 && (step_total_.kinetic_translational_J + step_total_.kinetic_rotational_J) / std::max(1, n_particles_) < settings_.settle_kinetic_energy_per_particle_J)
+      if (k >= settle_min && k % 100 == 0 && (step_total_.kinetic_translational_J + step_total_.kinetic_rotational_J) / std::max(1, n_particles_) < settled_J)
         break;
       if (k >= settle_cap) {
         std::ostringstream s;
         s << "DEM run failed: the charge did not settle within settle_max_s = " << core::format_general(settings_.settle_max_s, 6)
           << " s (kinetic energy per particle " << fmt_g((step_total_.kinetic_translational_J + step_total_.kinetic_rotational_J) / std::max(1, n_particles_)) << " J, threshold "
-          << core::format_general(settings_.settle_kinetic_energy_per_particle_J, 6) << " J; step " << step_ << ", time step " << fmt_g(dt_s_)
-          << " s). Likely fix: lower the restitution, raise settle_max_s or settle_kinetic_energy_per_particle_J";
+          << fmt_g(settled_J) << " J; step " << step_ << ", time step " << fmt_g(dt_s_)
+          << " s). Likely fix: lower the restitution, raise settle_max_s or settle_kinetic_energy_fraction";
         throw core::RunError(s.str());
       }
       if ((k & 255) == 0) report("settle", static_cast<double>(k) * dt_s_, settings_.settle_max_s, static_cast<double>(spin_steps + window_steps));

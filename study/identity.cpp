@@ -135,6 +135,7 @@ json resolved_config_json(const MillSpec& c) {
               {"samples_per_revolution", R.settings.samples_per_revolution},
               {"overlap_limit_fraction", number(R.settings.overlap_limit_fraction)},
               {"settle_max_s", number(R.settings.settle_max_s)},
+              {"settle_kinetic_energy_fraction", number(R.settings.settle_kinetic_energy_fraction)},
               {"max_particle_steps", number(R.max_particle_steps)},
               {"energy_balance_tolerance", number(R.energy_balance_tolerance)},
               {"allow_energy_mismatch", R.allow_energy_mismatch}};

@@ -626,6 +626,8 @@ void read_run(Reader& r, const Node& doc, MillSpec& c) {
   R.settings.samples_per_revolution = static_cast<int>(r.integer(*t, p, "samples_per_revolution", false).value_or(R.settings.samples_per_revolution));
   R.settings.overlap_limit_fraction = r.number(*t, p, "overlap_limit_fraction", false).value_or(R.settings.overlap_limit_fraction);
   R.settings.settle_max_s = r.number(*t, p, "settle_max_s", false).value_or(R.settings.settle_max_s);
+  R.settings.settle_kinetic_energy_fraction =
+      r.number(*t, p, "settle_kinetic_energy_fraction", false).value_or(R.settings.settle_kinetic_energy_fraction);
   R.max_particle_steps = r.number(*t, p, "max_particle_steps", false).value_or(R.max_particle_steps);
   R.energy_balance_tolerance = r.number(*t, p, "energy_balance_tolerance", false).value_or(R.energy_balance_tolerance);
   R.allow_energy_mismatch = r.boolean(*t, p, "allow_energy_mismatch").value_or(R.allow_energy_mismatch);

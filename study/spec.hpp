@@ -105,7 +105,8 @@ struct ContactSpec {
 struct RunSpec {
   /// The DEM's run settings, with the DEM's own defaults (dem/settings.hpp): the config's run.timestep_s (0:
   /// automatic), timestep_safety_factor (timestep_fraction), spinup_revolutions, measured_revolutions, threads,
-  /// samples_per_revolution, overlap_limit_fraction and settle_max_s read straight into it.
+  /// samples_per_revolution, overlap_limit_fraction, settle_max_s and settle_kinetic_energy_fraction read straight
+  /// into it.
   dem::Settings settings;
   /// Seed of the DEM run's random placement; TOML integers are signed 64-bit, so a file holds 0 .. 2^63-1, and a
   /// search sets any 64-bit value directly.

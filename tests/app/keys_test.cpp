@@ -95,7 +95,8 @@ std::string valid_value(const study::KeyInfo& k) {
       {"interactions.*.kn_N_m", "3e6"}, {"interactions.*.ks_N_m", "2e6"}, {"contact.model", "\"linear\""}, {"contact.rolling_friction", "false"}, {"run.spinup_revolutions", "0.5"},
       {"run.measured_revolutions", "2.0"}, {"run.timestep_s", "1e-6"}, {"run.timestep_safety_factor", "0.15"},
       {"run.seed", "7"}, {"run.threads", "1"}, {"run.samples_per_revolution", "50"},
-      {"run.overlap_limit_fraction", "0.3"}, {"run.settle_max_s", "2.0"}, {"run.max_particle_steps", "1e9"},
+      {"run.overlap_limit_fraction", "0.3"}, {"run.settle_max_s", "2.0"}, {"run.settle_kinetic_energy_fraction", "2e-3"},
+      {"run.max_particle_steps", "1e9"},
       {"run.energy_balance_tolerance", "0.1"}, {"run.allow_energy_mismatch", "true"}};
   const auto it = chosen.find(std::string(k.path));
   return it == chosen.end() ? "" : it->second;
