@@ -2,12 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <vector>
 #include <cmath>
 #include <omp.h>
 #include <string>
 #include <utility>
 
 #include "core/error.hpp"
+#include "core/units.hpp"
 #include "geometry/wall_query.hpp"
 #include "dem_test_util.hpp"
 
@@ -259,6 +261,53 @@ TEST(Fill, FillFractionPlacesTheRightCountWithoutOverlap) {
     for (std::size_t j = i + 1; j < p.size(); ++j)
       EXPECT_GE((p[i].position_m - p[j].position_m).norm(), p[i].radius_m + p[j].radius_m) << i << " " << j;
   }
+}
+}  // namespace
+}  // namespace liftopt::dem
+
+namespace liftopt::dem {
+namespace {
+// The fill is a packed bed, not a cloud: 253 balls of 10 mm (15 % of the 150 x 50 mm mill) deposited bottom up
+// fill the part of the mill below their top (the 95th percentile of the ball tops) at a solid fraction of at least
+// 0.35. The random placement in the air this replaced put them at 25 % solid in a taller region, so the charge fell
+// and bounced for most of the settling.
+TEST(Fill, MediaAreDepositedAsAPackedBed) {
+  Scene s = testing::small_mill(0, 4, 0.75);
+  s.media = {{0.010, 0, 0, 0.15}};
+  const std::vector<Particle> p = fill_media(s, 3);
+  ASSERT_EQ(p.size(), 253u);
+  std::vector<double> tops;
+  for (const Particle& q : p) tops.push_back(q.position_m.y() + q.radius_m);
+  std::sort(tops.begin(), tops.end());
+  const double h = tops[tops.size() * 95 / 100], R = 0.075, L = 0.05;
+  const double segment = R * R * std::acos(-h / R) + h * std::sqrt(R * R - h * h);  // disc area below y = h
+  double solid = 0;
+  for (const Particle& q : p)
+    if (q.position_m.y() + q.radius_m <= h) solid += 4.0 / 3.0 * core::pi * std::pow(q.radius_m, 3);
+  EXPECT_GT(solid / (segment * L), 0.35) << "bed top " << h << " m";
+}
+
+// The settled test is relative to m g r: a charge 8 times as dense on springs 8 times as stiff (linear model, so
+// every force and mass scales by exactly 8 and the trajectory is the same to the last bit) settles at the same
+// step. An absolute threshold in joules settled the heavy charge later; it held a 5 m mill's steel balls to a
+// speed several times lower than a lab mill's glass balls.
+TEST(Run, SettledTestIsRelativeToTheBallsWeight) {
+  auto settle_time = [](double scale, const Settings& st) {
+    Scene s = testing::small_mill(60, 4, 0.75);
+    s.contact = Linear{};
+    for (Material& m : s.materials) m.density_kg_m3 *= scale, m.kn_N_m = 2e4 * scale, m.ks_N_m = 1e4 * scale;
+    return simulate(s, st, 5).settle_time_s;
+  };
+  Settings st = testing::rest_settings(1e-4);
+  st.record_collisions = false;
+  const double light = settle_time(1, st), heavy = settle_time(8, st);
+  EXPECT_GT(light, 0);
+  EXPECT_EQ(light, heavy);
+  // an absolute threshold (the old rule) between the two charges' relative ones tells them apart
+  Settings absolute = st;
+  absolute.settle_kinetic_energy_fraction = 0;
+  absolute.settle_kinetic_energy_per_particle_J = 2e-6;
+  EXPECT_LT(settle_time(1, absolute), settle_time(8, absolute));
 }
 }  // namespace
 }  // namespace liftopt::dem
