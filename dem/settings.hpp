@@ -50,10 +50,12 @@ struct Settings {
   /// Settled when the mean kinetic energy per particle falls below settle_kinetic_energy_fraction x the mean
   /// m g r of the particles (the energy of lifting a ball by its own radius), or below the absolute
   /// settle_kinetic_energy_per_particle_J if that is larger. The relative test holds any mill to the same
-  /// standard: 1e-3 m g r is a mean speed of sqrt(2e-3 g r) (13 mm/s for the lab mill's balls, 24 mm/s for 60 mm
-  /// ones), where the old absolute 1e-6 J was a mean speed of 16 mm/s for the lab mill's glass balls but 1.4 mm/s
+  /// standard: 3e-3 m g r is a mean speed of sqrt(6e-3 g r) (23 mm/s for the lab mill's balls, 42 mm/s for 60 mm
+  /// ones, some 3 % of the shell speed either mill spins up to), where the old absolute 1e-6 J was a mean speed of 16 mm/s for the lab mill's glass balls but 1.4 mm/s
   /// for 80 mm steel ones, which took the 5 m industrial slice two simulated seconds to reach.
-  double settle_kinetic_energy_fraction = 1e-3;
+  /// What is left below that is a few balls creeping into pockets, which the first lifter sweep of the spin-up
+  /// undoes: 3e-3 instead of 1e-3 settled the hi-lo lab mill in 0.2 s instead of 0.56 s.
+  double settle_kinetic_energy_fraction = 3e-3;
   double settle_kinetic_energy_per_particle_J = 0;
   double settle_min_s = 0.1;        ///< settle at least this long
   double settle_max_s = 3.0;        ///< RunError if not settled by then

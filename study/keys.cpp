@@ -124,7 +124,7 @@ std::vector<KeyInfo> make_table() {
              "largest overlap, as a fraction of the smaller radius, before the run stops with an error"),
       number("run.settle_max_s", "s", 0, 1000, true, false, "longest settling before spin-up"),
       number("run.settle_kinetic_energy_fraction", "", 0, 1, true, false,
-             "settled when the mean kinetic energy per ball is below this fraction of the mean m g r (default 1e-3)"),
+             "settled when the mean kinetic energy per ball is below this fraction of the mean m g r (default 3e-3)"),
       number("run.max_particle_steps", "", 1e3, 1e15, false, false, "refuse a run longer than this many particle-steps (default 1e10)"),
       number("run.energy_balance_tolerance", "", 0, 1, true, false,
              "largest energy-balance mismatch, as a fraction of the walls' work (default 0.05)"),
