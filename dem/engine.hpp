@@ -243,6 +243,9 @@ class Engine {
   std::vector<int> pair_begin_, pair_j_, pair_i_;  // pair_i_[k]: the i of pair k
   std::vector<PairState> pair_state_;
   std::vector<std::uint8_t> pair_touching_;        // pair_state_[k].touching, compact for the branch-free first pass
+  // periodic slice: the image of pair k, z_j + pair_wrap_[k] L is the copy of j nearest i (the positions are
+  // wrapped only at a rebuild, so it stays the same until the next one); empty otherwise
+  std::vector<std::int8_t> pair_wrap_;
   // Results do not depend on the thread count: the particles are split into blocks (contiguous slot ranges, at
   // every rebuild, balanced by pair count; their number follows from the particle count alone), and a thread
   // takes whole blocks. Every sum a block makes (its StepAcc, its particles' forces from the pairs of its own
@@ -252,6 +255,7 @@ class Engine {
   int blocks_ = 1;
   std::vector<int> block_begin_;        // blocks_ + 1 slot boundaries
   std::vector<int> block_first_source_; // per block: the first block with a pair reaching into it
+  std::vector<std::uint64_t> block_reach_;  // per block: bit r set where one of its pairs reaches into block r
   std::vector<int> thread_block_;       // threads_ + 1 block boundaries
   std::vector<std::vector<CrossForce>> cross_;  // per block, the first cross_count_[b] in use this step
   std::vector<int> cross_count_;
@@ -268,10 +272,15 @@ class Engine {
   int rebuilds_ = 0;
   struct Scratch {  // rebuild buffers, kept so a rebuild allocates nothing once warm
     std::vector<std::pair<std::uint64_t, PairState>> old;
-    std::vector<int> ob, oj, fill, cstart, cidx, cell_of, new_start, new_j, inv, cand;
+    std::vector<int> ob, oj, fill, cstart, cidx, cell_of, new_start, inv;
     std::vector<const PairState*> os;
-    std::vector<PairState> new_st;
     std::vector<unsigned char> permute;  // sort_particles' buffer
+    struct Part {  // one thread's share of the pair search (build_pairs)
+      std::vector<int> j, cand;
+      std::vector<PairState> st;
+      std::vector<std::int8_t> w, candw;
+    };
+    std::vector<Part> part;  // per thread
   } scratch_;
   // walls
   std::unique_ptr<geometry::WallQuery> wall_query_;

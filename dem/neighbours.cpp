@@ -181,101 +181,147 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
   }
   std::vector<int>& new_start = scratch_.new_start;
   new_start.assign(n_particles_ + 1, 0);
-  std::vector<int>& new_j = scratch_.new_j;
-  new_j.clear();
-  std::vector<PairState>& new_st = scratch_.new_st;
-  new_st.clear();
-  std::vector<int>& cand = scratch_.cand;
-  cand.resize(n_particles_);
-  // the pair (i, j) goes into the list with its history, if it had one
-  auto add = [&](int i, int j) {
-    new_j.push_back(j);
-    PairState st{};
-    for (int o = ob[i]; o < ob[i + 1]; ++o)
-      if (oj[o] == j) {
-        st = *os[o];
-        break;
-      }
-    new_st.push_back(st);
-  };
-  if (sort && !periodic_) {
-    // Half stencil over contiguous slot ranges: the rest of i's own row (its cell after i, and the cell at
-    // x + 1), then the rows at (dy, dz) = (+1, 0), (-1, +1), (0, +1), (+1, +1), each three cells wide. Every
-    // slot in them is above i, so each pair is met once, from its lower slot.
-    constexpr int rows[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
-    for (int i = 0; i < n_particles_; ++i) {
-      const Pos p = pos_m_[i];
-      const int c = cell_of[i];
-      const int cx = c % g.nx, cy = (c / g.nx) % g.ny, cz = c / (g.nx * g.ny);
-      const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, g.nx - 1);
-      int lo[5], hi[5], nr = 0;
-      lo[nr] = i + 1, hi[nr] = cstart[(cz * g.ny + cy) * g.nx + x_hi + 1], ++nr;
-      for (const auto& r : rows) {
-        const int yy = cy + r[0], zz = cz + r[1];
-        if (yy < 0 || yy >= g.ny || zz >= g.nz) continue;
-        const int base = (zz * g.ny + yy) * g.nx;
-        lo[nr] = cstart[base + x_lo], hi[nr] = cstart[base + x_hi + 1], ++nr;
-      }
-      int m = 0;
-      for (int q = 0; q < nr; ++q)
-        for (int j = lo[q]; j < hi[q]; ++j) {  // branch-free: most candidates are out of range
-          const Pos& o = pos_m_[j];
-          const double dx = p.x - o.x, dy = p.y - o.y, dz = p.z - o.z, rc = p.r + o.r + skin_m_;
-          cand[m] = j;
-          m += dx * dx + dy * dy + dz * dz < rc * rc;
+  // Over sorted slots the cells of a row along x are one contiguous range of slots, so the search runs over rows
+  // of three cells. Of i's 3 x 3 rows, those that come after i's own row in cell order hold only slots above i,
+  // those before it only slots below, and i's own row from i + 1 on: the pairs (i, j > i), each met once, in
+  // the order the cell-by-cell search below gives. A periodic slice of at least 3 layers wraps z: each of the
+  // three z layers is then another layer, and the row's image (the wrap) is that of every pair in it within the
+  // cutoff (a layer is at least a cutoff thick).
+  const bool rows = sort && (!periodic_ || g.nz >= 3);
+  int dz_lo = -1, dz_hi = 1;
+  // in a periodic slice of only 1 or 2 cells the wrapped neighbours coincide with the cell itself or with each
+  // other, so each cell is visited once (a pair must be found exactly once)
+  if (periodic_ && g.nz == 1) dz_lo = dz_hi = 0;
+  if (periodic_ && g.nz == 2) dz_lo = 0;
+  const double L = period_length_m_;
+  const double skin = skin_m_;
+  const Pos* P = pos_m_.data();
+  const int T = threads_;
+  if (static_cast<int>(scratch_.part.size()) < T) scratch_.part.resize(T);
+  // the pairs of slots [i0, i1) into part (their count per i into new_start[i + 1]); a particle's pairs do
+  // not depend on how the slots are shared out, so neither does the list
+  auto search = [&](int i0, int i1, Scratch::Part& part) {
+    part.j.clear(), part.st.clear(), part.w.clear();
+    part.cand.resize(n_particles_), part.candw.resize(n_particles_);
+    int* cand = part.cand.data();
+    std::int8_t* candw = part.candw.data();
+    auto add = [&](int i, int j, int w) {  // with its history, if it had one
+      part.j.push_back(j);
+      if (periodic_) part.w.push_back(static_cast<std::int8_t>(w));
+      PairState st{};
+      for (int o = ob[i]; o < ob[i + 1]; ++o)
+        if (oj[o] == j) {
+          st = *os[o];
+          break;
         }
-      for (int a = 0; a < m; ++a) add(i, cand[a]);
-      new_start[i + 1] = static_cast<int>(new_j.size());
-    }
-  } else {
-    // z neighbours: -1, 0, +1; in a periodic slice of only 1 or 2 cells the wrapped neighbours coincide with the
-    // cell itself or with each other, so each cell is visited once (a pair must be found exactly once).
-    int dz_lo = -1, dz_hi = 1;
-    if (periodic_ && g.nz == 1) dz_lo = dz_hi = 0;
-    if (periodic_ && g.nz == 2) dz_lo = 0;
-    const double L = period_length_m_;
-    for (int i = 0; i < n_particles_; ++i) {
-      const Pos& p = pos_m_[i];
-      const auto c = g.cell(p.x, p.y, p.z);
-      for (int dz = dz_lo; dz <= dz_hi; ++dz) {
-        int cz = c[2] + dz;
-        if (periodic_) {
-          cz = (cz + g.nz) % g.nz;
-        } else if (cz < 0 || cz >= g.nz) {
-          continue;
+      part.st.push_back(st);
+    };
+    for (int i = i0; i < i1; ++i) {
+      const std::size_t before = part.j.size();
+      const Pos p = P[i];
+      if (rows) {
+        const int c = cell_of[i];
+        const int cx = c % g.nx, cy = (c / g.nx) % g.ny, cz = c / (g.nx * g.ny);
+        const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, g.nx - 1);
+        const int own = cz * g.ny + cy;
+        int m = 0;
+        for (int dz = -1; dz <= 1; ++dz) {
+          int zz = cz + dz, wrap = 0;
+          if (zz < 0 || zz >= g.nz) {
+            if (!periodic_) continue;
+            wrap = zz < 0 ? -1 : 1;  // z_j + wrap L is the image nearest i
+            zz -= wrap * g.nz;
+          }
+          const double shift = L * wrap;
+          for (int dy = -1; dy <= 1; ++dy) {
+            const int yy = cy + dy;
+            if (yy < 0 || yy >= g.ny) continue;
+            const int row = zz * g.ny + yy;
+            if (row < own) continue;
+            const int lo = row == own ? i + 1 : cstart[row * g.nx + x_lo], hi = cstart[row * g.nx + x_hi + 1];
+            for (int j = lo; j < hi; ++j) {  // branch-free: most candidates are out of range
+              const Pos& o = P[j];
+              double dzz = p.z - o.z;
+              if (periodic_) dzz -= shift;
+              const double dx = p.x - o.x, dy2 = p.y - o.y, rc = p.r + o.r + skin;
+              cand[m] = j;
+              candw[m] = static_cast<std::int8_t>(wrap);
+              m += dx * dx + dy2 * dy2 + dzz * dzz < rc * rc;
+            }
+          }
         }
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int cy = c[1] + dy;
-          if (cy < 0 || cy >= g.ny) continue;
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int cx = c[0] + dx;
-            if (cx < 0 || cx >= g.nx) continue;
-            const int cc = (cz * g.ny + cy) * g.nx + cx;
-            for (int k = cstart[cc]; k < cstart[cc + 1]; ++k) {
-              const int j = cidx[k];
-              if (j <= i) continue;
-              const Pos& q = pos_m_[j];
-              double ddz = p.z - q.z;
-              if (periodic_) ddz -= L * std::nearbyint(ddz / L);
-              const double ddx = p.x - q.x, ddy = p.y - q.y, rc = p.r + q.r + skin_m_;
-              if (ddx * ddx + ddy * ddy + ddz * ddz >= rc * rc) continue;
-              add(i, j);
+        for (int a = 0; a < m; ++a) add(i, cand[a], candw[a]);
+      } else {
+        const auto c = g.cell(p.x, p.y, p.z);
+        for (int dz = dz_lo; dz <= dz_hi; ++dz) {
+          int cz = c[2] + dz;
+          if (periodic_) {
+            cz = (cz + g.nz) % g.nz;
+          } else if (cz < 0 || cz >= g.nz) {
+            continue;
+          }
+          for (int dy = -1; dy <= 1; ++dy) {
+            const int cy = c[1] + dy;
+            if (cy < 0 || cy >= g.ny) continue;
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int cx = c[0] + dx;
+              if (cx < 0 || cx >= g.nx) continue;
+              const int cc = (cz * g.ny + cy) * g.nx + cx;
+              for (int k = cstart[cc]; k < cstart[cc + 1]; ++k) {
+                const int j = cidx[k];
+                if (j <= i) continue;
+                const Pos& q = P[j];
+                double ddz = p.z - q.z, n = 0;
+                if (periodic_) n = std::nearbyint(ddz / L), ddz -= L * n;
+                const double ddx = p.x - q.x, ddy = p.y - q.y, rc = p.r + q.r + skin;
+                if (ddx * ddx + ddy * ddy + ddz * ddz >= rc * rc) continue;
+                add(i, j, static_cast<int>(n));
+              }
             }
           }
         }
       }
-      new_start[i + 1] = static_cast<int>(new_j.size());
+      new_start[i + 1] = static_cast<int>(part.j.size() - before);
+    }
+  };
+  auto gather = [&](int i0, int i1, const Scratch::Part& part) {
+    const int k0 = new_start[i0];
+    std::copy(part.j.begin(), part.j.end(), pair_j_.begin() + k0);
+    std::copy(part.st.begin(), part.st.end(), pair_state_.begin() + k0);
+    if (periodic_) std::copy(part.w.begin(), part.w.end(), pair_wrap_.begin() + k0);
+    for (int i = i0; i < i1; ++i)
+      for (int k = new_start[i]; k < new_start[i + 1]; ++k) {
+        pair_i_[k] = i;
+        pair_touching_[k] = pair_state_[k].touching ? 1 : 0;
+      }
+  };
+  auto finish_counts = [&] {
+    for (int i = 0; i < n_particles_; ++i) new_start[i + 1] += new_start[i];
+    const std::size_t np = static_cast<std::size_t>(new_start[n_particles_]);
+    pair_j_.resize(np), pair_state_.resize(np), pair_i_.resize(np), pair_touching_.resize(np);
+    pair_wrap_.resize(periodic_ ? np : 0);
+  };
+  // the slots shared out by count (the split changes no result)
+  auto range = [&](int t) { return std::pair<int, int>(static_cast<int>(static_cast<std::int64_t>(n_particles_) * t / T),
+                                                       static_cast<int>(static_cast<std::int64_t>(n_particles_) * (t + 1) / T)); };
+  if (T == 1) {
+    search(0, n_particles_, scratch_.part[0]);
+    finish_counts();
+    gather(0, n_particles_, scratch_.part[0]);
+  } else {
+#pragma omp parallel num_threads(T)
+    {
+      const int t = omp_get_thread_num();
+      const auto [i0, i1] = range(t);
+      search(i0, i1, scratch_.part[t]);
+#pragma omp barrier
+#pragma omp single
+      finish_counts();
+      gather(i0, i1, scratch_.part[t]);
     }
   }
   // a touching pair always stays within the cutoff, so every history has found its place
   pair_begin_.swap(new_start);
-  pair_j_.swap(new_j);
-  pair_state_.swap(new_st);
-  pair_touching_.resize(pair_state_.size());
-  pair_i_.resize(pair_j_.size());
-  for (int i = 0; i < n_particles_; ++i)
-    for (int k = pair_begin_[i]; k < pair_begin_[i + 1]; ++k) pair_i_[k] = i;
-  for (std::size_t k = 0; k < pair_state_.size(); ++k) pair_touching_[k] = pair_state_[k].touching ? 1 : 0;
   if (active_pairs_.size() < pair_j_.size()) active_pairs_.resize(pair_j_.size());
   if (near_pairs_.size() < pair_j_.size()) near_pairs_.resize(pair_j_.size());
   near_rebuild_due_ = true;  // pair indices have changed
@@ -291,12 +337,15 @@ void Engine::assign_blocks() {
   int b = 1;
   for (int i = 0; i < n_particles_ && b < blocks_; ++i)
     while (b < blocks_ && static_cast<double>(pair_begin_[i] + i) >= total * b / blocks_) block_begin_[b++] = i;
+  static_assert(max_blocks <= 64, "block_reach_ is a 64-bit mask");
   for (int q = 0; q < blocks_; ++q) block_first_source_[q] = q;
+  block_reach_.assign(blocks_, 0);
   for (int q = 0; q < blocks_; ++q)
     for (int k = pair_begin_[block_begin_[q]]; k < pair_begin_[block_begin_[q + 1]]; ++k) {
       int r = q;
       while (pair_j_[k] >= block_begin_[r + 1]) ++r;
       block_first_source_[r] = std::min(block_first_source_[r], q);
+      block_reach_[q] |= std::uint64_t{1} << r;
     }
   thread_block_.assign(threads_ + 1, blocks_);
   thread_block_[0] = 0;

@@ -12,33 +12,40 @@ namespace liftopt::dem::kernel {
 #pragma GCC diagnostic ignored "-Wpsabi"
 // The near list: of the neighbour pairs [k0, k1), those within r_i + r_j + near_skin now or touching last step,
 // in order, into near (returns how many). While no particle has moved near_skin / 2 since, no pair outside it can
-// touch (nor can have touched), so the per-step screen runs over it alone and finds the same pairs.
-int build_near(const Pos* P, const int* PI, const int* PJ, const std::uint8_t* touch, int k0, int k1,
-               double near_skin, int* near) {
+// touch (nor can have touched), so the per-step screen runs over it alone and finds the same pairs. In a periodic
+// slice, W[k] is pair k's image (Engine::pair_wrap_) and L the period.
+template <bool Periodic>
+int build_near(const Pos* P, const int* PI, const int* PJ, const std::int8_t* W, double L,
+               const std::uint8_t* touch, int k0, int k1, double near_skin, int* near) {
   int nn = 0;
   for (int k = k0; k < k1; ++k) {
     const Pos& a = P[PI[k]];
     const Pos& b = P[PJ[k]];
-    const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z, reach = a.r + b.r + near_skin;
+    double dz = a.z - b.z;
+    if constexpr (Periodic) dz -= L * W[k];
+    const double dx = a.x - b.x, dy = a.y - b.y, reach = a.r + b.r + near_skin;
     near[nn] = k;
     nn += (dx * dx + dy * dy + dz * dz < reach * reach) | touch[k];
   }
   return nn;
 }
 
-// Pass 1 of pair_forces without a periodic wrap: of the pairs of the near list, the indices of those that touch
-// now or touched last step, into act (returns how many). Four pairs at a time: their positions (x, y, z, r) are
-// loaded as 4-vectors and transposed, so d^2 = (dx^2 + dy^2) + dz^2 and r_i + r_j are formed as in the scalar
-// test (the periodic one in pair_forces), and the same pairs are chosen, bit for bit.
-[[gnu::target_clones("avx2", "default")]] int screen_near(const Pos* P, const int* PI, const int* PJ,
-                                                          const std::uint8_t* touch, const int* near, int nn, int* act) {
+// Pass 1 of pair_forces: of the pairs of the near list, the indices of those that touch now or touched last step,
+// into act (returns how many). Four pairs at a time: their positions (x, y, z, r) are loaded as 4-vectors and
+// transposed, so d^2 = (dx^2 + dy^2) + dz^2 and r_i + r_j are formed as in the scalar test (the tail, and pass
+// 2), and the same pairs are chosen, bit for bit. In a periodic slice dz is (z_i - z_j) - L W[k], as in pass 2.
+template <bool Periodic>
+[[gnu::always_inline]] inline int screen_near_impl(const Pos* P, const int* PI, const int* PJ, const std::int8_t* W,
+                                                   double L, const std::uint8_t* touch, const int* near, int nn,
+                                                   int* act) {
   int na = 0, a = 0;
   for (; a + 4 <= nn; a += 4) {
     v4d q[4], s[4];
     for (int l = 0; l < 4; ++l) {
       const int k = near[a + l];
       const v4d x = load4(&P[PI[k]].x), y = load4(&P[PJ[k]].x);
-      const v4d d = x - y;
+      v4d d = x - y;
+      if constexpr (Periodic) d -= v4d{0, 0, L * W[k], 0};
       q[l] = d * d;
       s[l] = x + y;
     }
@@ -59,11 +66,24 @@ int build_near(const Pos* P, const int* PI, const int* PJ, const std::uint8_t* t
     const int k = near[a];
     const Pos& x = P[PI[k]];
     const Pos& y = P[PJ[k]];
-    const double dx = x.x - y.x, dy = x.y - y.y, dz = x.z - y.z, rs = x.r + y.r;
+    double dz = x.z - y.z;
+    if constexpr (Periodic) dz -= L * W[k];
+    const double dx = x.x - y.x, dy = x.y - y.y, rs = x.r + y.r;
     act[na] = k;
     na += (dx * dx + dy * dy + dz * dz < rs * rs) | touch[k];
   }
   return na;
+}
+
+[[gnu::target_clones("avx2", "default")]] int screen_near(const Pos* P, const int* PI, const int* PJ,
+                                                          const std::uint8_t* touch, const int* near, int nn, int* act) {
+  return screen_near_impl<false>(P, PI, PJ, nullptr, 0, touch, near, nn, act);
+}
+[[gnu::target_clones("avx2", "default")]] int screen_near_periodic(const Pos* P, const int* PI, const int* PJ,
+                                                                   const std::int8_t* W, double L,
+                                                                   const std::uint8_t* touch, const int* near, int nn,
+                                                                   int* act) {
+  return screen_near_impl<true>(P, PI, PJ, W, L, touch, near, nn, act);
 }
 
 #pragma GCC diagnostic pop
@@ -78,7 +98,7 @@ void Engine::pair_forces(int t, int b, StepAcc& acc) {
   CrossForce* cross = nullptr;  // sized below, once the contact count is known
   int n_cross = 0;
   ContactBatch& B = tb.law;
-  const double dt = dt_s_, L = period_length_m_, invL = Periodic ? 1 / period_length_m_ : 0;
+  const double dt = dt_s_, L = period_length_m_;
   const double lim = settings_.overlap_limit_fraction;
   const double now = abs_time(), t0 = window_start_time();
   double d_nd = 0, d_td = 0, d_sf = 0, d_rf = 0, elastic_energy_J = 0;
@@ -133,21 +153,12 @@ void Engine::pair_forces(int t, int b, StepAcc& acc) {
   // branches)
   const int* PI = pair_i_.data();
   int na = 0;
-  if constexpr (Periodic) {
-    // a slice: the whole list, scalar, with the minimum image along z
-    for (int k = k0; k < k1; ++k) {
-      const Pos& pi = P[PI[k]];
-      const Pos& pj = P[PJ[k]];
-      const double dx = pi.x - pj.x, dy = pi.y - pj.y;
-      const double dz = pi.z - pj.z - L * std::nearbyint((pi.z - pj.z) * invL);
-      const double rs = pi.r + pj.r;
-      act[na] = k;
-      na += (dx * dx + dy * dy + dz * dz < rs * rs) | ptouch[k];
-    }
-  } else {
+  const std::int8_t* W = pair_wrap_.data();
+  {
     int* near = near_pairs_.data() + k0;
-    if (near_rebuild_due_) near_count_[b] = build_near(P, PI, PJ, ptouch, k0, k1, near_skin_m_, near);
-    na = screen_near(P, PI, PJ, ptouch, near, near_count_[b], act);
+    if (near_rebuild_due_) near_count_[b] = build_near<Periodic>(P, PI, PJ, W, L, ptouch, k0, k1, near_skin_m_, near);
+    na = Periodic ? screen_near_periodic(P, PI, PJ, W, L, ptouch, near, near_count_[b], act)
+                  : screen_near(P, PI, PJ, ptouch, near, near_count_[b], act);
   }
   if (cross_[b].size() < static_cast<std::size_t>(na)) cross_[b].resize(na);
   cross = cross_[b].data();
@@ -160,7 +171,7 @@ void Engine::pair_forces(int t, int b, StepAcc& acc) {
     {
       const double dx = pi.x - pj.x, dy = pi.y - pj.y;
       double dz = pi.z - pj.z;
-      if constexpr (Periodic) dz -= L * std::nearbyint(dz * invL);
+      if constexpr (Periodic) dz -= L * W[k];
       const double d2 = dx * dx + dy * dy + dz * dz, rs = pi.r + pj.r;
       PairState& st = pair_state_[k];
       if (d2 >= rs * rs) {
@@ -231,6 +242,8 @@ void Engine::add_cross_forces(int t, int b) {
   FT* F = force_.data();
   std::uint8_t* C = touched_.data();
   for (int q = block_first_source_[b]; q < b; ++q) {
+    // a periodic slice's first blocks reach the last ones across the wrap, but not the ones between
+    if (!(block_reach_[q] >> b & 1)) continue;
     const CrossForce* e = cross_[q].data();
     for (int x = 0; x < cross_count_[q]; ++x) {
       const int j = (e[x].j >= lo) & (e[x].j < hi) ? e[x].j : sink;  // branch-free, as in the scatter

@@ -30,7 +30,7 @@ namespace kernel {
 // ---------------------------------------------------------------- one step
 void Engine::step() {
   if (rebuild_due_) rebuild();
-  if (near_rebuild_due_ && !periodic_) pos_at_near_build_m_ = pos_m_;
+  if (near_rebuild_due_) pos_at_near_build_m_ = pos_m_;
   const double theta = mill_angle();
   cos_mill_angle_ = std::cos(theta), sin_mill_angle_ = std::sin(theta);
   cos_step_angle_minus_1_ = std::cos(omega_rad_s_ * dt_s_) - 1, sin_step_angle_ = std::sin(omega_rad_s_ * dt_s_);
@@ -59,7 +59,7 @@ void Engine::step() {
 #pragma omp barrier
     // every block's own sums and cross shares are complete; the update of particle i touches only particle i
     const UpdateArrays arr{pos_m_.data(), vel_.data(), vel_full_step_.data(), pos_at_rebuild_m_.data(),
-                           periodic_ ? pos_at_rebuild_m_.data() : pos_at_near_build_m_.data(), mass_kg_.data(), inv_mass_per_kg_.data(),
+                           pos_at_near_build_m_.data(), mass_kg_.data(), inv_mass_per_kg_.data(),
                            inv_inertia_per_kg_m2_.data(), last_contact_s_.data(), force_.data(), touched_.data()};
     const double gv[3] = {g.x(), g.y(), g.z()};
     for (int b = b0; b < b1; ++b) {
@@ -340,11 +340,12 @@ RunRecord Engine::run(const Progress* progress) {
     add(per_particle, force_), add(per_particle, touched_), add(per_particle, wall_todo_);
     add(per_particle, scratch_.fill), add(per_particle, scratch_.cstart), add(per_particle, scratch_.cidx);
     add(per_particle, scratch_.cell_of), add(per_particle, scratch_.new_start), add(per_particle, scratch_.inv);
-    add(per_particle, scratch_.cand), add(per_particle, scratch_.ob), add(per_particle, scratch_.permute);
+    add(per_particle, scratch_.ob), add(per_particle, scratch_.permute);
+    for (const auto& p : scratch_.part) add(per_particle, p.cand), add(per_particle, p.candw);
     add(contacts, pair_j_), add(contacts, pair_i_), add(contacts, pair_state_), add(contacts, pair_touching_);
     add(contacts, active_pairs_), add(contacts, near_pairs_), add_each(contacts, cross_);
-    add(contacts, scratch_.old), add(contacts, scratch_.oj), add(contacts, scratch_.os), add(contacts, scratch_.new_j);
-    add(contacts, scratch_.new_st);
+    add(contacts, scratch_.old), add(contacts, scratch_.oj), add(contacts, scratch_.os), add(contacts, pair_wrap_);
+    for (const auto& p : scratch_.part) add(contacts, p.j), add(contacts, p.st), add(contacts, p.w);
     record_.bytes_per_particle = n_particles_ > 0 ? per_particle / static_cast<std::size_t>(n_particles_) : 0;
     record_.contact_bytes = contacts;
   }
