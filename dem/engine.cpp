@@ -105,6 +105,8 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   touched_.assign(n_particles_ + threads_, 0);
   block_acc_.resize(blocks_);
   cross_.resize(blocks_);
+  cross_by_target_.resize(blocks_);
+  cross_begin_.assign(blocks_, {});
   cross_count_.assign(blocks_, 0);
   wall_todo_.resize(n_particles_);
   near_count_.assign(blocks_, 0);

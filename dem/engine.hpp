@@ -259,6 +259,11 @@ class Engine {
   std::vector<int> thread_block_;       // threads_ + 1 block boundaries
   std::vector<std::vector<CrossForce>> cross_;  // per block, the first cross_count_[b] in use this step
   std::vector<int> cross_count_;
+  // per block, its cross shares stably sorted by the block of j: those for block r at
+  // cross_begin_[b][r] .. cross_begin_[b][r + 1] - 1, so that block r reads its own alone
+  std::vector<std::vector<CrossForce>> cross_by_target_;
+  std::vector<std::array<int, max_blocks + 1>> cross_begin_;
+  std::vector<std::uint8_t> block_of_;  // per slot: its block
   std::vector<int> active_pairs_;       // the active pairs, block b's at pair_begin_[block_begin_[b]]
   std::vector<int> wall_todo_;  // the particles whose walls need work this step (at the block's slots)
   // the near list (build_near), block b's at pair_begin_[block_begin_[b]], the positions it was built at, and

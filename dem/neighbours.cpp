@@ -340,6 +340,9 @@ void Engine::assign_blocks() {
   static_assert(max_blocks <= 64, "block_reach_ is a 64-bit mask");
   for (int q = 0; q < blocks_; ++q) block_first_source_[q] = q;
   block_reach_.assign(blocks_, 0);
+  block_of_.resize(n_particles_);
+  for (int q = 0; q < blocks_; ++q)
+    for (int i = block_begin_[q]; i < block_begin_[q + 1]; ++i) block_of_[i] = static_cast<std::uint8_t>(q);
   for (int q = 0; q < blocks_; ++q)
     for (int k = pair_begin_[block_begin_[q]]; k < pair_begin_[block_begin_[q + 1]]; ++k) {
       int r = q;

@@ -234,23 +234,32 @@ void Engine::pair_forces(int t, int b, StepAcc& acc) {
   acc.contacts_ball_ball += contacts;
   acc.begun[bb] += begun;
   cross_count_[b] = n_cross;
+  // the cross shares by target block (a counting sort, stable: each j's shares keep their pair order)
+  int* off = cross_begin_[b].data();
+  std::fill(off, off + blocks_ + 1, 0);
+  const std::uint8_t* blk = block_of_.data();
+  for (int x = 0; x < n_cross; ++x) ++off[blk[cross[x].j] + 1];
+  for (int r = 0; r < blocks_; ++r) off[r + 1] += off[r];
+  std::vector<CrossForce>& sorted = cross_by_target_[b];
+  if (sorted.size() < static_cast<std::size_t>(n_cross)) sorted.resize(n_cross);
+  int at[max_blocks];
+  std::copy(off, off + blocks_, at);
+  for (int x = 0; x < n_cross; ++x) sorted[at[blk[cross[x].j]]++] = cross[x];
 }
 
 // The shares of the pairs of earlier blocks in the forces of block b's particles, in block and pair order.
-void Engine::add_cross_forces(int t, int b) {
-  const int lo = block_begin_[b], hi = block_begin_[b + 1], sink = n_particles_ + t;
+void Engine::add_cross_forces(int, int b) {
   FT* F = force_.data();
   std::uint8_t* C = touched_.data();
   for (int q = block_first_source_[b]; q < b; ++q) {
     // a periodic slice's first blocks reach the last ones across the wrap, but not the ones between
     if (!(block_reach_[q] >> b & 1)) continue;
-    const CrossForce* e = cross_[q].data();
-    for (int x = 0; x < cross_count_[q]; ++x) {
-      const int j = (e[x].j >= lo) & (e[x].j < hi) ? e[x].j : sink;  // branch-free, as in the scatter
-      FT& f = F[j];
+    const CrossForce* e = cross_by_target_[q].data();
+    for (int x = cross_begin_[q][b]; x < cross_begin_[q][b + 1]; ++x) {
+      FT& f = F[e[x].j];
       f.fx += e[x].fx, f.fy += e[x].fy, f.fz += e[x].fz;
       f.tx += e[x].tx, f.ty += e[x].ty, f.tz += e[x].tz;
-      C[j] = 1;
+      C[e[x].j] = 1;
     }
   }
 }

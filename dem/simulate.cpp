@@ -343,7 +343,7 @@ RunRecord Engine::run(const Progress* progress) {
     add(per_particle, scratch_.ob), add(per_particle, scratch_.permute);
     for (const auto& p : scratch_.part) add(per_particle, p.cand), add(per_particle, p.candw);
     add(contacts, pair_j_), add(contacts, pair_i_), add(contacts, pair_state_), add(contacts, pair_touching_);
-    add(contacts, active_pairs_), add(contacts, near_pairs_), add_each(contacts, cross_);
+    add(contacts, active_pairs_), add(contacts, near_pairs_), add_each(contacts, cross_), add_each(contacts, cross_by_target_);
     add(contacts, scratch_.old), add(contacts, scratch_.oj), add(contacts, scratch_.os), add(contacts, pair_wrap_);
     for (const auto& p : scratch_.part) add(contacts, p.j), add(contacts, p.st), add(contacts, p.w);
     record_.bytes_per_particle = n_particles_ > 0 ? per_particle / static_cast<std::size_t>(n_particles_) : 0;
