@@ -26,14 +26,14 @@ constexpr std::array<ObjectiveInfo, 7> table = {{
      "energy dissipated per second in collisions above the breakage threshold (ObjectiveSettings)",
      [](const MillObjectives& o) { return o.impact_energy_rate_W; }},
     {"grinding_rate", "t/h", "grinding_rate_t_h", "grinding_rate_stderr_t_h", "grinding rate",
-     "grinding rate (finer than ore.product_size)", "t/h", 3,
+     "grinding rate (to product size)", "t/h", 3,
      "ore made finer than [ore].product_size_um per hour at the start of a batch grind of the feed, breakage rates "
      "from the collision spectra (objectives/grinding)",
-     [](const MillObjectives& o) { return o.grinding_rate_t_h; }},
+     [](const MillObjectives& o) { return o.grinding_rate_t_h; }, true},
     {"specific_energy", "kWh/t", "specific_energy_kWh_t", "specific_energy_stderr_kWh_t", "specific energy",
      "specific energy to the target P80", "kWh/t", 3,
      "net power x batch grinding time to [ore].target_P80_um / ore mass (objectives/grinding)",
-     [](const MillObjectives& o) { return o.specific_energy_kWh_t; }},
+     [](const MillObjectives& o) { return o.specific_energy_kWh_t; }, true},
 }};
 
 }  // namespace

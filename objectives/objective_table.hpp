@@ -21,6 +21,9 @@ struct ObjectiveInfo {
   int table_digits;                  ///< significant digits of the mean in sweep's table
   std::string_view description;      ///< what the figure is, in one line
   Estimate (*value)(const MillObjectives&);
+  /// An objective of the grinding model: defined only for a config with an [ore] table (study/ore.cpp), so a
+  /// search on it without one is refused and a report without one leaves it out.
+  bool needs_ore = false;
 };
 
 /// Every objective, in the fixed order of the [search] message, the sweep table and its CSV columns.

@@ -444,7 +444,7 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   objective_row("impact_energy_rate");
   objective_row("cataracting_fraction");
   for (const objectives::ObjectiveInfo& k : objectives::objective_table())
-    if (std::find(shown.begin(), shown.end(), k.name) == shown.end()) objective_row(k.name);
+    if (std::find(shown.begin(), shown.end(), k.name) == shown.end() && (!k.needs_ore || o.grinding)) objective_row(k.name);
   row("turning with the shell", o.rigid_fraction, "of mass");
   row("shoulder angle", o.shoulder_angle_deg, "deg ccw from 3 o'clock");
   row("toe angle", o.toe_angle_deg, "deg ccw from 3 o'clock");

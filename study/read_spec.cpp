@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "core/text.hpp"
 #include "core/units.hpp"
+#include "objectives/objective_table.hpp"
 #include "study/charge.hpp"
 #include "study/keys.hpp"
 #include "study/lifter_profiles.hpp"
@@ -818,7 +819,7 @@ void read_search(Reader& r, const Node& doc, MillSpec& c) {
         }
         // the grinding objectives grind an ore: without an [ore] table there is none (study/ore.cpp), and the
         // search would find out only after the first DEM run
-        if ((name == "grinding_rate" || name == "specific_energy") && !c.ore_given) {
+        if (objectives::find_objective(name)->needs_ore && !c.ore_given) {
           r.problem(&e, p + key, "objective " + name + " needs an [ore] table (the ore the grinding model breaks; defaults in "
                                  "docs/config.md), and the config has none (got " + e.shown() + ")");
           continue;

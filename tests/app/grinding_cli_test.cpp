@@ -68,7 +68,7 @@ TEST(GrindingConfig, AnUnknownOreKeyAndAnUnknownFamilyAreRefused) {
 
 // grind --from a file that is no evaluation JSON with grinding figures: refused, naming the file and the key.
 TEST(GrindCli, FromAJsonWithoutSpectraIsRefused) {
-  const std::string cfg = write("plain.toml", config(""));
+  const std::string cfg = write("plain.toml", config("[ore]\nA = 60\n"));
   const std::string json = write("other.json", "{\"net_power_W\": 3}\n");
   const cli_testing::Result r = cli_testing::run("grind " + cfg + " --from " + json);
   EXPECT_EQ(r.status, 2) << r.output;
