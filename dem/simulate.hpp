@@ -61,8 +61,9 @@ using StopTest = std::function<bool(const RunRecord& so_far)>;
 RunRecord simulate(const Scene& scene, const Settings& settings, std::uint64_t seed, const Progress* progress = nullptr,
                    const StopTest* stop = nullptr);
 
-/// The particles Scene::media describes, placed without overlap (random sequential placement, seeded) in the
-/// lower part of the mill clear of shell, lifters and lids (mill frame at angle 0 = lab frame at t = 0).
+/// The particles Scene::media describes, deposited without overlap as a packed bed (each ball at the lowest of
+/// many seeded random spots where it rests on the shell or the balls below; dem/fill.cpp) in the lower part of
+/// the mill clear of shell, lifters and lids (mill frame at angle 0 = lab frame at t = 0).
 std::vector<Particle> fill_media(const Scene& scene, std::uint64_t seed);
 
 /// The time step simulate() would use for this scene (after filling) and settings.

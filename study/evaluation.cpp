@@ -261,8 +261,14 @@ Evaluation evaluate_config(const MillSpec& config, const ProgressOptions& progre
   // revolution costs milliseconds against the revolution's seconds.
   const std::vector<StopTarget> targets = stop_targets(config);
   const dem::Scene& scene = e.mill_case.scene;
+  // Never on one revolution: its lifter-pitch batches cannot see how one revolution differs from the next (the
+  // revolutions' own scatter, which window_estimate falls back on from two on), so a first revolution's error can
+  // be too small. The grinding objectives are computed as the report computes them (a PBM costs milliseconds).
   const dem::StopTest stop = [&](const dem::RunRecord& so_far) {
-    return precision_reached(objectives::compute_objectives(so_far, scene), targets);
+    if (so_far.measured_revolutions < 1.5) return false;  // whole revolutions, a hair under 2 from the steps
+    objectives::MillObjectives o = objectives::compute_objectives(so_far, scene);
+    add_grinding(o, config, so_far);
+    return precision_reached(o, targets);
   };
   e.run = dem::simulate(e.mill_case.scene, e.mill_case.settings, e.mill_case.seed, reporter.progress(), targets.empty() ? nullptr : &stop);
   reporter.finish();

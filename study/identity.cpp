@@ -140,10 +140,10 @@ json resolved_config_json(const MillSpec& c) {
               {"max_particle_steps", number(R.max_particle_steps)},
               {"energy_balance_tolerance", number(R.energy_balance_tolerance)},
               {"allow_energy_mismatch", R.allow_energy_mismatch}};
-  // adaptive run length only where asked for, so that a fixed-length config keeps the identity it had; a
-  // different target (or none) is a different evaluation
+  // adaptive run length only where asked for (a fixed-length run's entry stays as it was, though a new build
+  // changes the identity anyway through liftopt.commit); a different target (or none) is a different evaluation
   if (R.target_relative_stderr > 0) j["run"]["target_relative_stderr"] = number(R.target_relative_stderr);
-  // decides the grinding objectives; a config without [ore] keeps the identity it had before grinding existed
+  // the ore decides the grinding objectives; a config without [ore] has no grinding and no "ore" entry
   if (c.ore_given) j["ore"] = ore_json(c.ore);
   const auto& S = c.search;
   json vars = json::object();

@@ -32,7 +32,14 @@ ClassBreakage class_breakage(const Appearance& a, const SizeClasses& c, int j, d
   // a vanishing event has the shape of its weak limit (t10 -> 0): evaluate it at a small t10 and renormalise
   const double t = austin ? 0 : std::max(t10, 1e-9);
   const double below = progeny_passing(a, c.lower_m(j) / D, t);
-  r.broken = austin ? 1.0 : (t10 > 0 ? below : 0.0);
+  // How much of the parent breaks comes from the event's energy in either family (t10 = A (1 - exp(-b Ecs))):
+  // the mass leaving the class, t_n at n = D / lower bound of the t10 family with beta = 1 (Austin's B only
+  // spreads that mass over the finer classes; an energy-independent broken fraction would make S count
+  // collisions, whatever their energy).
+  const Appearance t10_family{Appearance::Family::rosin_rammler, 1.0, 0.0, 0.0};
+  const double broken_fraction =
+      austin ? progeny_passing(t10_family, c.lower_m(j) / c.representative_m(j), t10) : progeny_passing(a, c.lower_m(j) / D, t10);
+  r.broken = t10 > 0 ? broken_fraction : 0.0;
   if (!(below > 0)) return r;
   for (int i = j + 1; i < n; ++i) {
     const double hi = progeny_passing(a, x(i) / D, t);

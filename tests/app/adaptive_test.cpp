@@ -51,8 +51,9 @@ std::vector<std::string> problems_of(const std::vector<std::string>& overrides) 
   return ::testing::AssertionFailure() << "no problem matches /" << pattern << "/ in:" << all;
 }
 
-// A loose target on net power is met at the end of the first revolution (its four lifter-pitch batches); one no
-// run can meet runs the whole maximum of three and says so. Both spin up exactly one revolution (the maximum).
+// A loose target on net power is met at the end of the second revolution (the first that may stop: one
+// revolution cannot show how revolutions differ); one no run can meet runs the whole maximum of three and says
+// so. Both spin up exactly one revolution (the maximum).
 TEST(AdaptiveLength, ATightTargetRunsLongerThanALooseOneAndSaysWhenItReachedTheMaximum) {
   const study::MillSpec loose_spec = tiny(3, {"search.target_relative_stderr.net_power=0.9"});
   const study::MillSpec tight_spec = tiny(3, {"search.target_relative_stderr.net_power=1e-6"});
@@ -60,7 +61,7 @@ TEST(AdaptiveLength, ATightTargetRunsLongerThanALooseOneAndSaysWhenItReachedTheM
   const study::Evaluation loose = study::evaluate_config(loose_spec, false);
   const study::Evaluation tight = study::evaluate_config(tight_spec, false);
   EXPECT_EQ(loose.run.stop_reason, dem::StopReason::precision_reached);
-  EXPECT_NEAR(loose.run.measured_revolutions, 1, 1e-4);
+  EXPECT_NEAR(loose.run.measured_revolutions, 2, 1e-4);
   EXPECT_EQ(tight.run.stop_reason, dem::StopReason::maximum_reached);
   EXPECT_NEAR(tight.run.measured_revolutions, 3, 1e-4);
   EXPECT_GT(tight.run.measured_steps, loose.run.measured_steps);
