@@ -176,15 +176,21 @@ int run_sweep(const SweepOptions& o) {
                          [&](const Point& p) { std::cerr << progress_line(++finished, points.size(), p) << "\n"; });
 
   // The table as seed 000 Figure 4 lays it out: one column per design, a row per objective (nullptr: the regime).
-  std::vector<const objectives::ObjectiveInfo*> rows;
-  for (const objectives::ObjectiveInfo& k : objectives::objective_table()) rows.push_back(&k);
-  rows.push_back(nullptr);
-  const auto row_name = [](const objectives::ObjectiveInfo* k) {
-    return k ? std::string(k->label) + " [" + std::string(k->unit) + "]" : std::string("regime");
-  };
   const auto number = [](const nlohmann::json& j, std::string_view key) {
     const auto it = j.find(key);
     return it != j.end() && it->is_number() ? it->get<double>() : NAN;
+  };
+  // a grinding objective only where some design ground an ore (a config without [ore] has none; the CSV keeps
+  // its fixed columns)
+  std::vector<const objectives::ObjectiveInfo*> rows;
+  for (const objectives::ObjectiveInfo& k : objectives::objective_table())
+    if (!k.needs_ore || std::any_of(points.begin(), points.end(), [&](const Point& p) {
+          return p.status == opt::Status::ok && std::isfinite(number(p.result, k.json_key));
+        }))
+      rows.push_back(&k);
+  rows.push_back(nullptr);
+  const auto row_name = [](const objectives::ObjectiveInfo* k) {
+    return k ? std::string(k->label) + " [" + std::string(k->unit) + "]" : std::string("regime");
   };
   const auto cell = [&](const Point& p, const objectives::ObjectiveInfo* k) -> std::string {
     if (p.status != opt::Status::ok) return opt::status_name(p.status);
