@@ -320,11 +320,13 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
   j["measured_time_s"] = r.measured_time_s;
   // how long the run was and why: fixed, or adaptive (run.target_relative_stderr, search.target_relative_stderr)
   {
+    const bool fixed = r.stop_reason == dem::StopReason::fixed_length;
     nlohmann::json length{{"stop_reason", std::string(dem::stop_reason_name(r.stop_reason))},
                           {"spinup_revolutions", r.spinup_revolutions},
                           {"measured_revolutions", r.measured_revolutions},
-                          {"spinup_revolutions_max", c.run.settings.spinup_revolutions},
-                          {"measured_revolutions_max", c.run.settings.measured_revolutions},
+                          // an adaptive run runs whole revolutions: its bounds as the kernel applies them
+                          {"spinup_revolutions_max", fixed ? c.run.settings.spinup_revolutions : std::ceil(c.run.settings.spinup_revolutions)},
+                          {"measured_revolutions_max", fixed ? c.run.settings.measured_revolutions : std::floor(c.run.settings.measured_revolutions)},
                           {"batches_per_revolution", r.batches_per_revolution}};
     nlohmann::json targets = nlohmann::json::object();
     for (const StopTarget& t : stop_targets(c)) targets[t.objective] = t.relative_stderr;

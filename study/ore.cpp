@@ -91,10 +91,12 @@ std::string grinding_report(const objectives::grinding::GrindingFigures& g, cons
      << (o.appearance.family == gr::Appearance::Family::austin ? "Austin B" : "t10 Rosin-Rammler progeny") << "\n";
   os << "  ore hold-up                  " << num(g.setup.ore_mass_kg) << " kg (balls' mean diameter " << num(g.setup.ball_radius_m * 2e3)
      << " mm)\n";
-  os << "  time to P80 = " << num(o.target_P80_m * 1e6) << " um        " << est({g.time_to_target_s.mean / 60, g.time_to_target_s.stderr_ / 60, 0})
+  // labels padded to the column of the lines above, whatever the sizes' digits
+  const auto label = [](std::string text) { return "  " + text.append(text.size() < 29 ? 29 - text.size() : 1, ' '); };
+  os << label("time to P80 = " + num(o.target_P80_m * 1e6) + " um") << est({g.time_to_target_s.mean / 60, g.time_to_target_s.stderr_ / 60, 0})
      << " min" << (std::isfinite(g.time_to_target_s.mean) ? "" : " (not reached in ore.max_grind_time_h)") << "\n";
   os << "  specific energy to it        " << est(g.specific_energy_kWh_t) << " kWh/t (net power " << num(w.net_power_W, 4) << " W)\n";
-  os << "  grinding rate (-" << num(o.product_size_m * 1e6) << " um)     " << est(g.grinding_rate_t_h) << " t/h at the start\n";
+  os << label("grinding rate (-" + num(o.product_size_m * 1e6) + " um)") << est(g.grinding_rate_t_h) << " t/h at the start\n";
   os << "  P80 against time:";
   for (std::size_t i = 0; i < w.states.size(); ++i)
     os << (i ? ", " : " ") << num(w.states[i].time_s / 60) << " min " << num(w.P80_m[i] * 1e6) << " um";
