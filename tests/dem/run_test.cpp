@@ -269,8 +269,8 @@ namespace liftopt::dem {
 namespace {
 // The fill is a packed bed, not a cloud: 253 balls of 10 mm (15 % of the 150 x 50 mm mill) deposited bottom up
 // fill the part of the mill below their top (the 95th percentile of the ball tops) at a solid fraction of at least
-// 0.35. The random placement in the air this replaced put them at 25 % solid in a taller region, so the charge fell
-// and bounced for most of the settling.
+// 0.35. The random placement in the air this replaced spread them over a taller region at a lower solid fraction
+// (not measured here), so the charge fell and bounced for most of the settling.
 TEST(Fill, MediaAreDepositedAsAPackedBed) {
   Scene s = testing::small_mill(0, 4, 0.75);
   s.media = {{0.010, 0, 0, 0.15}};
