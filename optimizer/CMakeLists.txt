@@ -6,6 +6,7 @@ add_library(liftopt_optimizer
   executor.cpp
   gaussian_process.cpp
   pareto.cpp
+  result_document.cpp
   regression.cpp
   local_minimise.cpp
   nlopt_minimise.cpp

@@ -32,9 +32,10 @@ JobResult run_here(const Evaluator& evaluator, const Job& job) {
     r.ok = true;
     for (double v : r.evaluation.means)
       if (!std::isfinite(v)) r.ok = false;
+    // a NaN standard error is "unknown" (an outside simulation may give none); an infinite or negative one is wrong
     for (double v : r.evaluation.stderrs)
-      if (!std::isfinite(v) || v < 0) r.ok = false;
-    if (!r.ok) r.error = "evaluation returned a non-finite objective or a negative/non-finite standard error";
+      if (!std::isnan(v) && (!std::isfinite(v) || v < 0)) r.ok = false;
+    if (!r.ok) r.error = "evaluation returned a non-finite objective or a negative/infinite standard error";
   } catch (const std::exception& e) {
     r.error = e.what();
   } catch (...) {
@@ -57,6 +58,15 @@ std::string serialise(const JobResult& r) {
   return s;
 }
 
+// One number of the wire format; strtod, unlike operator>>, reads back the "nan" that %.17g writes.
+bool read_number(std::istringstream& in, double& v) {
+  std::string token;
+  if (!(in >> token)) return false;
+  char* end = nullptr;
+  v = std::strtod(token.c_str(), &end);
+  return end == token.c_str() + token.size();
+}
+
 bool parse(const std::string& s, JobResult& r) {
   if (s.rfind("ERR\n", 0) == 0) {
     r.ok = false;
@@ -75,7 +85,7 @@ bool parse(const std::string& s, JobResult& r) {
   if (!(in >> m)) return false;
   r.evaluation.stderrs.resize(m);
   for (auto& v : r.evaluation.stderrs)
-    if (!(in >> v)) return false;
+    if (!read_number(in, v)) return false;
   double wall = 0;
   if (!(in >> wall >> extra)) return false;
   if (s.size() - nl - 1 != extra) return false;

@@ -50,7 +50,9 @@ TrainingData collect(const SearchSpec& spec, const std::vector<EvaluationRecord>
     t.x.row(i) = spec.space.encode(ok[i]->design).transpose();
     for (std::size_t k = 0; k < m; ++k) {
       t.y(i, k) = ok[i]->means[k];
-      const double se = k < ok[i]->stderrs.size() ? ok[i]->stderrs[k] : 0.0;
+      // an unknown standard error (NaN: an outside simulation gave none) adds no known noise; the GP's own
+      // fitted noise term still covers it
+      const double se = k < ok[i]->stderrs.size() && std::isfinite(ok[i]->stderrs[k]) ? ok[i]->stderrs[k] : 0.0;
       t.se2(i, k) = se * se;
       if (se > 0) t.noisy = true;
     }

@@ -16,6 +16,7 @@ add_library(liftopt_study STATIC
   outline_file.cpp
   read_spec.cpp
   search_space.cpp
+  design_request.cpp
   sweep.cpp
   identity.cpp
   mill_case.cpp

@@ -383,3 +383,34 @@ TEST(Search, StoredSeedIsTheSeedTheEvaluatorWasGiven) {
   }
   EXPECT_TRUE(above_63_bits);  // 9 draws all below 2^63: 1 in 512
 }
+
+TEST(Search, UnknownStandardErrorsFromAnOutsideSimulationDoNotBreakTheSurrogate) {
+  // An external evaluator may give a mean without a standard error (NaN); the GP must still fit and propose.
+  const opt::Evaluator ev = [](const opt::Design& d, std::uint64_t) {
+    opt::Evaluation e = simple(d);
+    e.stderrs = {std::nan(""), std::nan("")};
+    return e;
+  };
+  auto o = quick(14);
+  o.executor = opt::ExecutorKind::threads;
+  const auto r = opt::run_search(two_variable_spec(), ev, o);
+  EXPECT_EQ(r.ok, 14);
+  EXPECT_TRUE(std::isfinite(r.hypervolume));
+  EXPECT_GT(r.hypervolume, 0.0);
+  EXPECT_EQ(keys(r.evaluations).size(), r.evaluations.size());
+}
+
+TEST(Search, UnknownStandardErrorsCrossTheWorkerProcessPipe) {
+  const opt::Evaluator ev = [](const opt::Design& d, std::uint64_t) {
+    opt::Evaluation e = simple(d);
+    e.stderrs = {std::nan(""), 0.25};
+    return e;
+  };
+  auto o = quick(9);
+  const auto r = opt::run_search(two_variable_spec(), ev, o);
+  ASSERT_EQ(r.ok, 9);
+  for (const auto& e : r.evaluations) {
+    EXPECT_TRUE(std::isnan(e.stderrs[0]));
+    EXPECT_EQ(e.stderrs[1], 0.25);
+  }
+}
