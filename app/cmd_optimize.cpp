@@ -13,6 +13,7 @@
 #include "study/identity.hpp"
 #include "study/evaluation.hpp"
 #include "study/read_spec.hpp"
+#include "study/mill_search.hpp"
 #include "study/search_space.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
@@ -27,26 +28,9 @@ namespace {
 
 namespace opt = liftopt::optimizer;
 
-/// An objective of the search as named in the archive: "net_power:min".
-struct Objective {
-  std::string name;
-  bool maximize = false;
-  std::string unit;
-  std::string archive_name() const { return name + (maximize ? ":max" : ":min"); }
-  std::string label() const { return name + " [" + unit + "] (" + (maximize ? "max" : "min") + ")"; }
-  /// The reported value from the minimised one the search sees.
-  double reported(double minimised) const { return maximize ? -minimised : minimised; }
-};
-
-Objective objective_from_archive_name(const std::string& s) {
-  Objective o;
-  const auto colon = s.rfind(':');
-  o.name = s.substr(0, colon);
-  o.maximize = colon != std::string::npos && s.substr(colon + 1) == "max";
-  // a name this liftopt does not know (an archive of another version) keeps an empty unit
-  if (const objectives::ObjectiveInfo* k = objectives::find_objective(o.name)) o.unit = k->unit;
-  return o;
-}
+/// An objective of the search as named in the archive ("net_power:min") and as people read it.
+using Objective = study::SearchObjective;
+using study::objective_from_archive_name;
 
 /// A human-readable value of variable i in design d ("-" when inactive).
 std::string design_cell(const std::vector<std::string>& labels_json_keys, const nlohmann::json& design, std::size_t i) {
@@ -226,40 +210,13 @@ int run_optimize(const OptimizeOptions& o) {
   }
   if (o.config.empty()) throw core::InputError("optimize: a CONFIG (or --problem zdt1|zdt2|zdt3|dtlz2) is required");
   // The file is read once; every design is its typed settings on top of it.
-  const auto source = std::make_shared<const study::SpecSource>(load_config_source(o.config, o.overrides));
-  const study::MillSpec base = study::read_spec(*source);
+  const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(o.config, o.overrides)));
+  const study::MillSpec& base = search.base();
   for (const auto& w : base.warnings) std::cerr << "liftopt: " << w << '\n';
   check_front_outputs(o.csv_path, o.json_path, o.plot_path);
-  // A time step or run length refused for the base config would be refused for every design.
-  if (study::layout_problems(base).empty()) study::check_run_plan(base);
-  std::vector<Objective> objectives;
-  for (const auto& spec : base.search.objectives) objectives.push_back(objective_from_archive_name(spec.name + (spec.maximize ? ":max" : ":min")));
-  if (objectives.empty())
-    throw core::InputError(base.path + ": [search].objectives: missing (e.g. objectives = [\"net_power:min\", \"kinetic_energy:max\"])");
-
-  // The validity of a design: its config must load and its layout must pass the geometry rules. Cached, since
-  // the search asks about many candidates.
-  std::shared_ptr<study::MillSpace> space_ptr;
-  std::mutex cache_mutex;
-  std::unordered_map<std::string, std::string> cache;
-  auto constraint = [&](const opt::Design& d) -> std::string {
-    std::string key;
-    for (const auto& v : study::design_values(*space_ptr, d)) key += v.text() + ";";
-    {
-      std::lock_guard<std::mutex> lock(cache_mutex);
-      if (auto it = cache.find(key); it != cache.end()) return it->second;
-    }
-    const std::string reason = study::design_problems(*source, *space_ptr, d);
-    std::lock_guard<std::mutex> lock(cache_mutex);
-    cache[key] = reason;
-    return reason;
-  };
-  space_ptr = std::make_shared<study::MillSpace>(study::mill_space(base, constraint));
-  const study::MillSpace& space = *space_ptr;
-
-  opt::SearchSpec spec;
-  spec.space = space.space;
-  for (const auto& ob : objectives) spec.objectives.push_back(ob.archive_name());
+  const std::vector<Objective>& objectives = search.objectives();
+  const study::MillSpace& space = search.space();
+  const opt::SearchSpec& spec = search.spec();
 
   opt::SearchOptions so;
   so.budget = o.budget > 0 ? o.budget : base.search.budget;
@@ -273,24 +230,11 @@ int run_optimize(const OptimizeOptions& o) {
   so.overwrite = o.overwrite;
   so.allow_version_change = o.allow_version_change;
   so.executor = opt::ExecutorKind::processes;
-  // everything that decides a DEM evaluation's result besides the design: the resolved config (after the
-  // defaults and every --set) and the evaluator; the archive adds the liftopt build and checks it all on resume
-  so.identity = study::evaluation_identity(base);
-  so.identity["evaluator.kind"] = "\"DEM\"";
-  if (!base.search.reference_point.empty()) {
-    if (base.search.reference_point.size() != objectives.size())
-      throw core::InputError(base.path + ": search.reference_point: " + std::to_string(base.search.reference_point.size()) +
-                             " values for " + std::to_string(objectives.size()) + " objectives (allowed: one per objective, in order)");
-    for (std::size_t k = 0; k < objectives.size(); ++k)
-      so.reference_point.push_back(objectives[k].maximize ? -base.search.reference_point[k] : base.search.reference_point[k]);
-  }
+  so.identity = search.identity();
+  so.reference_point = search.reference_point();
   if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
 
-  const int threads_each = study::threads_per_job(o.jobs);
-  const std::vector<study::ObjectiveSpec> searched = base.search.objectives;
-  opt::Evaluator evaluator = [source, space_ptr, searched, threads_each](const opt::Design& d, std::uint64_t seed) {
-    return study::evaluate_design(*source, *space_ptr, d, searched, seed, threads_each);
-  };
+  const opt::Evaluator evaluator = search.dem_evaluator(study::threads_per_job(o.jobs));
 
   std::cout << "liftopt optimize " << o.config << ": " << space.variables.size() << " design variables, "
             << objectives.size() << " objectives, budget " << so.budget << " DEM runs (" << so.initial_designs
@@ -321,9 +265,7 @@ int run_optimize(const OptimizeOptions& o) {
   const opt::SearchResult result = opt::run_search(spec, evaluator, so);
   std::cout << "  " << result.ok << " ok, " << result.failed << " failed, " << result.invalid << " invalid (not simulated) in "
             << core::format_number(result.wall_s / 60, 3) << " min" << (result.exhausted ? "; stopped: no new valid design left" : "") << "\n";
-  std::vector<std::string> names;
-  for (const auto& v : space.variables) names.push_back(v.key);
-  report_front("liftopt optimize " + o.config, objectives, names, result.evaluations, result.pareto, result.hypervolume,
+  report_front("liftopt optimize " + o.config, objectives, search.variable_keys(), result.evaluations, result.pareto, result.hypervolume,
                result.reference_point, o.csv_path, o.json_path, o.plot_path);
   if (result.observed_hypervolume != result.hypervolume)
     std::cout << "  the front above is chosen on the GP posterior means (the objectives are noisy); on the observed means, as "

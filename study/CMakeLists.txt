@@ -17,6 +17,7 @@ add_library(liftopt_study STATIC
   read_spec.cpp
   search_space.cpp
   design_request.cpp
+  mill_search.cpp
   sweep.cpp
   identity.cpp
   mill_case.cpp

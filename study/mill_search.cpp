@@ -1,0 +1,97 @@
+#include "study/mill_search.hpp"
+
+#include <mutex>
+#include <unordered_map>
+
+#include "core/error.hpp"
+#include "objectives/objective_table.hpp"
+#include "study/design_request.hpp"
+#include "study/evaluation.hpp"
+#include "study/identity.hpp"
+#include "study/read_spec.hpp"
+
+namespace liftopt::study {
+
+namespace opt = liftopt::optimizer;
+
+SearchObjective objective_from_archive_name(const std::string& s) {
+  SearchObjective o;
+  const auto colon = s.rfind(':');
+  o.name = s.substr(0, colon);
+  o.maximize = colon != std::string::npos && s.substr(colon + 1) == "max";
+  // a name this liftopt does not know (an archive of another version) keeps an empty unit
+  if (const objectives::ObjectiveInfo* k = objectives::find_objective(o.name)) o.unit = k->unit;
+  return o;
+}
+
+/// The space and the cache of design validity (the search asks about many candidates, and each answer reads the
+/// config with the design applied and checks the layout). The space's constraint holds this weakly: the space
+/// is inside it, and a strong hold would keep both alive for ever.
+struct MillSearch::State {
+  std::shared_ptr<const SpecSource> source;
+  std::unique_ptr<MillSpace> space;
+  std::mutex mutex;
+  std::unordered_map<std::string, std::string> validity;  ///< design settings text -> "" or why invalid
+};
+
+MillSearch::MillSearch(std::shared_ptr<const SpecSource> source) : source_(std::move(source)), base_(read_spec(*source_)) {
+  // A time step or run length refused for the base config would be refused for every design.
+  if (layout_problems(base_).empty()) check_run_plan(base_);
+  for (const auto& ob : base_.search.objectives)
+    objectives_.push_back(objective_from_archive_name(ob.name + (ob.maximize ? ":max" : ":min")));
+  if (objectives_.empty())
+    throw core::InputError(base_.path + ": [search].objectives: missing (e.g. objectives = [\"net_power:min\", \"kinetic_energy:max\"])");
+  if (!base_.search.reference_point.empty()) {
+    if (base_.search.reference_point.size() != objectives_.size())
+      throw core::InputError(base_.path + ": search.reference_point: " + std::to_string(base_.search.reference_point.size()) +
+                             " values for " + std::to_string(objectives_.size()) + " objectives (allowed: one per objective, in order)");
+    for (std::size_t k = 0; k < objectives_.size(); ++k)
+      reference_point_.push_back(objectives_[k].maximize ? -base_.search.reference_point[k] : base_.search.reference_point[k]);
+  }
+  state_ = std::make_shared<State>();
+  state_->source = source_;
+  std::weak_ptr<State> weak = state_;
+  auto constraint = [weak](const opt::Design& d) -> std::string {
+    const std::shared_ptr<State> s = weak.lock();
+    if (!s) return "the search this design belongs to is closed";
+    std::string key;
+    for (const auto& v : design_values(*s->space, d)) key += v.text() + ";";
+    {
+      std::lock_guard<std::mutex> lock(s->mutex);
+      if (auto it = s->validity.find(key); it != s->validity.end()) return it->second;
+    }
+    const std::string reason = design_problems(*s->source, *s->space, d);
+    std::lock_guard<std::mutex> lock(s->mutex);
+    s->validity[key] = reason;
+    return reason;
+  };
+  state_->space = std::make_unique<MillSpace>(mill_space(base_, constraint));
+  spec_.space = state_->space->space;
+  for (const auto& ob : objectives_) spec_.objectives.push_back(ob.archive_name());
+  // everything that decides a DEM evaluation's result besides the design: the resolved config (after the
+  // defaults and every --set) and the evaluator; the archive adds the liftopt build and checks it all on resume
+  identity_ = evaluation_identity(base_);
+  identity_["evaluator.kind"] = "\"DEM\"";
+}
+
+const MillSpace& MillSearch::space() const { return *state_->space; }
+
+std::vector<std::string> MillSearch::variable_keys() const {
+  std::vector<std::string> keys;
+  for (const auto& v : state_->space->variables) keys.push_back(v.key);
+  return keys;
+}
+
+opt::Evaluator MillSearch::dem_evaluator(int threads) const {
+  const std::shared_ptr<State> state = state_;
+  const std::vector<ObjectiveSpec> searched = base_.search.objectives;
+  return [state, searched, threads](const opt::Design& d, std::uint64_t seed) {
+    return evaluate_design(*state->source, *state->space, d, searched, seed, threads);
+  };
+}
+
+nlohmann::json MillSearch::request(const opt::Design& d, std::uint64_t seed) const {
+  return design_request_json(*source_, *state_->space, d, seed, spec_.objectives);
+}
+
+}  // namespace liftopt::study

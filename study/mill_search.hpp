@@ -1,0 +1,71 @@
+#pragma once
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "optimizer/executor.hpp"
+#include "optimizer/search.hpp"
+#include "study/document.hpp"
+#include "study/search_space.hpp"
+#include "study/spec.hpp"
+
+/// A mill search set up from a config, checked before any DEM time is spent: its space (with the validity of a
+/// design, cached), its objectives, what decides an evaluation's result (the archive identity) and the DEM
+/// evaluator. What `optimize`, `ask`/`tell` and the Python module share, so that they all search the same
+/// problem the same way.
+namespace liftopt::study {
+
+/// An objective of a search as the archive names it ("net_power:min") and as people read it.
+struct SearchObjective {
+  std::string name;
+  bool maximize = false;
+  std::string unit;  ///< "" for a name this liftopt does not know (an archive of another version)
+  std::string archive_name() const { return name + (maximize ? ":max" : ":min"); }
+  std::string label() const { return name + " [" + unit + "] (" + (maximize ? "max" : "min") + ")"; }
+  /// The reported value from the minimised one the search sees.
+  double reported(double minimised) const { return maximize ? -minimised : minimised; }
+};
+
+/// "net_power:min" -> {net_power, minimised, W}.
+SearchObjective objective_from_archive_name(const std::string& archive_name);
+
+class MillSearch {
+ public:
+  /// Reads `source`'s [search] and checks it, the base config's run plan and the reference point. Throws
+  /// core::InputError naming the file and key.
+  explicit MillSearch(std::shared_ptr<const SpecSource> source);
+
+  const MillSpec& base() const { return base_; }
+  const SpecSource& source() const { return *source_; }
+  const MillSpace& space() const;
+  const std::vector<SearchObjective>& objectives() const { return objectives_; }
+  /// The optimizer's view: the design space (with the validity constraint) and the archive objective names.
+  const optimizer::SearchSpec& spec() const { return spec_; }
+  /// Everything that decides an evaluation's result besides the design: the resolved config and the evaluator.
+  const std::map<std::string, std::string>& identity() const { return identity_; }
+  /// search.reference_point in the minimised sense (empty: fixed from the initial design).
+  const std::vector<double>& reference_point() const { return reference_point_; }
+  /// The variables' keys in design order.
+  std::vector<std::string> variable_keys() const;
+
+  /// The DEM evaluator: each design's settings on top of the config, `threads` DEM threads per run where the
+  /// config says run.threads = 0 (study::threads_per_job). It holds what it needs; it outlives this object.
+  optimizer::Evaluator dem_evaluator(int threads) const;
+  /// The design request document of a design (study/design_request.hpp).
+  nlohmann::json request(const optimizer::Design& d, std::uint64_t seed) const;
+
+ private:
+  struct State;
+  std::shared_ptr<const SpecSource> source_;
+  MillSpec base_;
+  std::shared_ptr<State> state_;
+  std::vector<SearchObjective> objectives_;
+  optimizer::SearchSpec spec_;
+  std::map<std::string, std::string> identity_;
+  std::vector<double> reference_point_;
+};
+
+}  // namespace liftopt::study
