@@ -100,7 +100,7 @@ void write_pictures(const EvaluateOptions& o, const study::MillSpec& c, const st
     write_collision_spectrum_plot((dir / "collision_spectrum.png").string(), r, "Collision-energy spectrum, " + what, material_names);
     std::cout << "  wrote " << (dir / "power_energy.png").string() << " and " << (dir / "collision_spectrum.png").string() << "\n";
     if (e.objectives.grinding) {
-      write_grinding_passing_plot((dir / "grinding_passing.png").string(), *e.objectives.grinding, "Batch grind of the ore, " + what);
+      write_grinding_passing_plot((dir / "grinding_passing.png").string(), *e.objectives.grinding, grind_title(*e.objectives.grinding) + ", " + what);
       write_breakage_rate_plot((dir / "breakage_rates.png").string(), *e.objectives.grinding, "Breakage rates from the collision spectra, " + what);
       std::cout << "  wrote " << (dir / "grinding_passing.png").string() << " and " << (dir / "breakage_rates.png").string() << "\n";
     }

@@ -23,7 +23,7 @@ namespace {
 void write_plots(const GrindOptions& o, const objectives::grinding::GrindingFigures& g) {
   if (o.plots_dir.empty()) return;
   const std::filesystem::path dir(o.plots_dir);
-  write_grinding_passing_plot((dir / "grinding_passing.png").string(), g, "Batch grind of the ore");
+  write_grinding_passing_plot((dir / "grinding_passing.png").string(), g, grind_title(g));
   write_breakage_rate_plot((dir / "breakage_rates.png").string(), g, "Breakage rates from the collision spectra");
   std::cout << "  wrote " << (dir / "grinding_passing.png").string() << " and " << (dir / "breakage_rates.png").string() << "\n";
 }

@@ -49,7 +49,9 @@ void write_grinding_passing_plot(const std::string& path, const objectives::grin
       cairo_fill(cr);
       cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
       const double t = w.states[s].time_s;
-      draw_text(cr, ax.x0 + ax.w + 38, legend_y + 2, s == 0 ? "feed" : core::format_number(t / 60, 3) + " min", 12, 0, 0.5);
+      // a continuous mill's curves are its steady products at mean residence times tau
+      draw_text(cr, ax.x0 + ax.w + 38, legend_y + 2,
+                s == 0 ? "feed" : (g.window.continuous ? "tau " : "") + core::format_number(t / 60, 3) + " min", 12, 0, 0.5);
       draw_text(cr, ax.x0 + ax.w + 38, legend_y + 17, "P80 " + core::format_number(w.P80_m[s] * 1e6, 3) + " um", 11, 0, 0.5);
       legend_y += 40;
     }

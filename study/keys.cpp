@@ -148,7 +148,9 @@ std::vector<KeyInfo> make_table() {
       number("ore.product_size_um", "um", 0, 1e6, true, false, "grinding_rate counts ore made finer than this (default 75)"),
       number("ore.interstitial_filling", "", 0, 3, true, false, "U: fraction of the ball bed's voids the ore fills; the ore hold-up (default 1)"),
       number("ore.monolayer_packing", "", 0, 1, true, false, "covered area fraction of the monolayer a collision nips (default 0.6)"),
-      number("ore.max_grind_time_h", "h", 0, 1e4, true, false, "the batch grind gives up here (default 24)"),
+      number("ore.max_grind_time_h", "h", 0, 1e4, true, false, "the grind (batch time or mean residence time) gives up here (default 24)"),
+      text("ore.grind", {"batch", "continuous"}, "batch: a charge ground for a time; continuous: fed steadily, perfectly mixed (default batch)"),
+      number("ore.feed_rate_t_h", "t/h", 0, 1e6, true, false, "continuous only: report the product at this feed rate of the mill as simulated (a slice's share)"),
   };
   // The lifter dimensions: a shared key names the profiles whose readers read it (none when every profile does);
   // each profile's own keys follow the shared ones, profiles in name order (the order messages list keys in).

@@ -61,7 +61,7 @@ nlohmann::json histogram_json(const dem::EnergyHistogram& h) {
 
 nlohmann::json ore_json(const objectives::grinding::Ore& o) {
   namespace gr = objectives::grinding;
-  return {{"A_percent", o.A_percent},
+  nlohmann::json j = {{"A_percent", o.A_percent},
           {"b_t_kWh", o.b_t_kWh},
           {"density_kg_m3", o.density_kg_m3},
           {"top_size_m", o.top_size_m},
@@ -78,6 +78,12 @@ nlohmann::json ore_json(const objectives::grinding::Ore& o) {
           {"interstitial_filling", o.interstitial_filling},
           {"monolayer_packing", o.monolayer_packing},
           {"max_grind_time_s", o.max_time_s}};
+  // a batch grind's settings keep the keys they always had, so that the identity of a stored batch search is unchanged
+  if (o.grind == gr::Ore::Grind::continuous) {
+    j["grind"] = "continuous";
+    j["feed_rate_t_h"] = o.feed_rate_t_h;
+  }
+  return j;
 }
 
 std::string grinding_report(const objectives::grinding::GrindingFigures& g, const double dem_wall_s) {
@@ -85,7 +91,11 @@ std::string grinding_report(const objectives::grinding::GrindingFigures& g, cons
   const gr::Ore& o = g.ore;
   const gr::GrindResult& w = g.window;
   std::ostringstream os;
-  os << "grinding (batch grind, breakage rates from the collision spectra; objectives/grinding):\n";
+  const bool continuous = w.continuous;
+  // a continuous mill's "time" is the mean residence time: ore hold-up / feed rate
+  const std::string time_name = continuous ? "residence time" : "time";
+  os << "grinding (" << (continuous ? "continuous, perfectly mixed mill" : "batch grind")
+     << ", breakage rates from the collision spectra; objectives/grinding):\n";
   os << "  ore                          A = " << num(o.A_percent) << " %, b = " << num(o.b_t_kWh) << " t/kWh, "
      << num(o.density_kg_m3, 4) << " kg/m^3, feed F80 " << num(o.feed.F80_m * 1e3) << " mm, "
      << (o.appearance.family == gr::Appearance::Family::austin ? "Austin B" : "t10 Rosin-Rammler progeny") << "\n";
@@ -93,11 +103,15 @@ std::string grinding_report(const objectives::grinding::GrindingFigures& g, cons
      << " mm)\n";
   // labels padded to the column of the lines above, whatever the sizes' digits
   const auto label = [](std::string text) { return "  " + text.append(text.size() < 29 ? 29 - text.size() : 1, ' '); };
-  os << label("time to P80 = " + num(o.target_P80_m * 1e6) + " um") << est({g.time_to_target_s.mean / 60, g.time_to_target_s.stderr_ / 60, 0})
+  os << label(time_name + " to P80 = " + num(o.target_P80_m * 1e6) + " um") << est({g.time_to_target_s.mean / 60, g.time_to_target_s.stderr_ / 60, 0})
      << " min" << (std::isfinite(g.time_to_target_s.mean) ? "" : " (not reached in ore.max_grind_time_h)") << "\n";
+  if (continuous) os << label("capacity at that P80") << est(g.capacity_t_h) << " t/h (ore hold-up / residence time)\n";
   os << "  specific energy to it        " << est(g.specific_energy_kWh_t) << " kWh/t (net power " << num(w.net_power_W, 4) << " W)\n";
-  os << label("grinding rate (-" + num(o.product_size_m * 1e6) + " um)") << est(g.grinding_rate_t_h) << " t/h at the start\n";
-  os << "  P80 against time:";
+  if (continuous && o.feed_rate_t_h > 0)
+    os << label("product P80 at " + num(o.feed_rate_t_h, 4) + " t/h") << num(w.P80_at_feed_rate_m * 1e6) << " um\n";
+  os << label("grinding rate (-" + num(o.product_size_m * 1e6) + " um)") << est(g.grinding_rate_t_h) << " t/h "
+     << (!continuous ? "at the start" : o.feed_rate_t_h > 0 ? "at the feed rate" : "at the capacity") << "\n";
+  os << "  P80 against " << time_name << ":";
   for (std::size_t i = 0; i < w.states.size(); ++i)
     os << (i ? ", " : " ") << num(w.states[i].time_s / 60) << " min " << num(w.P80_m[i] * 1e6) << " um";
   os << "\n";
@@ -127,8 +141,15 @@ nlohmann::json grinding_json(const objectives::grinding::GrindingFigures& g, con
   j["ore_hold_up_kg"] = g.setup.ore_mass_kg;
   j["ball_radius_m"] = g.setup.ball_radius_m;
   auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  j["grind"] = w.continuous ? "continuous" : "batch";
+  // continuous: the mean residence time
   j["time_to_target_s"] = finite(g.time_to_target_s.mean);
   j["time_to_target_stderr_s"] = finite(g.time_to_target_s.stderr_);
+  if (w.continuous) {
+    j["capacity_t_h"] = finite(g.capacity_t_h.mean);
+    j["capacity_stderr_t_h"] = finite(g.capacity_t_h.stderr_);
+    j["P80_at_feed_rate_m"] = finite(w.P80_at_feed_rate_m);
+  }
   nlohmann::json classes = nlohmann::json::array();
   for (int i = 0; i < w.classes.size(); ++i)
     classes.push_back({{"upper_m", w.classes.upper_m[static_cast<std::size_t>(i)]}, {"S_per_s", w.kinetics.S_per_s[static_cast<std::size_t>(i)]},
@@ -136,8 +157,9 @@ nlohmann::json grinding_json(const objectives::grinding::GrindingFigures& g, con
   j["classes"] = classes;
   nlohmann::json states = nlohmann::json::array();
   for (std::size_t i = 0; i < w.states.size(); ++i)
-    states.push_back({{"time_s", w.states[i].time_s}, {"P80_m", finite(w.P80_m[i])}, {"mass_fraction", w.states[i].mass_fraction}});
-  j["batch_grind"] = states;
+    states.push_back({{w.continuous ? "residence_time_s" : "time_s", w.states[i].time_s}, {"P80_m", finite(w.P80_m[i])},
+                      {"mass_fraction", w.states[i].mass_fraction}});
+  j[w.continuous ? "continuous_grind" : "batch_grind"] = states;
   j["S_per_s_by_batch"] = g.S_per_s_by_batch;
   // no wall time here: the JSON of a run is the same bit for bit on any machine (the report prints the PBM's cost)
   nlohmann::json sp;

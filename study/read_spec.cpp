@@ -674,6 +674,11 @@ void read_ore(Reader& r, const Node& doc, MillSpec& c) {
   o.interstitial_filling = r.number(*t, p, "interstitial_filling", false).value_or(o.interstitial_filling);
   o.monolayer_packing = r.number(*t, p, "monolayer_packing", false).value_or(o.monolayer_packing);
   o.max_time_s = r.number(*t, p, "max_grind_time_h", false).value_or(o.max_time_s / 3600) * 3600;
+  const std::string grind = r.string(*t, p, "grind", false).value_or("batch");
+  o.grind = grind == "continuous" ? objectives::grinding::Ore::Grind::continuous : objectives::grinding::Ore::Grind::batch;
+  o.feed_rate_t_h = r.number(*t, p, "feed_rate_t_h", false).value_or(0.0);
+  if (grind != "continuous" && t->get("feed_rate_t_h"))
+    r.warning(t->get("feed_rate_t_h"), p + "feed_rate_t_h", "used by grind = \"continuous\" only: ignored (got grind = \"" + grind + "\")");
   if (r.problems.size() != problems_before) return;
   // the cross-checks (feed inside the classes, target finer than the feed) point at the table
   for (const std::string& problem : objectives::grinding::ore_problems(o)) r.problems.push_back(r.where(t, "ore") + ": " + problem);

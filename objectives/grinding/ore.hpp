@@ -53,7 +53,14 @@ struct Ore {
   /// Area fraction of the captured monolayer that particles cover (random close packing of discs ~0.82, recalled;
   /// 0.6 leaves room for the mixed sizes of a real bed).
   double monolayer_packing = 0.6;
-  double max_time_s = 86400.0;        ///< the batch grind stops here if the target P80 is not reached
+  double max_time_s = 86400.0;        ///< the grind (batch time, or mean residence time) stops here if the target P80 is not reached
+  /// How the mill is fed. batch: a charge of feed ground for a time. continuous: fed at a steady rate and
+  /// perfectly mixed, the product being the mill's contents (pbm.hpp solve_continuous_steady); its "time" is the
+  /// mean residence time hold-up / feed rate.
+  enum class Grind { batch, continuous } grind = Grind::batch;
+  /// continuous only: a feed rate to report the product at, t/h of the mill as simulated (a periodic slice's share
+  /// of the whole mill's); 0: none.
+  double feed_rate_t_h = 0;
 };
 
 /// The size classes of an ore: upper bounds x_0 > x_1 > ... > x_{n-1}, x_i = top / sqrt(2)^i; class i holds

@@ -25,6 +25,9 @@ struct System {
   // the root: the fraction finer than a size, linear in m (weights w), minus the fraction sought
   std::vector<double> w;
   double fraction = 0;
+  // a continuously fed, perfectly mixed mill adds (f - m) / tau: feed in, mill contents out
+  std::vector<double> feed;
+  double inverse_residence_s = 0;
 };
 
 System system_of(const BreakageKinetics& k) {
@@ -46,6 +49,7 @@ int rhs(double, N_Vector y, N_Vector ydot, void* user) {
   for (int i = 0; i < s.n; ++i) {
     double v = 0;
     for (int j = 0; j <= i; ++j) v += s.K[static_cast<std::size_t>(i * s.n + j)] * m[j];
+    if (s.inverse_residence_s > 0) v += (s.feed[static_cast<std::size_t>(i)] - m[i]) * s.inverse_residence_s;
     d[i] = v;
   }
   return 0;
@@ -54,7 +58,7 @@ int rhs(double, N_Vector y, N_Vector ydot, void* user) {
 int jacobian(double, N_Vector, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
   const System& s = *static_cast<const System*>(user);
   for (int i = 0; i < s.n; ++i)
-    for (int j = 0; j < s.n; ++j) SM_ELEMENT_D(J, i, j) = s.K[static_cast<std::size_t>(i * s.n + j)];
+    for (int j = 0; j < s.n; ++j) SM_ELEMENT_D(J, i, j) = s.K[static_cast<std::size_t>(i * s.n + j)] - (i == j ? s.inverse_residence_s : 0.0);
   return 0;
 }
 
@@ -199,6 +203,51 @@ double production_rate(const BreakageKinetics& k, const SizeClasses& c, const st
   for (int i = 0; i < s.n; ++i)
     for (int j = 0; j <= i; ++j) r += w[static_cast<std::size_t>(i)] * s.K[static_cast<std::size_t>(i * s.n + j)] * m[static_cast<std::size_t>(j)];
   return r;
+}
+
+std::vector<double> solve_continuous_steady(const BreakageKinetics& k, const std::vector<double>& feed, double residence_time_s) {
+  // class i in a perfectly mixed mill of hold-up W fed at F (tau = W / F), product = contents:
+  //   0 = F f_i - F m_i - S_i m_i W + sum_{j<i} b_ij S_j m_j W   =>   m_i = (f_i + tau sum_{j<i} b_ij S_j m_j) / (1 + tau S_i)
+  // solved coarse to fine, since class i is fed only by the coarser ones (Austin, Klimpel & Luckie 1984, ch. 10)
+  const std::size_t n = k.S_per_s.size();
+  std::vector<double> m(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    double in = feed[i];
+    for (std::size_t j = 0; j < i; ++j) in += residence_time_s * k.b[i][j] * k.S_per_s[j] * m[j];
+    m[i] = in / (1 + residence_time_s * k.S_per_s[i]);
+  }
+  return m;
+}
+
+std::vector<PbmState> solve_continuous(const BreakageKinetics& k, const std::vector<double>& feed, const std::vector<double>& m0,
+                                       double residence_time_s, const std::vector<double>& times_s) {
+  System s = system_of(k);
+  s.feed = feed;
+  s.inverse_residence_s = 1 / residence_time_s;
+  Solver solver(s, m0);
+  std::vector<PbmState> out;
+  for (double t : times_s) {
+    if (t > 0) solver.advance(t);
+    out.push_back({t, t > 0 ? solver.y() : m0});
+  }
+  return out;
+}
+
+double residence_time_to_passing(const BreakageKinetics& k, const SizeClasses& c, const std::vector<double>& feed, double x_m,
+                                 double fraction, double max_residence_time_s) {
+  // The product of a perfectly mixed mill is the batch product averaged over its exponential residence times,
+  // so its fraction finer grows with the mean residence time: a bisection on log(tau) finds the one root.
+  const auto finer = [&](double tau) { return passing(c, solve_continuous_steady(k, feed, tau), x_m); };
+  if (finer(0) >= fraction) return 0;
+  if (!(finer(max_residence_time_s) >= fraction)) return nan;
+  double lo = max_residence_time_s * 1e-12, hi = max_residence_time_s;
+  if (finer(lo) >= fraction) return lo;
+  // 200 halvings of a ratio of 1e12 are far below double precision: stop at a relative width of 1e-12
+  for (int it = 0; it < 200 && hi / lo > 1 + 1e-12; ++it) {
+    const double mid = std::sqrt(lo * hi);
+    (finer(mid) >= fraction ? hi : lo) = mid;
+  }
+  return hi;
 }
 
 }  // namespace liftopt::objectives::grinding

@@ -40,4 +40,20 @@ double time_to_passing(const BreakageKinetics& k, const SizeClasses& c, const st
 /// derivative of passing(c, m, x_m).
 double production_rate(const BreakageKinetics& k, const SizeClasses& c, const std::vector<double>& m, double x_m);
 
+/// A continuously fed mill, perfectly mixed (one fully mixed reactor; Austin, Klimpel & Luckie 1984, ch. 10):
+///   dm_i/dt = (f_i - m_i) / tau - S_i m_i + sum_{j<i} b_ij S_j m_j,
+/// tau = hold-up / feed rate the mean residence time, f the feed and m the mill contents, which are the product.
+
+/// The steady state (the product of a mill fed at hold-up / tau), solved exactly class by class.
+std::vector<double> solve_continuous_steady(const BreakageKinetics& k, const std::vector<double>& feed, double residence_time_s);
+
+/// The approach to it from the contents m0 at t = 0 (CVODE, as solve_batch), at each of `times_s`.
+std::vector<PbmState> solve_continuous(const BreakageKinetics& k, const std::vector<double>& feed, const std::vector<double>& m0,
+                                       double residence_time_s, const std::vector<double>& times_s);
+
+/// The mean residence time (s) at which the steady product has `fraction` finer than x_m; NaN when not reached
+/// by max_residence_time_s.
+double residence_time_to_passing(const BreakageKinetics& k, const SizeClasses& c, const std::vector<double>& feed, double x_m,
+                                 double fraction, double max_residence_time_s);
+
 }  // namespace liftopt::objectives::grinding

@@ -138,3 +138,35 @@ TEST(GrindingConfig, WithoutAnOreTableNothingIsGround) {
   EXPECT_TRUE(has(o.output, "objective specific_energy needs an [ore] table")) << o.output;
   EXPECT_FALSE(fs::exists(dir() / "no_ore.db"));
 }
+
+// The same stored run ground as a continuous, perfectly mixed mill: it reports the residence time, the capacity at
+// the target P80 and the product at a given feed rate, and needs more energy per tonne than the batch grind.
+TEST(GrindCli, AContinuousMillFromTheSameRunReportsItsCapacityAndNeedsMoreEnergy) {
+  const std::string cfg = write("continuous.toml", config("[ore]\nA = 60\n"));
+  const std::string json = (dir() / "continuous_run.json").string();
+  ASSERT_EQ(cli_testing::run("evaluate " + cfg + " --quiet --json " + json).status, 0);
+  const std::string batch_json = (dir() / "batch_grind.json").string(), mixed_json = (dir() / "mixed_grind.json").string();
+  ASSERT_EQ(cli_testing::run("grind " + cfg + " --from " + json + " --json " + batch_json).status, 0);
+  const cli_testing::Result mixed =
+      cli_testing::run("grind " + cfg + " --set ore.grind=continuous --set ore.feed_rate_t_h=0.001 --from " + json + " --json " + mixed_json);
+  ASSERT_EQ(mixed.status, 0) << mixed.output;
+  EXPECT_TRUE(has(mixed.output, "grinding (continuous, perfectly mixed mill")) << mixed.output;
+  EXPECT_TRUE(has(mixed.output, "residence time to P80 = 150 um")) << mixed.output;
+  EXPECT_TRUE(has(mixed.output, "capacity at that P80")) << mixed.output;
+  EXPECT_TRUE(has(mixed.output, "product P80 at 0.001 t/h")) << mixed.output;
+  EXPECT_TRUE(has(mixed.output, "P80 against residence time:")) << mixed.output;
+  std::ifstream b_in(batch_json), m_in(mixed_json);
+  const nlohmann::json b = nlohmann::json::parse(b_in), m = nlohmann::json::parse(m_in);
+  EXPECT_EQ(b["grind"], "batch");
+  EXPECT_EQ(m["grind"], "continuous");
+  ASSERT_TRUE(m["capacity_t_h"].is_number()) << m.dump();
+  EXPECT_GT(m["time_to_target_s"].get<double>(), b["time_to_target_s"].get<double>());
+  EXPECT_TRUE(m.contains("continuous_grind"));
+  // a feed rate with a batch grind is ignored, with a warning naming the key
+  const cli_testing::Result warned = cli_testing::run("grind " + cfg + " --set ore.feed_rate_t_h=2 --from " + json);
+  EXPECT_EQ(warned.status, 0) << warned.output;
+  EXPECT_TRUE(has(warned.output, "ore.feed_rate_t_h: used by grind = \"continuous\" only")) << warned.output;
+  const cli_testing::Result bad = cli_testing::run("grind " + cfg + " --set ore.grind=plug --from " + json);
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_TRUE(has(bad.output, "ore.grind: unknown value (got \"plug\"; allowed: batch, continuous)")) << bad.output;
+}

@@ -102,7 +102,8 @@ std::string valid_value(const study::KeyInfo& k) {
       {"ore.feed_form", "\"gaudin_schuhmann\""}, {"ore.feed_F80_mm", "1.5"}, {"ore.feed_modulus", "0.8"},
       {"ore.breakage_function", "\"austin\""}, {"ore.breakage_beta", "2.0"}, {"ore.breakage_phi", "0.4"},
       {"ore.breakage_gamma", "0.8"}, {"ore.target_P80_um", "120"}, {"ore.product_size_um", "100"},
-      {"ore.interstitial_filling", "0.8"}, {"ore.monolayer_packing", "0.5"}, {"ore.max_grind_time_h", "12"}};
+      {"ore.interstitial_filling", "0.8"}, {"ore.monolayer_packing", "0.5"}, {"ore.max_grind_time_h", "12"},
+      {"ore.grind", "\"continuous\""}, {"ore.feed_rate_t_h", "2.0"}};
   const auto it = chosen.find(std::string(k.path));
   return it == chosen.end() ? "" : it->second;
 }

@@ -274,3 +274,83 @@ TEST(GrindingGrind, AWindowAHairShortOfWholeRevolutionsKeepsEveryBatch) {
   EXPECT_LT(g.S_per_s_by_batch[0][0], g.S_per_s_by_batch[2][0]);
   EXPECT_TRUE(std::isfinite(g.specific_energy_kWh_t.stderr_));
 }
+
+// A continuous, perfectly mixed mill: one breaking class keeps f / (1 + S tau) of its feed (the batch's exp(-S t)
+// averaged over the mill's exponential residence times), and two classes follow their own closed form.
+TEST(GrindingContinuous, SteadyStateMatchesTheClosedFormsOfPerfectMixing) {
+  const double S0 = 0.8, S1 = 0.15, f = 0.6, tau = 2.5;
+  gr::BreakageKinetics k = empty_kinetics(3);
+  k.S_per_s = {S0, S1, 0};
+  k.b[1][0] = f, k.b[2][0] = 1 - f, k.b[2][1] = 1;
+  const std::vector<double> m = gr::solve_continuous_steady(k, {0.7, 0.3, 0}, tau);
+  const double m0 = 0.7 / (1 + S0 * tau);
+  const double m1 = (0.3 + tau * f * S0 * m0) / (1 + S1 * tau);
+  EXPECT_NEAR(m[0], m0, 1e-15);
+  EXPECT_NEAR(m[1], m1, 1e-15);
+  EXPECT_NEAR(m[0] + m[1] + m[2], 1.0, 1e-14);
+}
+
+// The dynamic form (CVODE) of a mill full of feed at t = 0 settles on the exact steady state, and its
+// contents stay normalised on the way.
+TEST(GrindingContinuous, TheDynamicMillSettlesOnTheSteadyState) {
+  const gr::Ore ore;
+  const gr::SizeClasses c = gr::size_classes(ore);
+  const gr::BreakageKinetics k = family_kinetics(ore, c, 0.2, 0.01);
+  const std::vector<double> feed = gr::feed_fractions(ore, c);
+  const double tau = 300;
+  const auto states = gr::solve_continuous(k, feed, feed, tau, {60, 600, 30 * tau});
+  for (const auto& s : states) EXPECT_NEAR(std::accumulate(s.mass_fraction.begin(), s.mass_fraction.end(), 0.0), 1.0, 1e-10);
+  const std::vector<double> steady = gr::solve_continuous_steady(k, feed, tau);
+  for (std::size_t i = 0; i < steady.size(); ++i) EXPECT_NEAR(states.back().mass_fraction[i], steady[i], 1e-9) << "class " << i;
+}
+
+// The steady product is the batch product averaged over the exponential residence-time distribution,
+// m(tau) = int_0^inf exp(-t/tau)/tau m_batch(t) dt: checked by quadrature of the CVODE batch solution.
+TEST(GrindingContinuous, SteadyProductIsTheBatchProductOverExponentialResidenceTimes) {
+  const gr::Ore ore;
+  const gr::SizeClasses c = gr::size_classes(ore);
+  const gr::BreakageKinetics k = family_kinetics(ore, c, 0.3, 0.004);
+  const std::vector<double> feed = gr::feed_fractions(ore, c);
+  const double tau = 200;
+  // Gauss-Laguerre would do; the trapezoid in u = 1 - exp(-t/tau) with 4000 points is plenty for a smooth m_batch
+  const int n = 4000;
+  std::vector<double> times;
+  for (int q = 1; q < n; ++q) times.push_back(-tau * std::log(1 - static_cast<double>(q) / n));
+  const auto batch = gr::solve_batch(k, feed, times);
+  std::vector<double> average(feed.size(), 0.0);
+  for (std::size_t i = 0; i < feed.size(); ++i) {
+    double sum = 0.5 * feed[i];  // u = 0: the feed; u = 1 (t = inf): the batch's end, the pan's share, weight 0.5
+    for (const auto& s : batch) sum += s.mass_fraction[i];
+    average[i] = sum / n;
+  }
+  const double pan_end = 1.0;  // everything ends in the pan
+  average.back() += 0.5 * pan_end / n;
+  const std::vector<double> steady = gr::solve_continuous_steady(k, feed, tau);
+  for (std::size_t i = 0; i < steady.size(); ++i) EXPECT_NEAR(average[i], steady[i], 2e-4) << "class " << i;
+}
+
+// To the same P80 a perfectly mixed mill needs more mean residence time, so more energy per tonne, than a batch
+// (plug-flow) grind: some ore leaves early and coarse while some stays and is overground.
+TEST(GrindingContinuous, PerfectMixingNeedsMoreEnergyThanABatchToTheSameP80) {
+  gr::Ore ore;
+  const gr::SizeClasses c = gr::size_classes(ore);
+  const gr::BreakageKinetics k = family_kinetics(ore, c, 0.2, 0.01);
+  const gr::GrindResult batch = gr::grind(ore, k, 10.0, 500.0);
+  ore.grind = gr::Ore::Grind::continuous;
+  const gr::GrindResult mixed = gr::grind(ore, k, 10.0, 500.0);
+  ASSERT_TRUE(std::isfinite(batch.time_to_target_s));
+  ASSERT_TRUE(std::isfinite(mixed.time_to_target_s));
+  EXPECT_GT(mixed.time_to_target_s, 1.2 * batch.time_to_target_s);
+  EXPECT_GT(mixed.specific_energy_kWh_t, 1.2 * batch.specific_energy_kWh_t);
+  // the residence time found is the one whose steady product has P80 = the target
+  EXPECT_NEAR(gr::size_passing(c, gr::solve_continuous_steady(k, mixed.feed, mixed.time_to_target_s), 0.8), ore.target_P80_m,
+              1e-6 * ore.target_P80_m);
+  // capacity = hold-up / residence time, in t/h; specific energy = power / capacity
+  EXPECT_NEAR(mixed.capacity_t_h, 10.0 / mixed.time_to_target_s * 3.6, 1e-12 * mixed.capacity_t_h);
+  EXPECT_NEAR(mixed.specific_energy_kWh_t, 500.0 / 1e3 / mixed.capacity_t_h, 1e-9 * mixed.specific_energy_kWh_t);
+  // fed at half the capacity the product is finer than the target
+  ore.feed_rate_t_h = mixed.capacity_t_h / 2;
+  const gr::GrindResult slow = gr::grind(ore, k, 10.0, 500.0);
+  EXPECT_LT(slow.P80_at_feed_rate_m, ore.target_P80_m);
+  EXPECT_TRUE(std::isnan(batch.capacity_t_h));
+}
