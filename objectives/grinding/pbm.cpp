@@ -144,10 +144,8 @@ std::vector<double> passing_weights(const SizeClasses& c, double x) {
   return w;
 }
 
-}  // namespace
-
-std::vector<PbmState> solve_batch(const BreakageKinetics& k, const std::vector<double>& m0, const std::vector<double>& times_s) {
-  System s = system_of(k);
+/// The system's state at each of `times_s` (ascending) from m0 at t = 0.
+std::vector<PbmState> integrate(System& s, const std::vector<double>& m0, const std::vector<double>& times_s) {
   Solver solver(s, m0);
   std::vector<PbmState> out;
   for (double t : times_s) {
@@ -155,6 +153,13 @@ std::vector<PbmState> solve_batch(const BreakageKinetics& k, const std::vector<d
     out.push_back({t, t > 0 ? solver.y() : m0});
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<PbmState> solve_batch(const BreakageKinetics& k, const std::vector<double>& m0, const std::vector<double>& times_s) {
+  System s = system_of(k);
+  return integrate(s, m0, times_s);
 }
 
 double passing(const SizeClasses& c, const std::vector<double>& m, double x) {
@@ -224,13 +229,7 @@ std::vector<PbmState> solve_continuous(const BreakageKinetics& k, const std::vec
   System s = system_of(k);
   s.feed = feed;
   s.inverse_residence_s = 1 / residence_time_s;
-  Solver solver(s, m0);
-  std::vector<PbmState> out;
-  for (double t : times_s) {
-    if (t > 0) solver.advance(t);
-    out.push_back({t, t > 0 ? solver.y() : m0});
-  }
-  return out;
+  return integrate(s, m0, times_s);
 }
 
 double residence_time_to_passing(const BreakageKinetics& k, const SizeClasses& c, const std::vector<double>& feed, double x_m,
