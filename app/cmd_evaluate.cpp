@@ -9,6 +9,7 @@
 #include "study/read_spec.hpp"
 #include "app/commands.hpp"
 #include "study/evaluation.hpp"
+#include "study/evaluation_json.hpp"
 #include "study/ore.hpp"
 #include "app/canvas.hpp"
 #include "core/files.hpp"
@@ -146,10 +147,7 @@ int run_evaluate(const EvaluateOptions& o) {
   std::cout << study::evaluation_report(config, e);
   if (e.objectives.grinding) std::cout << study::grinding_report(*e.objectives.grinding, e.run.wall_seconds);
   if (!o.json_path.empty()) {
-    nlohmann::json j = study::evaluation_json(config, e);
-    // what `grind --from` needs to redo the grind for another ore
-    if (e.objectives.grinding) j["grinding"] = study::grinding_json(*e.objectives.grinding, e.run);
-    core::write_file_atomically(o.json_path, j.dump(2) + "\n");
+    core::write_file_atomically(o.json_path, study::evaluation_document(config, e).dump(2) + "\n");
   }
   if (!o.csv_path.empty()) core::write_file_atomically(o.csv_path, study::time_series_csv(e));
   write_pictures(o, config, e);

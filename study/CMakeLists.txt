@@ -20,6 +20,7 @@ add_library(liftopt_study STATIC
   identity.cpp
   mill_case.cpp
   evaluation.cpp
+  evaluation_json.cpp
   interactions.cpp
   charge.cpp
   progress.cpp
