@@ -335,6 +335,9 @@ int run_optimize(const OptimizeOptions& o) {
 int run_pareto(const ParetoOptions& o) {
   check_front_outputs(o.csv_path, o.json_path, o.plot_path);
   const opt::ArchiveContents a = opt::read_archive(o.archive_path);
+  if (a.objectives.empty())
+    throw core::InputError(o.archive_path + ": the archive stores no objectives (a sweep's archive: its table is sweep's "
+                           "--csv and --json), so it has no Pareto front");
   std::vector<Objective> objectives;
   for (const auto& n : a.objectives) objectives.push_back(objective_from_archive_name(n));
   // The stored front is recomputed from the observed means of the ok evaluations (optimize itself may have

@@ -459,8 +459,12 @@ ArchiveContents read_archive(const std::string& path) {
   if (id.is_object())
     for (auto it = id.begin(); it != id.end(); ++it)
       if (it->is_string()) c.identity[it.key()] = it->get<std::string>();
-  if (c.objectives.empty())
-    throw core::InputError("archive " + path + ": meta objectives '" + I.meta("objectives") + "' names no objective; " + damaged_advice());
+  // An empty list is a sweep's archive (its figures are in each row's result, not the search's objectives); a list
+  // that is not one of names is damage.
+  const json stored_objectives = json::parse(I.meta("objectives"), nullptr, false);
+  if (!stored_objectives.is_array() || stored_objectives.size() != c.objectives.size())
+    throw core::InputError("archive " + path + ": meta objectives '" + I.meta("objectives") + "' is not a list of objective names; " +
+                           damaged_advice());
   c.reference_point = a.reference_point();
   c.evaluations = a.load();
   return c;

@@ -101,7 +101,7 @@ class Archive {
 /// What `read_archive` finds in a stored search.
 struct ArchiveContents {
   std::string definition;                 ///< variables and objectives, as text
-  std::vector<std::string> objectives;    ///< names, in order (minimised sense)
+  std::vector<std::string> objectives;    ///< names, in order (minimised sense); none in a sweep's archive
   std::vector<std::string> variables;     ///< names, in order (the order of Design::values)
   std::map<std::string, std::string> identity;  ///< as stored (see ArchiveOptions::identity)
   std::vector<double> reference_point;    ///< empty when the search never fixed one

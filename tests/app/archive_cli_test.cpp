@@ -356,3 +356,55 @@ TEST(ArchiveCli, ArchiveOfTheOldLayoutIsRefusedSayingSo) {
     EXPECT_NE(r.output.find("has the layout of an older liftopt (archive schema 1"), std::string::npos) << r.output;
   }
 }
+
+namespace {
+
+/// A sweep's archive as `liftopt sweep` opens it (no objectives: each row's figures are in its result), holding
+/// one design.
+void write_sweep_archive(const std::string& path) {
+  opt::ArchiveOptions ao;
+  ao.variables = {"design_hash"};
+  ao.identity = {{"evaluator.kind", "\"DEM sweep\""}};
+  opt::Archive archive(path, "liftopt sweep\n--grid lifters.count\n", ao);
+  opt::EvaluationRecord r;
+  r.design = opt::Design{{12345}};
+  r.design_json = "{\"lifters.count\": 4}";
+  r.extra_json = "{\"net_power_W\": 12.5, \"net_power_stderr_W\": 0.25}";
+  r.wall_s = 1.5;
+  r.seed = 1;
+  archive.append(r);
+}
+
+}  // namespace
+
+// A sweep's archive stores no objectives: read_archive called it damaged ("names no objective; restore a copy"),
+// so nothing could read a sweep's stored designs back.
+TEST(ArchiveCli, ASweepsArchiveIsReadNotCalledDamaged) {
+  const std::string path = fresh("sweep.db");
+  write_sweep_archive(path);
+  const opt::ArchiveContents c = opt::read_archive(path);
+  EXPECT_TRUE(c.objectives.empty());
+  ASSERT_EQ(c.evaluations.size(), 1u);
+  EXPECT_EQ(c.evaluations[0].design_json, "{\"lifters.count\": 4}");
+  // pareto has no front to take of it: an input error saying why, not a crash on the missing first objective
+  const Result r = run_cli("pareto " + path + outputs());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(path + ": the archive stores no objectives (a sweep's archive"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("damaged"), std::string::npos) << r.output;
+}
+
+// A list of objectives that is no list is still damage, named as such.
+TEST(ArchiveCli, ObjectivesThatAreNoListAreDamage) {
+  const std::string path = fresh("bad_objectives.db");
+  ASSERT_EQ(zdt1(path, 8).status, 0);
+  for (const std::string stored : {"f1 f2", "[\"f1\", 2]"}) {
+    sql(path, "UPDATE meta SET value = '" + stored + "' WHERE key = 'objectives'");
+    EXPECT_THROW(
+        try { opt::read_archive(path); } catch (const liftopt::core::InputError& e) {
+          EXPECT_NE(std::string(e.what()).find("is not a list of objective names"), std::string::npos) << e.what();
+          throw;
+        },
+        liftopt::core::InputError)
+        << stored;
+  }
+}
