@@ -21,6 +21,8 @@ add_library(liftopt_study STATIC
   mill_case.cpp
   evaluation.cpp
   evaluation_json.cpp
+  geometry_summary.cpp
+  archive_rows.cpp
   interactions.cpp
   charge.cpp
   progress.cpp
