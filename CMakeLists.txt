@@ -35,6 +35,27 @@ if(BUILD_TESTING)
 endif()
 find_package(benchmark QUIET)
 
+# The Python module (python/): Debian's pybind11-dev and python3-dev; without them liftopt builds as before.
+# pybind11 is built against Debian's interpreter, so that one is looked for first: on a machine where `python3`
+# on PATH is another interpreter (pyenv, conda), a module built for it would not import in /usr/bin/python3 nor
+# see Debian's packages. -DPython3_EXECUTABLE=... picks another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter the liftopt module is built for")
+endif()
+find_package(Python3 3.8 QUIET COMPONENTS Interpreter Development.Module)
+if(Python3_FOUND)
+  find_package(pybind11 2.6 CONFIG QUIET)  # finds Python3 above (FindPython mode), not its own search
+endif()
+set(liftopt_python_default OFF)
+if(Python3_FOUND AND pybind11_FOUND)
+  set(liftopt_python_default ON)
+endif()
+option(LIFTOPT_WITH_PYTHON "Build the Python module liftopt (needs pybind11 and Python 3 headers)" ${liftopt_python_default})
+if(LIFTOPT_WITH_PYTHON AND NOT (Python3_FOUND AND pybind11_FOUND))
+  message(FATAL_ERROR "LIFTOPT_WITH_PYTHON is ON but pybind11 or the Python 3 headers were not found "
+                      "(Debian: apt-get install pybind11-dev python3-dev; or -DLIFTOPT_WITH_PYTHON=OFF)")
+endif()
+
 add_library(liftopt_warnings INTERFACE)
 # -Wno-restrict: GCC 12 false positive in std::string (GCC bug 105329) at -O3.
 target_compile_options(liftopt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter -Wno-restrict
@@ -56,6 +77,9 @@ add_subdirectory(objectives)
 add_subdirectory(optimizer)
 add_subdirectory(study)
 add_subdirectory(app)
+if(LIFTOPT_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 add_dependencies(liftopt_optimizer liftopt_build_info)
 if(BUILD_TESTING)
   add_subdirectory(tests)

@@ -14,6 +14,7 @@ packages=(
   libcairo2-dev
   libdxflib-dev                        # reads lifter sections drawn in CAD (DXF)
   libexpat1-dev                        # tests only: reads the VTK (XML) output back
+  pybind11-dev python3-dev             # the Python module liftopt (python/), for /usr/bin/python3; optional in CMake
 )
 missing=()
 for p in "${packages[@]}"; do

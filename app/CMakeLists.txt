@@ -1,6 +1,9 @@
 # app: the liftopt command line. toml++ and CLI11 stay inside these .cpp files.
+# The config reader (TOML -> the study's typed settings) is a library of its own: the Python module reads
+# configs exactly as the command line does, without the commands, pictures and cairo.
+add_library(liftopt_config STATIC config.cpp)
+target_link_libraries(liftopt_config PUBLIC liftopt::study PRIVATE tomlplusplus::tomlplusplus)
 add_library(liftopt_app STATIC
-  config.cpp
   cmd_evaluate.cpp
   cmd_grind.cpp
   grinding_plots.cpp
@@ -16,7 +19,7 @@ add_library(liftopt_app STATIC
   cmd_calibrate.cpp
 )
 target_link_libraries(liftopt_app
-  PUBLIC liftopt::study
+  PUBLIC liftopt_config liftopt::study
   PRIVATE tomlplusplus::tomlplusplus PkgConfig::CAIRO)
 
 add_executable(liftopt main.cpp)
