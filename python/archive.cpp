@@ -9,9 +9,9 @@
 namespace liftopt::python {
 namespace {
 
-py::object load_archive(py::handle path) { return to_python(study::archive_rows(optimizer::read_archive(path_text(path)))); }
+py::list load_archive(const py::object& path) { return to_python(study::archive_rows(optimizer::read_archive(path_text(path)))); }
 
-py::object archive_info(py::handle path) {
+py::dict archive_info(const py::object& path) {
   const std::string p = path_text(path);
   return to_python(study::archive_summary(p, optimizer::read_archive(p)));
 }

@@ -16,7 +16,7 @@ namespace liftopt::python {
 namespace {
 
 /// The config at `config_path` with `overrides` on top, as `liftopt CMD CONFIG --set ...` reads it.
-study::SpecSource config_source(py::handle config_path, py::handle overrides) {
+study::SpecSource config_source(const py::object& config_path, const py::object& overrides) {
   study::SpecSource source = app::load_config_source(path_text(config_path));
   apply_overrides(source, overrides);
   return source;
@@ -24,7 +24,7 @@ study::SpecSource config_source(py::handle config_path, py::handle overrides) {
 
 /// A keyword argument that sets one config key: refused beside an override of that key (which would win is
 /// nothing a reader of the call should have to know).
-void set_from_argument(study::SpecSource& source, py::handle overrides, const std::string& argument, const std::string& key,
+void set_from_argument(study::SpecSource& source, const py::object& overrides, const std::string& argument, const std::string& key,
                        const study::Node& value) {
   if (!overrides.is_none() && overrides.attr("__contains__")(key).cast<bool>())
     throw core::InputError(argument + "=" + value.literal() + " and overrides " + key +
@@ -32,7 +32,7 @@ void set_from_argument(study::SpecSource& source, py::handle overrides, const st
   study::set_value(source, key, value, argument + "=" + value.literal());
 }
 
-py::object evaluate(py::handle config_path, py::handle overrides, py::handle seed, int threads, bool progress) {
+py::dict evaluate(const py::object& config_path, const py::object& overrides, const py::object& seed, int threads, bool progress) {
   study::SpecSource source = config_source(config_path, overrides);
   if (!seed.is_none()) set_from_argument(source, overrides, "seed", "run.seed", to_node(seed, "seed"));
   // 0 keeps the config's run.threads (itself 0, automatic, by default); a negative count is the reader's to refuse
@@ -47,7 +47,7 @@ py::object evaluate(py::handle config_path, py::handle overrides, py::handle see
     py::gil_scoped_release release;
     e = study::evaluate_config(config, shown, 0);
   }
-  py::object result = to_python(study::evaluation_document(config, e));
+  py::dict result = to_python(study::evaluation_document(config, e));
   // As `evaluate` exits 3 (after writing its JSON): a run whose energy books do not close went numerically wrong.
   const study::EnergyCheck energy = study::check_energy_balance(config, e.run);
   if (!energy.ok && !energy.allowed)
@@ -57,7 +57,7 @@ py::object evaluate(py::handle config_path, py::handle overrides, py::handle see
   return result;
 }
 
-py::object geometry(py::handle config_path, py::handle overrides) {
+py::dict geometry(const py::object& config_path, const py::object& overrides) {
   const study::MillSpec config = study::read_spec(config_source(config_path, overrides));
   warn(config.warnings);
   return to_python(study::geometry_summary(config));

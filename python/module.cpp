@@ -11,7 +11,8 @@ namespace py = pybind11;
 PYBIND11_MODULE(liftopt, m) {
   m.doc() = R"(liftopt: lifter design for tumbling ball mills (DEM + Bayesian optimization), from Python.
 
-evaluate(config_path, overrides=None, seed=None, threads=0)  one design's DEM run, the dict of `evaluate --json`
+evaluate(config_path, overrides=None, seed=None, threads=0, progress=False)
+                                                             one design's DEM run, the dict of `evaluate --json`
 geometry(config_path, overrides=None)                        the layout `liftopt geometry` prints, as a dict
 load_archive(path)                                           an archive's evaluations, one flat dict each
 archive_info(path)                                           an archive's objectives, variables and identity

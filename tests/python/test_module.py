@@ -9,6 +9,7 @@ Plain unittest: Debian's python3 has no pytest by default.
 import json
 import math
 import os
+import pathlib
 import re
 import subprocess
 import sys
@@ -99,6 +100,7 @@ class Module(unittest.TestCase):
         self.assertIn("overrides", liftopt.evaluate.__doc__)
         g = liftopt.geometry(config_path=TEHRAN, overrides={"lifters.count": 6})
         self.assertEqual(g["lifter_count"], 6)
+        self.assertEqual(liftopt.geometry(pathlib.Path(TEHRAN))["config"], TEHRAN)  # a pathlib.Path is a path too
 
     def test_geometry_matches_what_the_cli_prints(self):
         keys = {
