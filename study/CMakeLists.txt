@@ -18,10 +18,14 @@ add_library(liftopt_study STATIC
   search_space.cpp
   design_request.cpp
   mill_search.cpp
+  search_objective.cpp
   sweep.cpp
   identity.cpp
   mill_case.cpp
   evaluation.cpp
+  evaluation_json.cpp
+  geometry_summary.cpp
+  archive_rows.cpp
   interactions.cpp
   charge.cpp
   progress.cpp

@@ -14,16 +14,6 @@ namespace liftopt::study {
 
 namespace opt = liftopt::optimizer;
 
-SearchObjective objective_from_archive_name(const std::string& s) {
-  SearchObjective o;
-  const auto colon = s.rfind(':');
-  o.name = s.substr(0, colon);
-  o.maximize = colon != std::string::npos && s.substr(colon + 1) == "max";
-  // a name this liftopt does not know (an archive of another version) keeps an empty unit
-  if (const objectives::ObjectiveInfo* k = objectives::find_objective(o.name)) o.unit = k->unit;
-  return o;
-}
-
 /// The space and the cache of design validity (the search asks about many candidates, and each answer reads the
 /// config with the design applied and checks the layout). The space's constraint holds this weakly: the space
 /// is inside it, and a strong hold would keep both alive for ever.

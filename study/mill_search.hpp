@@ -9,6 +9,7 @@
 #include "optimizer/executor.hpp"
 #include "optimizer/search.hpp"
 #include "study/document.hpp"
+#include "study/search_objective.hpp"
 #include "study/search_space.hpp"
 #include "study/spec.hpp"
 
@@ -17,20 +18,6 @@
 /// evaluator. What `optimize`, `ask`/`tell` and the Python module share, so that they all search the same
 /// problem the same way.
 namespace liftopt::study {
-
-/// An objective of a search as the archive names it ("net_power:min") and as people read it.
-struct SearchObjective {
-  std::string name;
-  bool maximize = false;
-  std::string unit;  ///< "" for a name this liftopt does not know (an archive of another version)
-  std::string archive_name() const { return name + (maximize ? ":max" : ":min"); }
-  std::string label() const { return name + " [" + unit + "] (" + (maximize ? "max" : "min") + ")"; }
-  /// The reported value from the minimised one the search sees.
-  double reported(double minimised) const { return maximize ? -minimised : minimised; }
-};
-
-/// "net_power:min" -> {net_power, minimised, W}.
-SearchObjective objective_from_archive_name(const std::string& archive_name);
 
 class MillSearch {
  public:
