@@ -7,6 +7,7 @@ add_library(liftopt_optimizer
   gaussian_process.cpp
   pareto.cpp
   result_document.cpp
+  command_evaluator.cpp
   regression.cpp
   local_minimise.cpp
   nlopt_minimise.cpp
@@ -15,4 +16,5 @@ add_library(liftopt_optimizer
 add_library(liftopt::optimizer ALIAS liftopt_optimizer)
 target_link_libraries(liftopt_optimizer
   PUBLIC liftopt::core Eigen3::Eigen
-  PRIVATE NLopt::nlopt SQLite::SQLite3 Threads::Threads nlohmann_json::nlohmann_json liftopt_warnings)
+  PUBLIC nlohmann_json::nlohmann_json
+  PRIVATE NLopt::nlopt SQLite::SQLite3 Threads::Threads liftopt_warnings)
