@@ -14,6 +14,7 @@
 #include "study/evaluation.hpp"
 #include "study/read_spec.hpp"
 #include "study/mill_search.hpp"
+#include "study/search_problem.hpp"
 #include "study/search_space.hpp"
 #include "core/files.hpp"
 #include "core/text.hpp"
@@ -210,19 +211,21 @@ int run_optimize(const OptimizeOptions& o) {
   }
   if (o.config.empty()) throw core::InputError("optimize: a CONFIG (or --problem zdt1|zdt2|zdt3|dtlz2) is required");
   // The file is read once; every design is its typed settings on top of it.
-  const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(o.config, o.overrides)));
-  const study::MillSpec& base = search.base();
-  for (const auto& w : base.warnings) std::cerr << "liftopt: " << w << '\n';
+  study::SpecSource source = load_config_source(o.config, o.overrides);
+  if (!o.evaluator_command.empty())
+    study::set_value(source, "search.evaluator.command", study::Node::text(o.evaluator_command), "--evaluator-command " + o.evaluator_command);
+  // a mill (DEM or an outside command) or a problem of the user's own (study/search_problem.hpp)
+  const study::SearchProblem search = study::read_search_problem(std::make_shared<const study::SpecSource>(std::move(source)));
+  for (const auto& w : search.warnings) std::cerr << "liftopt: " << w << '\n';
   check_front_outputs(o.csv_path, o.json_path, o.plot_path);
-  const std::vector<Objective>& objectives = search.objectives();
-  const study::MillSpace& space = search.space();
-  const opt::SearchSpec& spec = search.spec();
+  const std::vector<Objective>& objectives = search.objectives;
+  const opt::SearchSpec& spec = search.spec;
 
   opt::SearchOptions so;
-  so.budget = o.budget > 0 ? o.budget : base.search.budget;
-  so.batch_q = o.batch > 0 ? o.batch : base.search.batch;
+  so.budget = o.budget > 0 ? o.budget : search.budget;
+  so.batch_q = o.batch > 0 ? o.batch : search.batch;
   so.jobs = o.jobs;
-  so.initial_designs = o.initial_designs > 0 ? o.initial_designs : base.search.initial_designs;
+  so.initial_designs = o.initial_designs > 0 ? o.initial_designs : search.initial_designs;
   so.seed = o.seed;
   so.archive_path = o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".search.db" : o.archive_path;
   core::check_output_path("--archive", so.archive_path, {});  // before the archive's lock file is made
@@ -230,16 +233,18 @@ int run_optimize(const OptimizeOptions& o) {
   so.overwrite = o.overwrite;
   so.allow_version_change = o.allow_version_change;
   so.executor = opt::ExecutorKind::processes;
-  so.identity = search.identity();
-  so.reference_point = search.reference_point();
+  so.identity = search.identity;
+  so.reference_point = search.reference_point;
   if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
 
-  const opt::Evaluator evaluator = search.dem_evaluator(study::threads_per_job(o.jobs));
+  const opt::Evaluator evaluator = search.evaluator(study::threads_per_job(o.jobs), so.archive_path);
 
-  std::cout << "liftopt optimize " << o.config << ": " << space.variables.size() << " design variables, "
-            << objectives.size() << " objectives, budget " << so.budget << " DEM runs (" << so.initial_designs
-            << " space-filling first), batches of " << so.batch_q << ", " << o.jobs << " at a time\n"
+  std::cout << "liftopt optimize " << o.config << ": " << spec.space.size() << " design variables, "
+            << objectives.size() << " objectives, budget " << so.budget << (search.command.empty() ? " DEM runs (" : " evaluations (")
+            << so.initial_designs << " space-filling first), batches of " << so.batch_q << ", " << o.jobs << " at a time\n"
             << "  archive " << so.archive_path << (!std::filesystem::exists(so.archive_path) ? " (new)" : o.resume ? " (resumed)" : o.overwrite ? " (replaced)" : "") << "\n";
+  if (!search.command.empty())
+    std::cout << "  evaluator: " << search.command << "\n  work folders " << search.work_root(so.archive_path) << "/NNNN-SEED\n";
   so.progress = [&](const opt::Progress& p) {
     if (!p.record) return;
     const auto& r = *p.record;
@@ -265,7 +270,7 @@ int run_optimize(const OptimizeOptions& o) {
   const opt::SearchResult result = opt::run_search(spec, evaluator, so);
   std::cout << "  " << result.ok << " ok, " << result.failed << " failed, " << result.invalid << " invalid (not simulated) in "
             << core::format_number(result.wall_s / 60, 3) << " min" << (result.exhausted ? "; stopped: no new valid design left" : "") << "\n";
-  report_front("liftopt optimize " + o.config, objectives, search.variable_keys(), result.evaluations, result.pareto, result.hypervolume,
+  report_front("liftopt optimize " + o.config, objectives, search.variable_keys, result.evaluations, result.pareto, result.hypervolume,
                result.reference_point, o.csv_path, o.json_path, o.plot_path);
   if (result.observed_hypervolume != result.hypervolume)
     std::cout << "  the front above is chosen on the GP posterior means (the objectives are noisy); on the observed means, as "

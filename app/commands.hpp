@@ -106,6 +106,7 @@ struct OptimizeOptions {
   bool resume = false;
   bool overwrite = false;             ///< replace an existing archive instead of refusing it
   bool allow_version_change = false;  ///< resume an archive made by another liftopt build
+  std::string evaluator_command;      ///< sets search.evaluator.command: an outside command evaluates the designs
   std::string json_path;
   std::string csv_path = "pareto.csv";
   std::string plot_path = "pareto.svg";

@@ -117,6 +117,8 @@ int main(int argc, char** argv) {
   optimize->add_flag("--resume", op.resume, "continue the search stored in the archive");
   optimize->add_flag("--overwrite", op.overwrite, "replace an existing archive with a new search (otherwise refused)");
   optimize->add_flag("--allow-version-change", op.allow_version_change, "resume an archive made by another liftopt version or commit");
+  optimize->add_option("--evaluator-command", op.evaluator_command,
+                       "evaluate each design with this command instead of the DEM (sets search.evaluator.command; README: external evaluator)");
   optimize->add_option("--json", op.json_path, "write the front and its hypervolume as JSON");
   optimize->add_option("--csv", op.csv_path, "CSV of every evaluation with its front membership (default pareto.csv)");
   optimize->add_option("--plot", op.plot_path, "Pareto plot, .svg or .png (default pareto.svg)");

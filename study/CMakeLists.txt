@@ -17,6 +17,9 @@ add_library(liftopt_study STATIC
   read_spec.cpp
   search_space.cpp
   design_request.cpp
+  external_evaluator.cpp
+  generic_search.cpp
+  search_problem.cpp
   mill_search.cpp
   sweep.cpp
   identity.cpp

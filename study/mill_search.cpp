@@ -7,6 +7,7 @@
 #include "objectives/objective_table.hpp"
 #include "study/design_request.hpp"
 #include "study/evaluation.hpp"
+#include "study/external_evaluator.hpp"
 #include "study/identity.hpp"
 #include "study/read_spec.hpp"
 
@@ -35,10 +36,13 @@ struct MillSearch::State {
 };
 
 MillSearch::MillSearch(std::shared_ptr<const SpecSource> source) : source_(std::move(source)), base_(read_spec(*source_)) {
-  // A time step or run length refused for the base config would be refused for every design.
-  if (layout_problems(base_).empty()) check_run_plan(base_);
-  for (const auto& ob : base_.search.objectives)
+  // A time step or run length refused for the base config would be refused for every design (liftopt's DEM
+  // runs none of them when an outside command evaluates the designs).
+  if (!base_.search.evaluator && layout_problems(base_).empty()) check_run_plan(base_);
+  for (const auto& ob : base_.search.objectives) {
     objectives_.push_back(objective_from_archive_name(ob.name + (ob.maximize ? ":max" : ":min")));
+    if (auto u = base_.search.units.find(ob.name); u != base_.search.units.end()) objectives_.back().unit = u->second;
+  }
   if (objectives_.empty())
     throw core::InputError(base_.path + ": [search].objectives: missing (e.g. objectives = [\"net_power:min\", \"kinetic_energy:max\"])");
   if (!base_.search.reference_point.empty()) {
@@ -71,7 +75,12 @@ MillSearch::MillSearch(std::shared_ptr<const SpecSource> source) : source_(std::
   // everything that decides a DEM evaluation's result besides the design: the resolved config (after the
   // defaults and every --set) and the evaluator; the archive adds the liftopt build and checks it all on resume
   identity_ = evaluation_identity(base_);
-  identity_["evaluator.kind"] = "\"DEM\"";
+  if (base_.search.evaluator) {
+    // the mill settings still decide what the outside simulation is asked; the command decides the answer
+    for (auto& [k, v] : external_evaluator_identity(*base_.search.evaluator)) identity_[k] = v;
+  } else {
+    identity_["evaluator.kind"] = "\"DEM\"";
+  }
 }
 
 const MillSpace& MillSearch::space() const { return *state_->space; }
@@ -88,6 +97,15 @@ opt::Evaluator MillSearch::dem_evaluator(int threads) const {
   return [state, searched, threads](const opt::Design& d, std::uint64_t seed) {
     return evaluate_design(*state->source, *state->space, d, searched, seed, threads);
   };
+}
+
+opt::Evaluator MillSearch::external_evaluator(const std::string& archive_path) const {
+  if (!base_.search.evaluator) throw core::InputError(base_.path + ": [search.evaluator]: missing (no outside command evaluates this search)");
+  const std::shared_ptr<State> state = state_;
+  const std::vector<std::string> names = spec_.objectives;
+  return study::external_evaluator(*base_.search.evaluator, archive_path, names, [state, names](const opt::Design& d, std::uint64_t seed) {
+    return design_request_json(*state->source, *state->space, d, seed, names);
+  });
 }
 
 nlohmann::json MillSearch::request(const opt::Design& d, std::uint64_t seed) const {

@@ -54,6 +54,11 @@ class MillSearch {
   /// The DEM evaluator: each design's settings on top of the config, `threads` DEM threads per run where the
   /// config says run.threads = 0 (study::threads_per_job). It holds what it needs; it outlives this object.
   optimizer::Evaluator dem_evaluator(int threads) const;
+  /// Whether the config's [search.evaluator] has an outside command evaluate the designs.
+  bool external() const { return base_.search.evaluator.has_value(); }
+  /// The outside command's evaluator (study/external_evaluator.hpp): each design's request document (below) in a
+  /// work folder under the evaluator's work_dir, by default ARCHIVE-STEM.runs next to `archive_path`.
+  optimizer::Evaluator external_evaluator(const std::string& archive_path) const;
   /// The design request document of a design (study/design_request.hpp).
   nlohmann::json request(const optimizer::Design& d, std::uint64_t seed) const;
 

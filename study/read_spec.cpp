@@ -14,6 +14,7 @@
 #include "core/units.hpp"
 #include "objectives/objective_table.hpp"
 #include "study/charge.hpp"
+#include "study/external_evaluator.hpp"
 #include "study/keys.hpp"
 #include "study/lifter_profiles.hpp"
 
@@ -751,11 +752,19 @@ bool check_design_key(Reader& r, const Node& v, const std::string& vkey, const s
   return false;
 }
 
-void read_search(Reader& r, const Node& doc, MillSpec& c) {
+/// An objective name of the user's own (an outside simulation's): letters, digits and _, not starting with a digit.
+bool is_free_objective_name(const std::string& name) {
+  if (name.empty() || std::isdigit(static_cast<unsigned char>(name[0]))) return false;
+  return std::all_of(name.begin(), name.end(), [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; });
+}
+
+void read_search(Reader& r, const SpecSource& source, const Node& doc, MillSpec& c) {
   const Node* t = r.table(doc, "search", "", false);
   if (!t) return;
   const std::string p = "search.";
   SearchSpec& S = c.search;
+  // an outside simulation computes what it is asked for: its objectives may have names of the user's own
+  const bool external = t->contains("evaluator");
   S.initial_designs = static_cast<int>(r.integer(*t, p, "initial_designs", false, 1, 10000).value_or(S.initial_designs));
   S.batch = static_cast<int>(r.integer(*t, p, "batch", false, 1, 256).value_or(S.batch));
   S.budget = static_cast<int>(r.integer(*t, p, "budget", false, 1, 100000).value_or(S.budget));
@@ -764,6 +773,21 @@ void read_search(Reader& r, const Node& doc, MillSpec& c) {
   for (auto&& [k, v] : *t->as_table()) {
     const std::string& key = k;
     if (key == "initial_designs" || key == "batch" || key == "budget") continue;
+    if (key == "evaluator") {
+      S.evaluator = read_evaluator_table(source, v, r.problems);
+      continue;
+    }
+    if (key == "units") {
+      if (!v.is_table()) {
+        r.problem(&v, p + key, "must be a table of objective name = \"unit\" (got " + v.type_name() + " " + v.shown() + ")");
+        continue;
+      }
+      for (auto&& [name, u] : *v.as_table()) {
+        if (!u.is_string()) r.problem(&u, p + key + "." + name, "must be a string (got " + u.type_name() + " " + u.shown() + ")");
+        else S.units[name] = *u.as_string();
+      }
+      continue;
+    }
     if (key == "target_relative_stderr") {
       // a number for every searched objective, or { name = target, ... } for the objectives it names
       auto target = [&](const Node& e, const std::string& what) -> std::optional<double> {
@@ -811,15 +835,20 @@ void read_search(Reader& r, const Node& doc, MillSpec& c) {
         const auto colon = s ? s->find(':') : std::string::npos;
         const std::string name = s ? s->substr(0, colon) : "";
         const std::string dir = (s && colon != std::string::npos) ? s->substr(colon + 1) : "";
-        if (!s || std::find(objective_names.begin(), objective_names.end(), name) == objective_names.end() ||
-            (dir != "min" && dir != "max")) {
+        const bool known = std::find(objective_names.begin(), objective_names.end(), name) != objective_names.end();
+        if (s && external && !known && (dir == "min" || dir == "max") && is_free_objective_name(name)) {
+          S.objectives.push_back({name, dir == "max"});
+          continue;
+        }
+        if (!s || !known || (dir != "min" && dir != "max")) {
           r.problem(&e, p + key, "bad objective (got " + e.shown() + "; allowed NAME:min or NAME:max with NAME one of " +
-                                     join(objective_names) + ")");
+                                     join(objective_names) +
+                                     (external ? ", or a name of the outside simulation's own: letters, digits and _" : "") + ")");
           continue;
         }
         // the grinding objectives grind an ore: without an [ore] table there is none (study/ore.cpp), and the
         // search would find out only after the first DEM run
-        if (objectives::find_objective(name)->needs_ore && !c.ore_given) {
+        if (!external && objectives::find_objective(name)->needs_ore && !c.ore_given) {
           r.problem(&e, p + key, "objective " + name + " needs an [ore] table (the ore the grinding model breaks; defaults in "
                                  "docs/config.md), and the config has none (got " + e.shown() + ")");
           continue;
@@ -831,7 +860,7 @@ void read_search(Reader& r, const Node& doc, MillSpec& c) {
     // A design variable: "section.key" = { min, max } (integer bounds make it an integer) or [choices].
     const std::string vkey = p + "\"" + key + "\"";
     if (key.find('.') == std::string::npos) {
-      r.problem(&v, p + key, "unknown key (known: objectives, reference_point, initial_designs, batch, budget, target_relative_stderr, or a quoted design key "
+      r.problem(&v, p + key, "unknown key (known: objectives, reference_point, initial_designs, batch, budget, target_relative_stderr, units, evaluator, or a quoted design key "
                              "such as \"lifters.height_m\")");
       continue;
     }
@@ -877,6 +906,16 @@ void read_search(Reader& r, const Node& doc, MillSpec& c) {
       continue;
     }
     S.variables.push_back(var);
+  }
+  // a unit is for an objective the search has, and one liftopt knows keeps its own
+  for (const auto& [name, unit] : S.units) {
+    const Node* at = t->get("units") ? t->get("units")->get(name) : nullptr;
+    const auto known = std::find_if(known_objectives().begin(), known_objectives().end(), [&](auto& o) { return o.first == name; });
+    if (std::none_of(S.objectives.begin(), S.objectives.end(), [&](const ObjectiveSpec& o) { return o.name == name; }))
+      r.problem(at, p + "units." + name, "not a searched objective (got \"" + unit + "\")");
+    else if (known != known_objectives().end() && known->second != unit)
+      r.problem(at, p + "units." + name, "liftopt's objective " + name + " is in " + known->second + " (got \"" + unit +
+                                           "\"; leave it out)");
   }
   // a per-objective precision is for an objective the search has (a misspelt or dropped one would be ignored)
   for (const auto& [name, _] : S.objective_target_relative_stderr)
@@ -990,7 +1029,7 @@ MillSpec read_spec(const SpecSource& source) {
   read_interactions(r, doc, c);
   read_run(r, doc, c);
   read_ore(r, doc, c);
-  read_search(r, doc, c);
+  read_search(r, source, doc, c);
   if (r.problems.empty()) cross_check(r, c);
   if (!r.problems.empty()) throw core::InputError(r.problems);
   c.warnings = r.warnings;

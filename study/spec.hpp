@@ -148,6 +148,17 @@ struct ObjectiveSpec {
   bool maximize = false;
 };
 
+/// [search.evaluator]: a command outside liftopt evaluates each design (study/external_evaluator.hpp).
+struct ExternalEvaluatorSpec {
+  std::string command;         ///< run with /bin/sh -c in each design's work folder
+  double timeout_s = 0;        ///< 0: no time-out
+  std::string work_dir;        ///< root of the work folders; "" : ARCHIVE-STEM.runs next to the archive
+  std::string version;         ///< the user's own tag for the simulation (deck, model version): part of the identity
+  std::vector<std::string> inputs;  ///< more files whose content is part of the identity (decks, templates)
+  int stderr_lines = 20;       ///< stderr lines quoted in a failed evaluation's reason
+  std::string config_dir;      ///< the config's folder (absolute): {config_dir}, and where relative paths start
+};
+
 struct SearchSpec {
   std::vector<SearchVariable> variables;
   std::vector<ObjectiveSpec> objectives;
@@ -161,6 +172,10 @@ struct SearchSpec {
   /// objective (its table form); either replaces run.target_relative_stderr for the objectives it covers.
   double target_relative_stderr = 0;
   std::map<std::string, double> objective_target_relative_stderr;
+  /// [search.evaluator]: given, the designs are evaluated by an outside command instead of liftopt's DEM, and
+  /// the objectives may have names of the user's own (with `units`).
+  std::optional<ExternalEvaluatorSpec> evaluator;
+  std::map<std::string, std::string> units;  ///< search.units: objective name -> unit, for names liftopt does not know
 };
 
 /// A whole mill study, checked: the mill, its lifters and charge, the contact model, the run and the search.
