@@ -1,13 +1,14 @@
 # tests for the app layer: config reading and the command line (see tests/CMakeLists.txt for liftopt_test)
 # SLOW: the tests that run DEM time through the command line (a calibration fit, a resumed calibration, an
 # evaluation with pictures, a one-design search, sweeps, the shipped configs' short runs, an evaluation's
-# progress lines); the rest check input and output in milliseconds.
+# progress lines) and the ZDT1 example through a Python command (40 forked evaluations); the rest check input and output in milliseconds.
 liftopt_test(app_tests LIBS liftopt_app
   SOURCES config_test.cpp keys_test.cpp interactions_test.cpp charge_test.cpp identity_test.cpp cli_test.cpp calibration_test.cpp sweep_test.cpp progress_test.cpp shipped_configs_test.cpp design_request_test.cpp
-          lifter_rows_test.cpp polyline_cli_test.cpp adaptive_test.cpp grinding_cli_test.cpp
+          lifter_rows_test.cpp polyline_cli_test.cpp adaptive_test.cpp grinding_cli_test.cpp external_evaluator_test.cpp
   SLOW Calibrate.* Cli.CalibrateResumes* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate* LifterRowsRun.* AdaptiveLength.ATight* AdaptiveLength.ItsStandard* AdaptiveLength.SpinUp*
        Configs/ShippedConfig.EvaluateShortRun/* Configs/ShippedConfig.SweepShortRun/*
        Configs/ShippedConfig.OptimizeAndParetoShortRun/* PolylineCli.Evaluate* GrindCli.FromAStoredRun*
+       ExternalEvaluator.Zdt1Example*
   CLI Commands/*)
 target_compile_definitions(app_tests PRIVATE LIFTOPT_BINARY="$<TARGET_FILE:liftopt>")
 add_dependencies(app_tests liftopt)
