@@ -9,6 +9,7 @@ add_library(liftopt_optimizer
   result_document.cpp
   regression.cpp
   local_minimise.cpp
+  multifidelity_problems.cpp
   nlopt_minimise.cpp
   search.cpp
   test_problems.cpp)
