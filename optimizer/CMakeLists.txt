@@ -2,6 +2,7 @@
 add_library(liftopt_optimizer
   acquisition.cpp
   archive.cpp
+  cokriging.cpp
   design_space.cpp
   executor.cpp
   gaussian_process.cpp
