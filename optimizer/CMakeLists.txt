@@ -10,6 +10,7 @@ add_library(liftopt_optimizer
   result_document.cpp
   regression.cpp
   local_minimise.cpp
+  multifidelity_acquisition.cpp
   multifidelity_problems.cpp
   nlopt_minimise.cpp
   search.cpp

@@ -1,0 +1,76 @@
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "optimizer/acquisition.hpp"
+#include "optimizer/cokriging.hpp"
+
+/// Cost-aware acquisition over fitted co-kriging models (all objectives minimised): which design to evaluate next,
+/// and at which fidelity level. Pure functions of the models; the search decides what to do with the answer.
+///
+/// The rule is the augmented expected improvement of Huang, Allen, Notz & Miller (2006), "Sequential kriging
+/// optimization using multiple-fidelity evaluations", Struct. Multidisc. Optim. 32, 369-382 (their augmented EI):
+///
+///   AEI(x, l) = EI_L(x) * alpha1(x, l) * alpha3(l),
+///   alpha1(x, l) = corr[f_l(x), f_L(x)]   (posterior correlation of the level-l and full-fidelity outputs),
+///   alpha3(l) = cost_L / cost_l,
+///
+/// where EI_L is the expected improvement of the FULL-fidelity prediction (only full-fidelity points are
+/// reported, so improvement is only ever measured there). A cheap level is worth running where it is strongly
+/// correlated with the full level, i.e. where the full level's uncertainty is mostly inherited from the lower one
+/// (rho^2 sigma^2_{l} dominates sigma^2_delta); where delta's own uncertainty dominates, a cheap run says little
+/// and alpha1 is small. Huang's alpha2 (a penalty on replicating noisy points, 1 - sigma_eps / sqrt(s^2 +
+/// sigma_eps^2)) is left out: the standard errors are already in the GPs, and with it a less noisy cheap level
+/// could beat the full level at equal cost.
+///
+/// With equal costs (alpha3 = 1) AEI(x, l) <= EI_L(x) = AEI(x, L) for every x, so the full level is chosen (the
+/// full level's maximisation also starts from every lower level's best design, and ties go to the full level).
+///
+/// Multi-objective: EI_L is replaced by the exact EHVI of the full-fidelity predictions (acquisition.hpp), and
+/// alpha1 by the smallest correlation over the objectives (a level-l run tells about the full-fidelity point
+/// only as much as it tells about its least-correlated objective). This extension is liftopt's, not Huang's.
+namespace liftopt::optimizer {
+
+/// How hard to maximise over x: a uniform random pool in [0, 1]^d, then a derivative-free polish (NLopt BOBYQA,
+/// COBYLA in one dimension; the acquisition is cheap and its gradient through EHVI is not worth the code) of the
+/// best few candidates of each level.
+struct FidelityAcquisitionOptions {
+  int candidates = 1000;
+  int polish_starts = 2;
+  int polish_evaluations = 60;
+  std::uint64_t seed = 1;
+};
+
+/// The chosen evaluation: the design, the level and the acquisition per unit of relative cost there, and the
+/// best value found for each level (for diagnostics).
+struct FidelityChoice {
+  Eigen::VectorXd x;
+  int level = 0;
+  double value = 0;
+  std::vector<double> level_values;
+};
+
+/// Huang et al.'s effective best solution: min over the full-fidelity observations of mu_L(x) + sigma_L(x)
+/// (their c = 1), the incumbent for noisy data; the smallest observation when the data are exact.
+double effective_best(const CoKriging& model);
+
+/// AEI(x, level) against `best` (see above). costs: one per level, positive.
+double augmented_expected_improvement(const CoKriging& model, const Eigen::VectorXd& x, int level, double best,
+                                      const std::vector<double>& costs);
+
+/// The multi-objective form: EHVI of the full-fidelity predictions of every objective's model against `boxes`,
+/// times the smallest correlation of level `level` with the full level, times cost_L / cost_level.
+double cost_aware_ehvi(const std::vector<const CoKriging*>& models, const BoxDecomposition& boxes,
+                       const Eigen::VectorXd& x, int level, const std::vector<double>& costs);
+
+/// Maximises AEI over x for every level and returns the best (design, level). Ties go to the higher level.
+FidelityChoice choose_design_and_level(const CoKriging& model, double best, const std::vector<double>& costs,
+                                       const FidelityAcquisitionOptions& options);
+
+/// The multi-objective counterpart with cost_aware_ehvi (all models share their levels and input dimension).
+FidelityChoice choose_design_and_level(const std::vector<const CoKriging*>& models, const BoxDecomposition& boxes,
+                                       const std::vector<double>& costs, const FidelityAcquisitionOptions& options);
+
+}  // namespace liftopt::optimizer

@@ -1,0 +1,114 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "optimizer/multifidelity_acquisition.hpp"
+#include "optimizer/multifidelity_problems.hpp"
+#include "optimizer/pareto.hpp"
+
+namespace opt = liftopt::optimizer;
+
+namespace {
+
+// A two-level model of a test problem on the given nested designs (objective k).
+opt::CoKriging model_of(const opt::MultiFidelityProblem& p, const Eigen::MatrixXd& xl, int high, int k = 0) {
+  std::vector<opt::FidelityData> levels(2);
+  for (int l = 0; l < 2; ++l) {
+    const Eigen::Index n = l == 0 ? xl.rows() : high;
+    levels[l].x = xl.topRows(n);
+    levels[l].y.resize(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      std::vector<double> x(xl.cols());
+      for (Eigen::Index j = 0; j < xl.cols(); ++j) x[j] = xl(i, j);
+      levels[l].y[i] = p.evaluate(x, l)[k];
+    }
+  }
+  opt::GpFitOptions o;
+  o.starts = 2;
+  return opt::CoKriging::fit(levels, o);
+}
+
+Eigen::MatrixXd forrester_design() {
+  Eigen::MatrixXd xl(11, 1);
+  xl << 0.0, 0.4, 0.6, 1.0, 0.1, 0.2, 0.3, 0.5, 0.7, 0.8, 0.9;  // the first 4 are also high
+  return xl;
+}
+
+}  // namespace
+
+TEST(MultiFidelityAcquisition, AtTheFullLevelItIsPlainExpectedImprovement) {
+  const auto ck = model_of(opt::multifidelity_problem("forrester"), forrester_design(), 4);
+  const double best = opt::effective_best(ck);
+  const Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 0.75);
+  const auto p = ck.predict(x);
+  EXPECT_DOUBLE_EQ(opt::augmented_expected_improvement(ck, x, 1, best, {1, 5}),
+                   opt::expected_improvement(best, p.mean, std::sqrt(p.variance)));
+  // a level-0 run: times its correlation with the full level and the cost ratio 5
+  EXPECT_DOUBLE_EQ(opt::augmented_expected_improvement(ck, x, 0, best, {1, 5}),
+                   opt::expected_improvement(best, p.mean, std::sqrt(p.variance)) * ck.correlation(x, 0) * 5.0);
+  // exact data: the effective best is the smallest observation, up to the nugget's sigma
+  EXPECT_NEAR(best, ck.data(1).y.minCoeff(), 1e-2);
+}
+
+TEST(MultiFidelityAcquisition, EqualCostsChooseFullFidelity) {
+  const auto p = opt::multifidelity_problem("currin");
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int trial = 0; trial < 4; ++trial) {
+    Eigen::MatrixXd xl(12, 2);
+    for (int i = 0; i < 12; ++i) xl.row(i) << u(rng), u(rng);
+    const auto ck = model_of(p, xl, 4);
+    opt::FidelityAcquisitionOptions o;
+    o.seed = 100 + trial;
+    const auto c = opt::choose_design_and_level(ck, opt::effective_best(ck), {3.0, 3.0}, o);
+    EXPECT_EQ(c.level, 1) << "trial " << trial;
+    EXPECT_GE(c.level_values[1], c.level_values[0]);
+  }
+}
+
+TEST(MultiFidelityAcquisition, AVeryCheapLowLevelFarFromDataIsChosen) {
+  // All data in x < 0.5; the cheap level costs 1/1000 of the full one.
+  Eigen::MatrixXd xl(6, 1);
+  xl << 0.05, 0.25, 0.45, 0.15, 0.35, 0.4;
+  const auto ck = model_of(opt::multifidelity_problem("forrester"), xl, 3);
+  const double best = opt::effective_best(ck);
+  const Eigen::VectorXd far = Eigen::VectorXd::Constant(1, 0.95);
+  const std::vector<double> costs{0.001, 1.0};
+  EXPECT_GT(opt::augmented_expected_improvement(ck, far, 0, best, costs),
+            opt::augmented_expected_improvement(ck, far, 1, best, costs));
+  const auto c = opt::choose_design_and_level(ck, best, costs, opt::FidelityAcquisitionOptions{});
+  EXPECT_EQ(c.level, 0);
+  EXPECT_GT(c.x[0], 0.5);  // away from the data
+}
+
+TEST(MultiFidelityAcquisition, MultiObjectiveEqualCostsChooseFullAndCheapLowIsChosen) {
+  const auto p = opt::multifidelity_problem("zdt1_mf");
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(0, 1);
+  Eigen::MatrixXd xl(24, 6);
+  for (int i = 0; i < 24; ++i)
+    for (int j = 0; j < 6; ++j) xl(i, j) = u(rng);
+  const auto m0 = model_of(p, xl, 8, 0), m1 = model_of(p, xl, 8, 1);
+  std::vector<opt::Point> observed, front;
+  for (int i = 0; i < 8; ++i) observed.push_back({m0.data(1).y[i], m1.data(1).y[i]});
+  for (std::size_t i : opt::pareto_front(observed)) front.push_back(observed[i]);
+  const auto boxes = opt::non_dominated_boxes(front, p.reference_point);
+  const std::vector<const opt::CoKriging*> models{&m0, &m1};
+  opt::FidelityAcquisitionOptions o;
+  o.candidates = 500;
+  const auto equal = opt::choose_design_and_level(models, boxes, {1.0, 1.0}, o);
+  EXPECT_EQ(equal.level, 1);
+  const auto cheap = opt::choose_design_and_level(models, boxes, {1e-3, 1.0}, o);
+  EXPECT_EQ(cheap.level, 0);
+  EXPECT_GT(cheap.value, equal.value);
+  const Eigen::VectorXd x = equal.x;
+  EXPECT_NEAR(opt::cost_aware_ehvi(models, boxes, x, 1, {1.0, 1.0}), equal.value, 1e-9 * std::max(1.0, equal.value));
+}
+
+TEST(MultiFidelityAcquisition, CostsMustMatchTheLevelsAndBePositive) {
+  const auto ck = model_of(opt::multifidelity_problem("forrester"), forrester_design(), 4);
+  const Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 0.5);
+  EXPECT_THROW(opt::augmented_expected_improvement(ck, x, 0, 0.0, {1.0}), std::invalid_argument);
+  EXPECT_THROW(opt::augmented_expected_improvement(ck, x, 0, 0.0, {0.0, 1.0}), std::invalid_argument);
+}
