@@ -1,0 +1,223 @@
+// Multi-fidelity against single-fidelity Bayesian optimisation at equal cost, on the single-objective problems of
+// optimizer/multifidelity_problems.hpp (Forrester, Currin, Park). Not a test: it takes minutes.
+//
+//   multifidelity_bench [--seeds N] [--problems forrester,currin,park]
+//
+// Both loops start from a design of the same cost and stop when the budget cannot pay for one more full-fidelity
+// run (a cheap run after that could not change what is reported). Single fidelity: a GP on full-fidelity points,
+// expected improvement (a one-level CoKriging, which is the GaussianProcess exactly). Multi fidelity: two-level
+// recursive co-kriging, the augmented expected improvement of Huang et al. 2006 choosing design and level. The
+// reported result of either is its best OBSERVED full-fidelity value; simple regret = that - the true optimum.
+// "Cost to 95 %": per seed, the target is f_ref - 0.95 (f_ref - single-fidelity's final best), f_ref the mean of
+// the full-fidelity function over 4096 uniform points; the cost is the first cumulative cost (initial design
+// included) at which a method's best reaches it ("-" if never).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "optimizer/cokriging.hpp"
+#include "optimizer/multifidelity_acquisition.hpp"
+#include "optimizer/multifidelity_problems.hpp"
+
+namespace opt = liftopt::optimizer;
+
+namespace {
+
+struct Settings {
+  double budget;    // cost units
+  int sf_initial;   // full-fidelity points of single fidelity's initial design
+  int mf_high;      // full-fidelity points of multi fidelity's initial design (nested in its cheap ones)
+};
+
+Settings settings_for(const opt::MultiFidelityProblem& p) {
+  const int d = p.variables;
+  const double ch = p.costs.back();
+  Settings s;
+  s.sf_initial = 2 * d + 1;
+  s.mf_high = (s.sf_initial + 1) / 2;
+  s.budget = ch * (s.sf_initial + 4.0 * d + 8.0);  // room for 4 d + 8 full-fidelity runs after the start
+  return s;
+}
+
+// Latin hypercube of n points in [0, 1]^d.
+Eigen::MatrixXd latin(int n, int d, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  Eigen::MatrixXd x(n, d);
+  for (int j = 0; j < d; ++j) {
+    std::vector<int> perm(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) perm[static_cast<std::size_t>(i)] = i;
+    std::shuffle(perm.begin(), perm.end(), rng);
+    for (int i = 0; i < n; ++i) x(i, j) = (perm[static_cast<std::size_t>(i)] + u(rng)) / n;
+  }
+  return x;
+}
+
+std::vector<double> row(const Eigen::MatrixXd& x, Eigen::Index i) {
+  std::vector<double> v(static_cast<std::size_t>(x.cols()));
+  for (Eigen::Index j = 0; j < x.cols(); ++j) v[static_cast<std::size_t>(j)] = x(i, j);
+  return v;
+}
+
+struct Trace {
+  std::vector<std::pair<double, double>> best;  // (cumulative cost, best full-fidelity value) after each full run
+  double final_best = std::numeric_limits<double>::infinity();
+  int low_runs = 0, high_runs = 0;
+  double cost_to(double target) const {
+    for (const auto& [c, b] : best)
+      if (b <= target) return c;
+    return std::numeric_limits<double>::infinity();
+  }
+};
+
+// One BO run. levels = 1: single fidelity on the full level only; levels = 2: both.
+Trace run(const opt::MultiFidelityProblem& p, int levels, std::uint64_t seed) {
+  const Settings s = settings_for(p);
+  std::mt19937_64 rng(seed * 7919 + static_cast<std::uint64_t>(levels));
+  const int d = p.variables;
+  const int top = p.levels() - 1;
+  std::vector<opt::FidelityData> data(static_cast<std::size_t>(levels));
+  std::vector<double> costs;
+  Trace t;
+  double spent = 0;
+  auto record = [&](int level, const std::vector<double>& x) {
+    const int problem_level = levels == 1 ? top : level;
+    const double y = p.evaluate(x, problem_level)[0];
+    auto& dl = data[static_cast<std::size_t>(level)];
+    const auto n = dl.x.rows();
+    dl.x.conservativeResize(n + 1, d);
+    for (int j = 0; j < d; ++j) dl.x(n, j) = x[static_cast<std::size_t>(j)];
+    dl.y.conservativeResize(n + 1);
+    dl.y[n] = y;
+    spent += p.costs[static_cast<std::size_t>(problem_level)];
+    if (problem_level == top) {
+      ++t.high_runs;
+      t.final_best = std::min(t.final_best, y);
+      t.best.push_back({spent, t.final_best});
+    } else {
+      ++t.low_runs;
+    }
+  };
+  for (auto& dl : data) dl.x.resize(0, d);
+  if (levels == 1) {
+    costs = {p.costs.back()};
+    const Eigen::MatrixXd x = latin(s.sf_initial, d, rng);
+    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
+  } else {
+    costs = p.costs;
+    // The same cost as single fidelity's start: mf_high full runs nested in the cheap design, the rest cheap.
+    const double left = s.sf_initial * p.costs.back() - s.mf_high * (p.costs[0] + p.costs.back());
+    const int n_low = s.mf_high + std::max(0, static_cast<int>(std::floor(left / p.costs[0] + 1e-9)));
+    const Eigen::MatrixXd x = latin(n_low, d, rng);
+    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
+    for (Eigen::Index i = 0; i < s.mf_high; ++i) record(1, row(x, i));
+  }
+  opt::GpFitOptions g;
+  g.starts = 2;
+  g.max_evaluations = 80;
+  opt::FidelityAcquisitionOptions a;
+  a.candidates = 500;
+  a.polish_starts = 2;
+  a.polish_evaluations = 40;
+  opt::CoKrigingHyperparameters warm;
+  bool have_warm = false;
+  while (spent + p.costs.back() <= s.budget + 1e-9) {
+    g.seed = rng();
+    a.seed = rng();
+    const auto model = opt::CoKriging::fit(data, g, have_warm ? &warm : nullptr);
+    warm = model.hyperparameters();
+    have_warm = true;
+    const auto choice = opt::choose_design_and_level(model, opt::effective_best(model), costs, a);
+    std::vector<double> x(choice.x.data(), choice.x.data() + choice.x.size());
+    for (double& v : x) v = std::clamp(v, 0.0, 1.0);
+    record(choice.level, x);
+  }
+  return t;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const auto n = v.size();
+  if (n == 0) return std::nan("");
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * double(v.size() - 1);
+  const auto i = static_cast<std::size_t>(pos);
+  if (i + 1 >= v.size()) return v.back();
+  return v[i] + (pos - double(i)) * (v[i + 1] - v[i]);
+}
+std::string cost_text(double c) {
+  if (!std::isfinite(c)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.0f", c);
+  return b;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int seeds = 10;
+  std::vector<std::string> problems{"forrester", "currin", "park"};
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--seeds") && i + 1 < argc) {
+      seeds = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--problems") && i + 1 < argc) {
+      problems.clear();
+      std::stringstream ss(argv[++i]);
+      for (std::string s; std::getline(ss, s, ',');) problems.push_back(s);
+    } else {
+      std::fprintf(stderr, "usage: multifidelity_bench [--seeds N] [--problems forrester,currin,park]\n");
+      return 2;
+    }
+  }
+  std::printf("%-10s %5s %7s %9s | %-28s | %-28s | %-17s | %s\n", "problem", "d", "costs", "budget",
+              "simple regret SF med [IQR]", "simple regret MF med [IQR]", "cost to 95% SF/MF", "MF runs low/high, time");
+  for (const auto& name : problems) {
+    const auto p = opt::multifidelity_problem(name);
+    const auto t0 = std::chrono::steady_clock::now();
+    std::mt19937_64 rng(123);
+    std::uniform_real_distribution<double> u(0, 1);
+    double f_ref = 0;
+    for (int i = 0; i < 4096; ++i) {
+      std::vector<double> x(static_cast<std::size_t>(p.variables));
+      for (auto& v : x) v = u(rng);
+      f_ref += p.evaluate(x, p.levels() - 1)[0] / 4096.0;
+    }
+    std::vector<double> r_sf, r_mf, c_sf, c_mf, low, high;
+    for (int s = 1; s <= seeds; ++s) {
+      const Trace sf = run(p, 1, static_cast<std::uint64_t>(s));
+      const Trace mf = run(p, 2, static_cast<std::uint64_t>(s));
+      r_sf.push_back(sf.final_best - p.optimum);
+      r_mf.push_back(mf.final_best - p.optimum);
+      const double target = f_ref - 0.95 * (f_ref - sf.final_best);
+      c_sf.push_back(sf.cost_to(target));
+      c_mf.push_back(mf.cost_to(target));
+      low.push_back(mf.low_runs);
+      high.push_back(mf.high_runs);
+      std::fprintf(stderr, "%s seed %d: regret SF %.4g MF %.4g, cost to 95%% SF %s MF %s, MF runs %d/%d\n",
+                   name.c_str(), s, r_sf.back(), r_mf.back(), cost_text(c_sf.back()).c_str(),
+                   cost_text(c_mf.back()).c_str(), mf.low_runs, mf.high_runs);
+    }
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    char cs[32], sf[64], mf[64], cc[64];
+    std::snprintf(cs, sizeof cs, "%g:%g", p.costs[0], p.costs[1]);
+    std::snprintf(sf, sizeof sf, "%.3g [%.3g, %.3g]", median(r_sf), quantile(r_sf, 0.25), quantile(r_sf, 0.75));
+    std::snprintf(mf, sizeof mf, "%.3g [%.3g, %.3g]", median(r_mf), quantile(r_mf, 0.25), quantile(r_mf, 0.75));
+    std::snprintf(cc, sizeof cc, "%s / %s", cost_text(median(c_sf)).c_str(), cost_text(median(c_mf)).c_str());
+    std::printf("%-10s %5d %7s %9.0f | %-28s | %-28s | %-17s | %.0f/%.0f, %.0f s\n", name.c_str(), p.variables, cs,
+                settings_for(p).budget, sf, mf, cc, median(low), median(high), secs);
+    std::fflush(stdout);
+  }
+  std::printf("(%d seeds; regret = best observed full-fidelity value - true optimum, in the problem's units; cost in "
+              "units of the cheap level; low/high = median runs at each level)\n",
+              seeds);
+  return 0;
+}
