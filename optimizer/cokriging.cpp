@@ -80,15 +80,16 @@ Eigen::VectorXd noise_variances(const FidelityData& d) {
 }
 
 AutoregressiveLikelihood::AutoregressiveLikelihood(const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
-                                                   const Eigen::VectorXd& lower_mean, const Eigen::VectorXd& noise)
-    : x_(x.transpose()) {
+                                                   const Eigen::VectorXd& lower_mean, const Eigen::VectorXd& noise,
+                                                   std::optional<double> fixed_rho)
+    : x_(x.transpose()), fixed_rho_(fixed_rho) {
   const auto n = y.size();
   Eigen::VectorXd yc = y.array() - (n ? y.mean() : 0.0);
   Eigen::VectorXd mc = lower_mean.array() - (n ? lower_mean.mean() : 0.0);
   // Reference scale: the ordinary-least-squares residual of yc on mc, so that delta_l's signal variance is
   // measured against what the lower level leaves unexplained, not against y_l itself (which may be 100x larger).
   const double mm = mc.squaredNorm();
-  const double rho0 = mm > 0 ? mc.dot(yc) / mm : 0.0;
+  const double rho0 = fixed_rho ? *fixed_rho : (mm > 0 ? mc.dot(yc) / mm : 0.0);
   const double resid = n ? std::sqrt((yc - rho0 * mc).squaredNorm() / double(n)) : 0.0;
   const double ys = n ? std::sqrt(yc.squaredNorm() / double(n)) : 0.0;
   s0_ = resid > 1e-6 * ys && resid > 0 ? resid : (ys > 0 ? 1e-6 * ys : 1.0);
@@ -120,14 +121,14 @@ double AutoregressiveLikelihood::operator()(const Eigen::VectorXd& theta, Eigen:
   // rho by generalised least squares: the maximiser of the likelihood in rho for this kernel.
   const Eigen::VectorXd kinv_m = llt.solve(mc_);
   const double mkm = mc_.dot(kinv_m);
-  const double rho_hat = mkm > 1e-300 ? kinv_m.dot(yc_) / mkm : 0.0;
+  const double rho_hat = fixed_rho_ ? *fixed_rho_ : (mkm > 1e-300 ? kinv_m.dot(yc_) / mkm : 0.0);
   if (rho) *rho = rho_hat;
   const Eigen::VectorXd resid = yc_ - rho_hat * mc_;
   const Eigen::VectorXd alpha = llt.solve(resid);
   const double log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
   const double lml = -0.5 * resid.dot(alpha) - 0.5 * log_det - 0.5 * double(n) * kLog2Pi;
   if (gradient) {
-    // Envelope theorem: d/dtheta of the profile = the partial derivative at fixed rho = rho_hat, i.e.
+    // Envelope theorem (or rho fixed): d/dtheta of the profile = the partial derivative at fixed rho = rho_hat, i.e.
     // 0.5 tr((alpha alpha^T - K^-1) dK/dtheta) (Rasmussen & Williams 2006, eq. 5.9) with alpha = K^-1 (yc - rho mc).
     Eigen::MatrixXd w = -Eigen::PartialPivLU<Eigen::MatrixXd>(k).inverse();
     w.noalias() += alpha * alpha.transpose();
@@ -218,7 +219,9 @@ CoKriging CoKriging::fit(std::vector<FidelityData> levels, const GpFitOptions& o
   for (std::size_t l = 1; l < nl; ++l) {
     const int li = static_cast<int>(l);
     const FidelityData& d = ck.data_[l];
-    const AutoregressiveLikelihood lik(d.x, d.y, ck.lower_mean(li, d.x), ck.noise_[l]);
+    // Fewer than 3 points leave no residual once the mean and rho are fitted: hold rho at 1 (see the header).
+    const std::optional<double> fixed_rho = d.y.size() < 3 ? std::optional<double>(1.0) : std::nullopt;
+    const AutoregressiveLikelihood lik(d.x, d.y, ck.lower_mean(li, d.x), ck.noise_[l], fixed_rho);
     // Starts as GaussianProcess::fit chooses them: the warm start, the default, then random ones.
     std::vector<std::vector<double>> starts;
     if (warm && warm_start->kernels[l].log_lengthscales.size() == dd) {

@@ -1,4 +1,5 @@
 #pragma once
+#include <optional>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -22,7 +23,11 @@
 /// rho = (mc' K^-1 yc) / (mc' K^-1 mc). The kernel hyperparameters of delta_l are then found by maximising that
 /// profile likelihood with NLopt (multi-start L-BFGS, analytic gradient: by the envelope theorem the gradient of
 /// the profile is the fixed-rho gradient at the profiled rho). The constant mean of delta_l is the sample mean of
-/// z, as GaussianProcess uses, so the conditioned delta_l is exactly a GaussianProcess on z.
+/// z, as GaussianProcess uses, so the conditioned delta_l is exactly a GaussianProcess on z. A level with fewer
+/// than 3 points holds rho_l = 1 (an additive discrepancy): with 2 points the mean and rho fit them exactly, the
+/// residual is 0 and the likelihood grows without bound as delta's variance goes to 0, which would make delta
+/// certain and the level below look perfectly correlated with it everywhere (measured: a variance of 4e-20 and a
+/// correlation of 1.000 on Forrester with 2 full-fidelity points).
 ///
 /// Designs need not be nested. The regressor mu_{l-1}(x_l) is the posterior mean of level l-1 at level l's
 /// inputs; its posterior variance there is ignored (it would add rho_l^2 sigma^2_{l-1}(x_l) of noise). With nested
@@ -57,8 +62,9 @@ Eigen::VectorXd noise_variances(const FidelityData& d);
 class AutoregressiveLikelihood {
  public:
   /// x: the level's inputs (rows), y: its values, lower_mean: mu_{l-1} at those inputs, noise: se^2.
+  /// fixed_rho: hold rho at this value instead of profiling it (then s0 is the rms of yc - rho mc).
   AutoregressiveLikelihood(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, const Eigen::VectorXd& lower_mean,
-                           const Eigen::VectorXd& noise);
+                           const Eigen::VectorXd& noise, std::optional<double> fixed_rho = {});
   /// The profile log likelihood at theta (packed as above), its gradient if asked, and the profiled rho.
   /// Returns -infinity when the covariance cannot be factorised even with jitter.
   double operator()(const Eigen::VectorXd& theta, Eigen::VectorXd* gradient = nullptr, double* rho = nullptr) const;
@@ -72,6 +78,7 @@ class AutoregressiveLikelihood {
   Eigen::VectorXd yc_, mc_;  // centred, in units of s0
   Eigen::VectorXd noise_;    // in units of s0^2
   double s0_ = 1;
+  std::optional<double> fixed_rho_;
 };
 
 /// The fitted hyperparameters of every level, to warm-start the next fit. Level 0's kernel is a GaussianProcess's

@@ -123,6 +123,23 @@ TEST(CoKriging, ForresterElevenLowFourHighBeatsGpOnTheFour) {
   EXPECT_NEAR(ck.rho(1), 2.0, 0.1);
 }
 
+TEST(CoKriging, TwoFullFidelityPointsDoNotCollapseTheDiscrepancyVariance) {
+  // With 2 points the mean and a profiled rho fit them exactly (zero residual); rho is held at 1 instead, so delta
+  // keeps a variance and the cheap level is not taken for a perfect stand-in of the full one.
+  Eigen::MatrixXd xl(6, 1);
+  xl << 0.1, 0.8, 0.45, 0.3, 0.6, 0.95;
+  auto lo = [](const Eigen::VectorXd& x) { return opt::forrester_low(x[0]); };
+  auto hi = [](const Eigen::VectorXd& x) { return opt::forrester_high(x[0]); };
+  const auto ck = opt::CoKriging::fit({sample(xl, lo), sample(xl.topRows(2), hi)}, opt::GpFitOptions{});
+  EXPECT_EQ(ck.rho(1), 1.0);
+  const Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 0.5);
+  EXPECT_GT(ck.delta(1).predict(x).variance, 1e-3 * ck.predict(x, 0).variance);
+  EXPECT_LT(ck.correlation(x, 0), 0.999);
+  // with 3 points rho is profiled again
+  const auto ck3 = opt::CoKriging::fit({sample(xl, lo), sample(xl.topRows(3), hi)}, opt::GpFitOptions{});
+  EXPECT_NE(ck3.rho(1), 1.0);
+}
+
 TEST(CoKriging, ProfileLikelihoodGradientMatchesFiniteDifferences) {
   std::mt19937_64 rng(7);
   const Eigen::MatrixXd x = uniform_inputs(12, 2, rng);
