@@ -2,6 +2,7 @@
 add_library(liftopt_optimizer
   acquisition.cpp
   archive.cpp
+  cokriging.cpp
   design_space.cpp
   executor.cpp
   gaussian_process.cpp
@@ -10,6 +11,8 @@ add_library(liftopt_optimizer
   command_evaluator.cpp
   regression.cpp
   local_minimise.cpp
+  multifidelity_acquisition.cpp
+  multifidelity_problems.cpp
   nlopt_minimise.cpp
   search.cpp
   test_problems.cpp)
