@@ -28,6 +28,13 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(DXFLIB REQUIRED IMPORTED_TARGET dxflib)  # libdxflib-dev: reads drawn lifter sections (DXF)
 find_package(Threads REQUIRED)
+# Optional: the MPI executor (`mpirun -n K liftopt optimize ... --executor mpi`); without it the build refuses
+# --executor mpi with a clear message.
+find_package(MPI COMPONENTS C)
+option(LIFTOPT_WITH_MPI "Build the MPI executor (needs MPI, e.g. Debian's libopenmpi-dev)" ${MPI_C_FOUND})
+if(LIFTOPT_WITH_MPI AND NOT MPI_C_FOUND)
+  message(FATAL_ERROR "LIFTOPT_WITH_MPI=ON but CMake found no MPI (install libopenmpi-dev, or configure with -DLIFTOPT_WITH_MPI=OFF)")
+endif()
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   find_package(EXPAT REQUIRED)  # test-only: the VTK output is read back with a real XML parser

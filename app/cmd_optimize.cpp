@@ -20,6 +20,7 @@
 #include "core/error.hpp"
 #include "objectives/objective_table.hpp"
 #include "optimizer/search.hpp"
+#include "optimizer/mpi_executor.hpp"
 #include "optimizer/test_problems.hpp"
 
 namespace liftopt::app {
@@ -203,6 +204,10 @@ int run_test_problem(const OptimizeOptions& o) {
   t.resume = o.resume;
   t.search.overwrite = o.overwrite;
   t.search.allow_version_change = o.allow_version_change;
+  if (o.executor == "mpi") {
+    if (opt::mpi::rank() > 0) return opt::mpi::serve(opt::test_problem_evaluator(opt::test_problem(o.problem), o.noise_fraction));
+    t.search.make_executor = [](const opt::Evaluator&, std::size_t) { return opt::mpi::make_executor(); };
+  }
   const opt::TestRunResult r = opt::run_test_problem(t);
   std::cout << "liftopt optimize --problem " << o.problem << ": " << r.evaluations << " evaluations, seed " << o.seed
             << ", noise " << core::format_general(o.noise_fraction, 6) << " of the front range\n"
@@ -228,7 +233,8 @@ int run_optimize(const OptimizeOptions& o) {
   // The file is read once; every design is its typed settings on top of it.
   const auto source = std::make_shared<const study::SpecSource>(load_config_source(o.config, o.overrides));
   const study::MillSpec base = study::read_spec(*source);
-  for (const auto& w : base.warnings) std::cerr << "liftopt: " << w << '\n';
+  if (opt::mpi::rank() == 0)
+    for (const auto& w : base.warnings) std::cerr << "liftopt: " << w << '\n';
   check_front_outputs(o.csv_path, o.json_path, o.plot_path);
   // A time step or run length refused for the base config would be refused for every design.
   if (study::layout_problems(base).empty()) study::check_run_plan(base);
@@ -291,10 +297,15 @@ int run_optimize(const OptimizeOptions& o) {
   opt::Evaluator evaluator = [source, space_ptr, searched, threads_each](const opt::Design& d, std::uint64_t seed) {
     return study::evaluate_design(*source, *space_ptr, d, searched, seed, threads_each);
   };
+  if (o.executor == "mpi") {  // ranks 1..K-1 evaluate; rank 0 alone searches, owns the archive and prints
+    if (opt::mpi::rank() > 0) return opt::mpi::serve(evaluator);
+    so.make_executor = [](const opt::Evaluator&, std::size_t) { return opt::mpi::make_executor(); };
+  }
 
   std::cout << "liftopt optimize " << o.config << ": " << space.variables.size() << " design variables, "
             << objectives.size() << " objectives, budget " << so.budget << " DEM runs (" << so.initial_designs
-            << " space-filling first), batches of " << so.batch_q << ", " << o.jobs << " at a time\n"
+            << " space-filling first), batches of " << so.batch_q << ", "
+            << (o.executor == "mpi" ? "one per MPI worker rank" : std::to_string(o.jobs) + " at a time") << "\n"
             << "  archive " << so.archive_path << (!std::filesystem::exists(so.archive_path) ? " (new)" : o.resume ? " (resumed)" : o.overwrite ? " (replaced)" : "") << "\n";
   so.progress = [&](const opt::Progress& p) {
     if (!p.record) return;

@@ -22,6 +22,7 @@
 #include "core/error.hpp"
 #include "optimizer/archive.hpp"
 #include "optimizer/executor.hpp"
+#include "optimizer/mpi_executor.hpp"
 #include "objectives/objective_table.hpp"
 
 namespace liftopt::app {
@@ -147,6 +148,8 @@ int run_sweep(const SweepOptions& o) {
     }
   }
   if (!plan_problems.empty()) throw core::InputError(plan_problems);
+  // ranks 1..K-1 of an MPI sweep simulate; rank 0 alone owns the archive and prints
+  if (o.executor == "mpi" && opt::mpi::rank() > 0) return opt::mpi::serve(study::sweep_evaluator(points));
   const std::string archive_path =
       o.archive_path.empty() ? std::filesystem::path(o.config).stem().string() + ".sweep.db" : o.archive_path;
   core::check_output_path("--archive", archive_path, {});
@@ -168,12 +171,15 @@ int run_sweep(const SweepOptions& o) {
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(todo.size())));
   std::cerr << "liftopt sweep: " << points.size() << " designs";
   if (stored > 0) std::cerr << " (" << stored << " already in " << archive_path << ")";
-  std::cerr << ", " << todo.size() << " to simulate, " << jobs << " at a time; archive " << archive_path << "\n";
+  std::cerr << ", " << todo.size() << " to simulate, " << (o.executor == "mpi" ? "one per MPI worker rank" : std::to_string(jobs) + " at a time")
+            << "; archive " << archive_path << "\n";
   std::size_t finished = 0;
   for (const Point& p : points)
     if (p.done) std::cerr << progress_line(++finished, points.size(), p) << (p.from_archive ? " (stored)" : "") << "\n";
   study::simulate_points(points, todo, archive, jobs,
-                         [&](const Point& p) { std::cerr << progress_line(++finished, points.size(), p) << "\n"; });
+                         [&](const Point& p) { std::cerr << progress_line(++finished, points.size(), p) << "\n"; },
+                         o.executor == "mpi" ? study::MakeExecutor([](const opt::Evaluator&) { return opt::mpi::make_executor(); })
+                                             : study::MakeExecutor());
 
   // The table as seed 000 Figure 4 lays it out: one column per design, a row per objective (nullptr: the regime).
   const auto number = [](const nlohmann::json& j, std::string_view key) {

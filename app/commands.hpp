@@ -65,6 +65,7 @@ struct SweepOptions {
   std::vector<std::string> overrides;
   std::vector<std::string> grids;  ///< "key=v1,v2,v3", one per swept key (full factorial)
   int jobs = 1;
+  std::string executor = "processes";  ///< processes | mpi (ranks 1..K-1 of `mpirun -n K` simulate)
   std::string csv_path = "sweep.csv";
   std::string json_path;
   std::string archive_path;  ///< default: <config stem>.sweep.db; every finished design is stored as it finishes
@@ -100,6 +101,7 @@ struct OptimizeOptions {
   int budget = 0;                     ///< 0: search.budget of the config (100 for test problems)
   int batch = 0;                      ///< 0: search.batch of the config
   int jobs = 1;
+  std::string executor = "processes";  ///< processes | mpi (ranks 1..K-1 of `mpirun -n K` evaluate)
   int initial_designs = 0;            ///< 0: search.initial_designs of the config
   std::uint64_t seed = 1;
   std::string archive_path;           ///< default: <config stem>.search.db
@@ -133,6 +135,7 @@ struct CalibrateOptions {
   int budget = 0;                     ///< parameter sets simulated; 0: 4 + 4 x parameters
   std::string method = "auto";        ///< auto | surrogate | direct
   int jobs = 1;
+  std::string executor = "processes";  ///< only processes: calibrate does not run on MPI ranks
   std::uint64_t seed = 1;
   std::string archive_path;           ///< default: <config stem>.calibrate.db
   bool resume = false;

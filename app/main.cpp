@@ -3,10 +3,12 @@
 #include <cerrno>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 
 #include "app/commands.hpp"
 #include "core/error.hpp"
 #include "optimizer/archive.hpp"
+#include "optimizer/mpi_executor.hpp"
 
 namespace {
 
@@ -19,6 +21,11 @@ void add_set_option(CLI::App* cmd, std::vector<std::string>& overrides) {
   cmd->add_option("--set", overrides, "override a config key, e.g. --set lifters.count=8 (repeatable)")
       ->type_name("KEY=VALUE")
       ->allow_extra_args(false);
+}
+
+void add_executor_option(CLI::App* cmd, std::string& executor) {
+  cmd->add_option("--executor", executor, "processes (forked workers, --jobs at once; default) or mpi (under `mpirun -n K`: rank 0 searches, ranks 1..K-1 evaluate)")
+      ->check(CLI::IsMember({"processes", "mpi"}));
 }
 
 /// A seed: decimal digits only, 0 .. 2^64-1 (a bare unsigned conversion would wrap "-5" to 2^64-5).
@@ -86,6 +93,7 @@ int main(int argc, char** argv) {
   sweep->add_option("--grid", sw.grids, "a swept key and its values, e.g. --grid lifters.count=4,6,8 (repeatable)")
       ->type_name("KEY=V1,V2,...")->allow_extra_args(false)->required();
   sweep->add_option("--jobs", sw.jobs, "designs simulated at the same time")->check(CLI::PositiveNumber);
+  add_executor_option(sweep, sw.executor);
   sweep->add_option("--csv", sw.csv_path, "CSV of every design (default sweep.csv; empty = none)");
   sweep->add_option("--json", sw.json_path, "JSON of every design's full evaluation");
   sweep->add_option("--archive", sw.archive_path, "SQLite archive of the finished designs (default: CONFIG-STEM.sweep.db)");
@@ -111,6 +119,7 @@ int main(int argc, char** argv) {
   optimize->add_option("--budget", op.budget, "evaluations to run (default: search.budget; 100 for --problem)")->check(CLI::PositiveNumber);
   optimize->add_option("--batch", op.batch, "proposals per round (default: search.batch)")->check(CLI::PositiveNumber);
   optimize->add_option("--jobs", op.jobs, "evaluations at once (worker processes)")->check(CLI::PositiveNumber);
+  add_executor_option(optimize, op.executor);
   optimize->add_option("--initial", op.initial_designs, "space-filling designs first (default: search.initial_designs)")->check(CLI::PositiveNumber);
   optimize->add_option("--seed", op.seed, "seed of the search (and of each evaluation's DEM run), 0 .. 2^64-1")->check(seed_check);
   optimize->add_option("--archive", op.archive_path, "SQLite archive (default: CONFIG-STEM.search.db)");
@@ -140,6 +149,7 @@ int main(int argc, char** argv) {
   calibrate->add_option("--method", ca.method, "auto (surrogate under 10 sets per parameter), surrogate (GP + expected improvement) or direct (NLopt)")
       ->check(CLI::IsMember({"auto", "surrogate", "direct"}));
   calibrate->add_option("--jobs", ca.jobs, "DEM runs at once")->check(CLI::PositiveNumber);
+  add_executor_option(calibrate, ca.executor);
   calibrate->add_option("--seed", ca.seed, "seed of every DEM run (the same for every parameter set), 0 .. 2^64-1")->check(seed_check);
   calibrate->add_option("--archive", ca.archive_path, "SQLite archive of the fit (default: CONFIG-STEM.calibrate.db)");
   calibrate->add_flag("--resume", ca.resume, "continue the fit stored in the archive");
@@ -161,7 +171,20 @@ int main(int argc, char** argv) {
     return exit_input_error;
   }
 
+  int rank = 0;  // with --executor mpi only rank 0 reports errors (every rank meets the same ones)
   try {
+    // MPI only for a run that asks for it (a plain run needs no mpirun), once per process
+    std::optional<optimizer::mpi::Session> mpi;
+    const std::pair<CLI::App*, const std::string*> executors[] = {{optimize, &op.executor}, {sweep, &sw.executor}, {calibrate, &ca.executor}};
+    for (const auto& [cmd, executor] : executors) {
+      if (!*cmd || *executor != "mpi") continue;
+      if (cmd == calibrate)
+        throw core::InputError("calibrate --executor mpi: not available (the fit runs its setups in threads of one process); use --executor processes");
+      if (cmd->count("--jobs") > 0)
+        throw core::InputError(cmd->get_name() + " --jobs: refused with --executor mpi (the worker ranks are the jobs: `mpirun -n K` gives K-1)");
+      mpi.emplace(argc, argv);
+      rank = optimizer::mpi::rank();
+    }
     if (*geometry) return app::run_geometry(geo);
     if (*evaluate) return app::run_evaluate(ev);
     if (*sweep) return app::run_sweep(sw);
@@ -171,10 +194,11 @@ int main(int argc, char** argv) {
     if (*pareto) return app::run_pareto(pa);
     if (*calibrate) return app::run_calibrate(ca);
   } catch (const core::InputError& e) {
-    for (const auto& p : e.problems()) std::cerr << "liftopt: error: " << p << '\n';
+    for (const auto& p : e.problems())
+      if (rank == 0) std::cerr << "liftopt: error: " << p << '\n';
     return exit_input_error;
   } catch (const core::RunError& e) {
-    std::cerr << "liftopt: run failed: " << e.what() << '\n';
+    if (rank == 0) std::cerr << "liftopt: run failed: " << e.what() << '\n';
     return exit_run_error;
   } catch (const std::exception& e) {
     std::cerr << "liftopt: internal error: " << e.what() << '\n';

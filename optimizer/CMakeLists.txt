@@ -15,3 +15,10 @@ add_library(liftopt::optimizer ALIAS liftopt_optimizer)
 target_link_libraries(liftopt_optimizer
   PUBLIC liftopt::core Eigen3::Eigen
   PRIVATE NLopt::nlopt SQLite::SQLite3 Threads::Threads nlohmann_json::nlohmann_json liftopt_warnings)
+# The MPI executor when MPI was found (LIFTOPT_WITH_MPI); otherwise the same API, which refuses --executor mpi.
+if(LIFTOPT_WITH_MPI)
+  target_sources(liftopt_optimizer PRIVATE mpi_executor.cpp)
+  target_link_libraries(liftopt_optimizer PRIVATE MPI::MPI_C)
+else()
+  target_sources(liftopt_optimizer PRIVATE mpi_unavailable.cpp)
+endif()

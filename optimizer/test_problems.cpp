@@ -77,15 +77,8 @@ std::vector<double> TestProblem::evaluate(const std::vector<double>& x) const {
   return {f1, g * (1 - std::sqrt(r) - r * std::sin(10 * std::numbers::pi * f1))};
 }
 
-TestRunResult run_test_problem(const TestRunOptions& o) {
-  const TestProblem problem = test_problem(o.problem);
-  std::vector<Variable> vars;
-  for (int i = 0; i < problem.variables; ++i) vars.push_back({"x" + std::to_string(i + 1), Continuous{0.0, 1.0}, {}});
-  SearchSpec spec{DesignSpace(std::move(vars)), {}};
-  for (int k = 0; k < problem.objectives; ++k) spec.objectives.push_back("f" + std::to_string(k + 1));
-
-  const double noise = o.noise_fraction;
-  const Evaluator evaluator = [problem, noise](const Design& d, std::uint64_t seed) {
+Evaluator test_problem_evaluator(const TestProblem& problem, double noise) {
+  return [problem, noise](const Design& d, std::uint64_t seed) {
     Evaluation e;
     e.means = problem.evaluate(d.values);
     e.stderrs.assign(e.means.size(), 0.0);
@@ -99,6 +92,17 @@ TestRunResult run_test_problem(const TestRunOptions& o) {
     }
     return e;
   };
+}
+
+TestRunResult run_test_problem(const TestRunOptions& o) {
+  const TestProblem problem = test_problem(o.problem);
+  std::vector<Variable> vars;
+  for (int i = 0; i < problem.variables; ++i) vars.push_back({"x" + std::to_string(i + 1), Continuous{0.0, 1.0}, {}});
+  SearchSpec spec{DesignSpace(std::move(vars)), {}};
+  for (int k = 0; k < problem.objectives; ++k) spec.objectives.push_back("f" + std::to_string(k + 1));
+
+  const double noise = o.noise_fraction;
+  const Evaluator evaluator = test_problem_evaluator(problem, noise);
   SearchOptions so = o.search;
   so.budget = o.budget;
   so.seed = o.seed;

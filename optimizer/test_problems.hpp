@@ -54,6 +54,10 @@ struct TestRunResult {
   SearchResult search;
 };
 
+/// The problem's evaluator: its objectives at a design, plus Gaussian noise of `noise_fraction` of each
+/// objective's front range drawn from the evaluation's seed (reported as the standard error).
+Evaluator test_problem_evaluator(const TestProblem& problem, double noise_fraction);
+
 /// Runs a search on a test problem (thread executor: the functions are cheap) and scores it.
 TestRunResult run_test_problem(const TestRunOptions& options);
 

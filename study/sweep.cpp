@@ -30,22 +30,37 @@ std::vector<std::size_t> restore_or_check(std::vector<SweepPoint>& points, Sweep
   return todo;
 }
 
+opt::Evaluator sweep_evaluator(const std::vector<SweepPoint>& points) {
+  return [&points](const opt::Design& d, std::uint64_t) {
+    const SweepPoint& p = points.at(static_cast<std::size_t>(d.values.at(0)));
+    return opt::Evaluation{{}, {}, evaluation_json(p.config, evaluate_config(p.config, false)).dump()};
+  };
+}
+
 void simulate_points(std::vector<SweepPoint>& points, const std::vector<std::size_t>& todo, SweepArchive& archive,
-                     int jobs, const std::function<void(const SweepPoint&)>& finished) {
+                     int jobs, const std::function<void(const SweepPoint&)>& finished, const MakeExecutor& make_executor) {
   for (std::size_t i : todo)
     if (points[i].config.run.settings.threads == 0) points[i].config.run.settings.threads = threads_per_job(jobs);
   // One worker process per design: a crash (a signal, the out-of-memory killer) is one failed design, not a
   // failed sweep, and a killed sweep takes its workers with it.
-  const opt::Evaluator evaluator = [&points](const opt::Design& d, std::uint64_t) {
-    const SweepPoint& p = points.at(static_cast<std::size_t>(d.values.at(0)));
-    return opt::Evaluation{{}, {}, evaluation_json(p.config, evaluate_config(p.config, false)).dump()};
-  };
-  const std::unique_ptr<opt::Executor> pool = opt::make_process_pool(evaluator, static_cast<std::size_t>(std::max(1, jobs)));
+  const opt::Evaluator evaluator = sweep_evaluator(points);
+  const std::unique_ptr<opt::Executor> pool =
+      make_executor ? make_executor(evaluator) : opt::make_process_pool(evaluator, static_cast<std::size_t>(std::max(1, jobs)));
   std::size_t next = 0;
   while (next < todo.size() || pool->running() > 0) {
     while (next < todo.size() && pool->running() < pool->capacity()) {
       const std::size_t i = todo[next++];
       pool->submit({i, opt::Design{{static_cast<double>(i)}}, static_cast<std::uint64_t>(points[i].config.run.seed)});
+    }
+    if (pool->running() == 0) {  // no worker left (every MPI rank stopped answering)
+      for (; next < todo.size(); ++next) {
+        SweepPoint& p = points.at(todo[next]);
+        p.done = true;
+        p.status = opt::Status::failed;
+        p.error = "not run: no worker rank left (every one stopped answering); --resume runs it";
+        finished(p);
+      }
+      break;
     }
     const opt::JobResult r = pool->wait();
     SweepPoint& p = points.at(r.ticket);

@@ -2,11 +2,13 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "optimizer/archive.hpp"
+#include "optimizer/executor.hpp"
 #include "study/document.hpp"
 #include "study/spec.hpp"
 
@@ -82,10 +84,19 @@ class SweepArchive {
 /// (never simulated) and returns the indices of the points left to simulate.
 std::vector<std::size_t> restore_or_check(std::vector<SweepPoint>& points, SweepArchive& archive);
 
+/// What simulates one point of `points`: the design is its index, the result its evaluation_json in extra_json.
+/// The same on every MPI rank that built the same points.
+optimizer::Evaluator sweep_evaluator(const std::vector<SweepPoint>& points);
+
+/// Builds another executor than the process pool (the MPI ranks) over an evaluator.
+using MakeExecutor = std::function<std::unique_ptr<optimizer::Executor>(const optimizer::Evaluator&)>;
+
 /// Simulates the points `todo`, `jobs` at a time, one worker process each (a crash or the out-of-memory killer is
 /// one failed design, not a failed sweep), each committed to `archive` as it finishes and then passed to
-/// `finished`. A point whose run.threads is 0 gets the cores shared out among the jobs.
+/// `finished`. A point whose run.threads is 0 gets the cores shared out among the jobs. With `make_executor` its
+/// executor runs them instead; when it has no worker left, the points not run are failed and not stored (a
+/// --resume runs them).
 void simulate_points(std::vector<SweepPoint>& points, const std::vector<std::size_t>& todo, SweepArchive& archive,
-                     int jobs, const std::function<void(const SweepPoint&)>& finished);
+                     int jobs, const std::function<void(const SweepPoint&)>& finished, const MakeExecutor& make_executor = {});
 
 }  // namespace liftopt::study
