@@ -14,6 +14,7 @@ packages=(
   libcairo2-dev
   libdxflib-dev                        # reads lifter sections drawn in CAD (DXF)
   libexpat1-dev                        # tests only: reads the VTK (XML) output back
+  libopenmpi-dev openmpi-bin           # optional: --executor mpi (mpirun -n K liftopt ...); builds without them too
 )
 missing=()
 for p in "${packages[@]}"; do

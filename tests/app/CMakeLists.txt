@@ -5,7 +5,7 @@
 liftopt_test(app_tests LIBS liftopt_app
   SOURCES config_test.cpp keys_test.cpp interactions_test.cpp charge_test.cpp identity_test.cpp cli_test.cpp calibration_test.cpp sweep_test.cpp progress_test.cpp shipped_configs_test.cpp
           lifter_rows_test.cpp polyline_cli_test.cpp adaptive_test.cpp grinding_cli_test.cpp
-  SLOW Calibrate.* Cli.CalibrateResumes* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate* LifterRowsRun.* AdaptiveLength.ATight* AdaptiveLength.ItsStandard* AdaptiveLength.SpinUp*
+  SLOW Calibrate.* Mpi.* Cli.CalibrateResumes* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate* LifterRowsRun.* AdaptiveLength.ATight* AdaptiveLength.ItsStandard* AdaptiveLength.SpinUp*
        Configs/ShippedConfig.EvaluateShortRun/* Configs/ShippedConfig.SweepShortRun/*
        Configs/ShippedConfig.OptimizeAndParetoShortRun/* PolylineCli.Evaluate* GrindCli.FromAStoredRun*
   CLI Commands/*)
@@ -19,3 +19,8 @@ target_sources(app_tests PRIVATE archive_cli_test.cpp)
 target_link_libraries(app_tests PRIVATE SQLite::SQLite3)
 # every output option of every command, pointed where it cannot write: exit 2 before any DEM time, nothing written
 target_sources(app_tests PRIVATE output_paths_test.cpp)
+# --executor mpi through mpirun (3 ranks on this host; labelled dem), or its refusal in a build without MPI
+target_sources(app_tests PRIVATE mpi_test.cpp)
+if(LIFTOPT_WITH_MPI)
+  target_compile_definitions(app_tests PRIVATE LIFTOPT_WITH_MPI=1)
+endif()

@@ -1,0 +1,205 @@
+// `--executor mpi` as a user runs it: `mpirun --oversubscribe -n 3 liftopt ...` on this host (rank 0 searches,
+// ranks 1 and 2 evaluate). Skipped, with the reason, only where mpirun is not installed.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <tuple>
+#include <unistd.h>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "optimizer/archive.hpp"
+#include "run_liftopt.hpp"
+
+namespace {
+
+namespace opt = liftopt::optimizer;
+using cli_testing::Result;
+
+std::string config(const std::string& name) { return std::string(LIFTOPT_SOURCE_DIR) + "/configs/" + name; }
+
+std::filesystem::path scratch() {
+  auto d = std::filesystem::temp_directory_path() / ("liftopt_mpi_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+bool have_mpirun() { return std::system("command -v mpirun >/dev/null 2>&1") == 0; }
+
+/// `mpirun -n 3` before the binary: --oversubscribe (3 ranks on 2 cores), --enable-recovery (a dead rank must
+/// not end the job, see optimizer/mpi_executor.cpp) and, as root (CI), Open MPI's own consent variables; a run
+/// that hangs is stopped after two minutes (exit 124) instead of holding the suite for ctest's ten.
+std::string mpirun(const std::string& env = "") {
+  std::string p = env + " ";
+  if (::geteuid() == 0) p += "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ";
+  return p + "timeout 120 mpirun --oversubscribe --enable-recovery -n 3 ";
+}
+
+Result liftopt(const std::string& args, const std::string& prefix = "") { return cli_testing::run(args, prefix); }
+
+/// 40 small balls in a 40 mm slice without lifters, half a revolution of spin-up and one measured: about 1 s.
+const std::string kTinyRun = " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
+                             " --set run.measured_revolutions=1 --set run.spinup_revolutions=0.5 --set run.threads=1";
+
+/// An archive's evaluations without what differs between runs of the same work (completion order, wall times):
+/// design, seed, status, means, standard errors, error and the evaluator's JSON without its timings.
+using Row = std::tuple<std::vector<double>, std::uint64_t, int, std::vector<double>, std::vector<double>, std::string, std::string>;
+std::vector<Row> contents(const std::filesystem::path& db) {
+  std::vector<Row> rows;
+  for (const auto& r : opt::read_archive(db.string()).evaluations) {
+    nlohmann::json extra = nlohmann::json::parse(r.extra_json.empty() ? "{}" : r.extra_json);
+    for (auto it = extra.begin(); it != extra.end();) {
+      const bool timing = it.key().find("wall") != std::string::npos || it.key().find("per_second") != std::string::npos;
+      it = timing ? extra.erase(it) : std::next(it);
+    }
+    rows.emplace_back(r.design.values, r.seed, static_cast<int>(r.status), r.means, r.stderrs, r.error, extra.dump());
+  }
+  std::sort(rows.begin(), rows.end());
+  return rows;
+}
+
+#if LIFTOPT_WITH_MPI
+#define REQUIRE_MPIRUN() \
+  if (!have_mpirun()) GTEST_SKIP() << "mpirun not found (install openmpi-bin): the MPI executor cannot be run here"
+
+// A search whose budget is its Latin hypercube proposes nothing from results, so it is the same work whatever the
+// order evaluations finish in: every design, seed (fixed by submission index) and result must be the same on MPI
+// ranks as in --jobs 2. (Past the hypercube, run_search proposes as evaluations finish, and the finishing order
+// of two workers is not deterministic with either executor.)
+TEST(Mpi, ThreeRanksStoreTheSameTestProblemEvaluationsAsTwoJobs) {
+  REQUIRE_MPIRUN();
+  const auto jobs_db = scratch() / "zdt1_jobs.db", mpi_db = scratch() / "zdt1_mpi.db";
+  const std::string args = "optimize --problem zdt1 --seed 7 --initial 10 --budget 10 --overwrite --archive ";
+  const Result jobs = liftopt(args + jobs_db.string() + " --jobs 2");
+  ASSERT_EQ(jobs.status, 0) << jobs.output;
+  const Result mpi = liftopt(args + mpi_db.string() + " --executor mpi", mpirun());
+  ASSERT_EQ(mpi.status, 0) << mpi.output;
+  EXPECT_NE(mpi.output.find("--executor mpi: 2 worker ranks"), std::string::npos) << mpi.output;
+  const auto a = contents(jobs_db), b = contents(mpi_db);
+  ASSERT_EQ(a.size(), 10u);
+  EXPECT_EQ(a, b);
+}
+
+// The same for DEM evaluations: each result crosses from the forked child through the rank to rank 0 as JSON,
+// every figure unchanged (run.threads=1 in both, so the DEM does the same arithmetic).
+TEST(Mpi, ThreeRanksStoreTheSameMillEvaluationsAsTwoJobs) {
+  REQUIRE_MPIRUN();
+  const auto jobs_db = scratch() / "mill_jobs.db", mpi_db = scratch() / "mill_mpi.db";
+  const std::string args = "optimize " + config("tehran_lab_mill.toml") + kTinyRun +
+                           " --initial 2 --budget 2 --seed 3 --plot '' --csv '' --overwrite --archive ";
+  const Result jobs = liftopt(args + jobs_db.string() + " --jobs 2");
+  ASSERT_EQ(jobs.status, 0) << jobs.output;
+  const Result mpi = liftopt(args + mpi_db.string() + " --executor mpi", mpirun());
+  ASSERT_EQ(mpi.status, 0) << mpi.output;
+  EXPECT_NE(mpi.output.find("2 ok, 0 failed"), std::string::npos) << mpi.output;
+  const auto a = contents(jobs_db), b = contents(mpi_db);
+  ASSERT_EQ(a.size(), 2u);
+  EXPECT_EQ(a, b);
+}
+
+// Rank 2 kills itself (SIGKILL) when its first job arrives, as a node failure would: that job is one failed
+// evaluation naming the rank, and rank 1 runs the rest of the budget.
+TEST(Mpi, AKilledRankIsOneFailedEvaluationAndTheSearchGoesOn) {
+  REQUIRE_MPIRUN();
+  const auto db = scratch() / "killed_rank.db";
+  const Result r = liftopt("optimize --problem zdt1 --initial 8 --budget 8 --overwrite --archive " + db.string() + " --executor mpi",
+                           mpirun("LIFTOPT_MPI_KILL_RANK_AT_FIRST_JOB=2 LIFTOPT_MPI_TIMEOUT_S=2"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("8 evaluations"), std::string::npos) << r.output;
+  int ok = 0, failed = 0;
+  for (const auto& e : opt::read_archive(db.string()).evaluations) {
+    if (e.status == opt::Status::ok) ++ok;
+    if (e.status == opt::Status::failed) {
+      ++failed;
+      EXPECT_NE(e.error.find("rank 2 stopped answering"), std::string::npos) << e.error;
+      EXPECT_NE(e.error.find("the search goes on with 1 worker ranks"), std::string::npos) << e.error;
+    }
+  }
+  EXPECT_EQ(ok, 7);
+  EXPECT_EQ(failed, 1);
+}
+
+// An evaluation that throws in a worker's child (an energy tolerance of 1e-6 fails every DEM run) is a failed
+// evaluation with the evaluator's own message, and the ranks go on to the next job.
+TEST(Mpi, AnEvaluationThatThrowsIsAFailedEvaluationWithItsMessage) {
+  REQUIRE_MPIRUN();
+  const auto db = scratch() / "throws.db";
+  const auto csv = scratch() / "throws.csv";
+  const Result r = liftopt("optimize " + config("tehran_lab_mill.toml") + kTinyRun +
+                               " --set run.energy_balance_tolerance=1e-6 --initial 3 --budget 3 --plot '' --overwrite --csv " +
+                               csv.string() + " --archive " + db.string() + " --executor mpi",
+                           mpirun());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("0 ok, 3 failed"), std::string::npos) << r.output;
+  for (const auto& e : opt::read_archive(db.string()).evaluations)
+    EXPECT_NE(e.error.find("energy balance misses by"), std::string::npos) << e.error;
+}
+
+// Without mpirun the process is the only rank: no rank could evaluate anything, so the run is refused (exit 2)
+// with what to type instead, rather than a search that would never progress.
+TEST(Mpi, ASingleRankIsRefused) {
+  REQUIRE_MPIRUN();
+  const Result r = liftopt("optimize --problem zdt1 --budget 4 --executor mpi");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--executor mpi: this process is the only MPI rank"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("mpirun -n K liftopt"), std::string::npos) << r.output;
+}
+
+TEST(Mpi, JobsIsRefusedWithTheMpiExecutor) {
+  const Result r = liftopt("optimize --problem zdt1 --budget 4 --executor mpi --jobs 2");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("optimize --jobs: refused with --executor mpi"), std::string::npos) << r.output;
+}
+
+/// The CSV of a sweep without its wall_seconds column (the only one that differs between two runs).
+std::string without_wall_times(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  std::string line, out;
+  std::size_t wall = std::string::npos;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream s(line);
+    for (std::string c; std::getline(s, c, ',');) cells.push_back(c);
+    if (wall == std::string::npos) wall = static_cast<std::size_t>(std::find(cells.begin(), cells.end(), "wall_seconds") - cells.begin());
+    for (std::size_t i = 0; i < cells.size(); ++i)
+      if (i != wall) out += cells[i] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+TEST(Mpi, SweepGivesTheSameTableAsTwoJobs) {
+  REQUIRE_MPIRUN();
+  const auto csv_jobs = scratch() / "sweep_jobs.csv", csv_mpi = scratch() / "sweep_mpi.csv";
+  const std::string args = "sweep " + config("tehran_lab_mill.toml") + kTinyRun + " --grid mill.speed_rpm=60,71,80 ";
+  std::filesystem::remove(scratch() / "sweep_jobs.db");
+  std::filesystem::remove(scratch() / "sweep_mpi.db");
+  const Result jobs = liftopt(args + "--jobs 2 --csv " + csv_jobs.string() + " --archive " + (scratch() / "sweep_jobs.db").string());
+  ASSERT_EQ(jobs.status, 0) << jobs.output;
+  const Result mpi = liftopt(args + "--executor mpi --csv " + csv_mpi.string() + " --archive " + (scratch() / "sweep_mpi.db").string(), mpirun());
+  ASSERT_EQ(mpi.status, 0) << mpi.output;
+  const auto table = [](const std::string& out) { return out.substr(out.find("\nliftopt sweep ")); };
+  ASSERT_NE(jobs.output.find("\nliftopt sweep "), std::string::npos) << jobs.output;
+  ASSERT_NE(mpi.output.find("\nliftopt sweep "), std::string::npos) << mpi.output;
+  EXPECT_EQ(table(jobs.output), table(mpi.output));
+  const std::string a = without_wall_times(csv_jobs);
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 4);
+  EXPECT_EQ(a, without_wall_times(csv_mpi));
+}
+
+#else
+// A build without MPI refuses the MPI executor as an input error the user can fix, before anything runs.
+TEST(Mpi, ABuildWithoutMpiRefusesIt) {
+  const Result r = liftopt("optimize --problem zdt1 --budget 4 --executor mpi");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--executor mpi: this liftopt was built without MPI"), std::string::npos) << r.output;
+}
+#endif
+
+}  // namespace
