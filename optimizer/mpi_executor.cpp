@@ -14,6 +14,10 @@
 //   waits in Open MPI and would take a core from the evaluations); all waiting messages are received before any
 //   timeout is judged, so a rank 0 that was busy fitting its models does not give up ranks that did answer.
 //   Only the main thread calls MPI (MPI_THREAD_FUNNELED); the evaluation is waited on in a second thread.
+// - With --enable-recovery a dead rank 0 does not end the job either: its workers would wait for a job forever
+//   (until the allocation's time limit). So rank 0 pings every worker each heartbeat interval while it waits for
+//   results, and a worker that hears nothing from rank 0 for 20 timeouts (10 min by default: rank 0 sends no
+//   pings while it fits its models and proposes) stops with status 4, and mpirun ends when all ranks have.
 // - MPI_Finalize is a collective fence over all ranks: with a dead rank it hung in 1 of 3 trials. So once a rank
 //   was given up, rank 0 and the surviving workers (told so in the stop message) leave without MPI_Finalize,
 //   which Open MPI accepts with --enable-recovery (mpirun then exits with rank 0's status).
@@ -46,12 +50,14 @@ namespace liftopt::optimizer::mpi {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr int kJob = 1, kStop = 2, kResult = 3, kHeartbeat = 4;
+constexpr int kJob = 1, kStop = 2, kResult = 3, kHeartbeat = 4, kPing = 5;
+// how many rank timeouts a worker waits for word from rank 0 before it takes rank 0 for dead
+constexpr double kRank0TimeoutFactor = 20;
 constexpr auto kPollSleep = std::chrono::milliseconds(1);
 // A rank must be given up well after a heartbeat is due, even on a loaded node: 30 s is 30 missed heartbeats.
 constexpr double kDefaultTimeout_s = 30;
-// Test hook (read only by worker ranks): rank N kills itself with SIGKILL when its first job arrives, as a node
-// failure or the out-of-memory killer would, without a race against the test's own timing.
+// Test hook: rank N >= 1 kills itself with SIGKILL when its first job arrives, rank 0 when it has handed out its
+// first job, as a node failure or the out-of-memory killer would, without a race against the test's own timing.
 constexpr const char* kKillEnv = "LIFTOPT_MPI_KILL_RANK_AT_FIRST_JOB";
 constexpr const char* kTimeoutEnv = "LIFTOPT_MPI_TIMEOUT_S";
 
@@ -110,8 +116,9 @@ std::string receive(const MPI_Status& probed) {
   return buf;
 }
 
-std::string job_json(const Job& job, double heartbeat_s) {
-  return nlohmann::json{{"ticket", job.ticket}, {"seed", job.seed}, {"design", job.design.values}, {"heartbeat_s", heartbeat_s}}.dump();
+std::string job_json(const Job& job, double heartbeat_s, double rank0_timeout_s) {
+  return nlohmann::json{{"ticket", job.ticket}, {"seed", job.seed}, {"design", job.design.values}, {"heartbeat_s", heartbeat_s},
+                        {"rank0_timeout_s", rank0_timeout_s}}.dump();
 }
 
 std::string result_json(const JobResult& r) {
@@ -133,7 +140,12 @@ JobResult failed(std::uint64_t ticket, std::string why) {
 
 class MpiExecutor final : public Executor {
  public:
-  MpiExecutor() : timeout_s_(timeout_from_environment()), heartbeat_s_(std::min(1.0, timeout_s_ / 4)) {
+  MpiExecutor()
+      : timeout_s_(timeout_from_environment()),
+        heartbeat_s_(std::min(1.0, timeout_s_ / 4)),
+        rank0_timeout_s_(kRank0TimeoutFactor * timeout_s_) {
+    const char* kill_text = std::getenv(kKillEnv);
+    kill_self_ = kill_text && std::string(kill_text) == "0";
     for (int r = 1; r < g.size; ++r) {
       Worker w;
       w.rank = r;
@@ -144,6 +156,7 @@ class MpiExecutor final : public Executor {
     const char* recovery = std::getenv("OMPI_MCA_orte_enable_recovery");
     if (std::getenv("OMPI_COMM_WORLD_SIZE") && !(recovery && std::string(recovery) == "1"))
       std::cerr << "liftopt: warning: mpirun without --enable-recovery: Open MPI ends the whole run when one rank dies\n";
+    ping();  // tells every worker at once how long to wait for rank 0
   }
   ~MpiExecutor() override {
     for (const auto& w : workers_) g.peers_lost = g.peers_lost || w.state == Worker::lost;
@@ -164,7 +177,7 @@ class MpiExecutor final : public Executor {
   void submit(Job job) override {
     for (auto& w : workers_) {
       if (w.state != Worker::idle) continue;
-      w.out = job_json(job, heartbeat_s_);
+      w.out = job_json(job, heartbeat_s_, rank0_timeout_s_);
       const int rc = MPI_Isend(w.out.data(), static_cast<int>(w.out.size()), MPI_CHAR, w.rank, kJob, MPI_COMM_WORLD, &w.request);
       if (rc != MPI_SUCCESS) {
         w.state = Worker::lost;
@@ -174,6 +187,7 @@ class MpiExecutor final : public Executor {
       w.state = Worker::busy;
       w.ticket = job.ticket;
       w.start = w.last_heard = Clock::now();
+      if (kill_self_) ::raise(SIGKILL);
       return;
     }
     finished_.push_back(failed(job.ticket, "no worker rank left to evaluate it (every one stopped answering)"));
@@ -188,6 +202,7 @@ class MpiExecutor final : public Executor {
       }
       if (running() == 0) return failed(0, "wait() with no running evaluation");
       drain();
+      ping();
       if (finished_.empty()) give_up_silent_ranks();
       if (finished_.empty()) std::this_thread::sleep_for(kPollSleep);
     }
@@ -201,7 +216,20 @@ class MpiExecutor final : public Executor {
     Clock::time_point start{}, last_heard{};
     std::string out;  ///< the job being sent (MPI_Isend reads it until the request completes)
     MPI_Request request = MPI_REQUEST_NULL;
+    MPI_Request ping = MPI_REQUEST_NULL;  ///< the last ping (one to a dead rank never completes: no new one then)
   };
+
+  /// Tells the workers rank 0 is alive, once per heartbeat interval (see the top of this file).
+  void ping() {
+    const auto now = Clock::now();
+    if (last_ping_ != Clock::time_point{} && std::chrono::duration<double>(now - last_ping_).count() < heartbeat_s_) return;
+    last_ping_ = now;
+    for (auto& w : workers_) {
+      int done = 1;
+      if (w.ping != MPI_REQUEST_NULL) MPI_Test(&w.ping, &done, MPI_STATUS_IGNORE);
+      if (done) MPI_Isend(&rank0_timeout_s_, 1, MPI_DOUBLE, w.rank, kPing, MPI_COMM_WORLD, &w.ping);
+    }
+  }
 
   void drain() {
     for (;;) {
@@ -268,7 +296,9 @@ class MpiExecutor final : public Executor {
     }
   }
 
-  double timeout_s_, heartbeat_s_;
+  double timeout_s_, heartbeat_s_, rank0_timeout_s_;
+  bool kill_self_ = false;
+  Clock::time_point last_ping_{};
   std::vector<Worker> workers_;
   std::deque<JobResult> finished_;
 };
@@ -313,11 +343,40 @@ std::unique_ptr<Executor> make_executor() {
   return std::make_unique<MpiExecutor>();
 }
 
+namespace {
+
+/// A worker's view of rank 0: when it last heard from it and how long it waits before it takes it for dead.
+struct Rank0Watch {
+  Clock::time_point last = Clock::now();
+  double limit_s = kRank0TimeoutFactor * kDefaultTimeout_s;
+  /// Receives the pings waiting from rank 0.
+  void drain_pings() {
+    for (;;) {
+      int flag = 0;
+      MPI_Status st;
+      if (MPI_Iprobe(0, kPing, MPI_COMM_WORLD, &flag, &st) != MPI_SUCCESS || !flag) return;
+      const std::string text = receive(st);
+      if (text.size() == sizeof(double)) std::memcpy(&limit_s, text.data(), sizeof(double));
+      last = Clock::now();
+    }
+  }
+  bool silent() const { return std::chrono::duration<double>(Clock::now() - last).count() > limit_s; }
+  int give_up() const {
+    std::cerr << "liftopt: rank " << g.rank << ": nothing from rank 0 for " << limit_s
+              << " s: it died or hangs; this rank stops\n";
+    g.peers_lost = true;
+    return 4;
+  }
+};
+
+}  // namespace
+
 int serve(const Evaluator& evaluator) {
   if (!g.initialised || g.rank == 0) throw std::logic_error("mpi::serve: needs an MPI session on a worker rank");
   const char* kill_text = std::getenv(kKillEnv);
   const int kill_rank = kill_text ? std::atoi(kill_text) : -1;
   const auto pool = make_process_pool(evaluator, 1);
+  Rank0Watch rank0;
   for (;;) {
     int flag = 0;
     MPI_Status st;
@@ -327,7 +386,13 @@ int serve(const Evaluator& evaluator) {
       return 4;
     }
     if (!flag) {
+      if (rank0.silent()) return rank0.give_up();
       std::this_thread::sleep_for(kPollSleep);
+      continue;
+    }
+    rank0.last = Clock::now();
+    if (st.MPI_TAG == kPing) {
+      rank0.drain_pings();
       continue;
     }
     const std::string text = receive(st);
@@ -347,6 +412,7 @@ int serve(const Evaluator& evaluator) {
       job.seed = j.at("seed").get<std::uint64_t>();
       job.design.values = j.at("design").get<std::vector<double>>();
       heartbeat_s = j.at("heartbeat_s").get<double>();
+      rank0.limit_s = j.at("rank0_timeout_s").get<double>();
     } catch (const std::exception& e) {
       bad = std::string("rank ") + std::to_string(g.rank) + " could not read the job: " + e.what();
     }
@@ -363,12 +429,23 @@ int serve(const Evaluator& evaluator) {
       });
       const auto interval = std::chrono::duration<double>(heartbeat_s);
       int beat = 0;
-      while (done.wait_for(interval) != std::future_status::ready) MPI_Send(&beat, 1, MPI_INT, 0, kHeartbeat, MPI_COMM_WORLD);
+      while (done.wait_for(interval) != std::future_status::ready) {
+        MPI_Send(&beat, 1, MPI_INT, 0, kHeartbeat, MPI_COMM_WORLD);
+        rank0.drain_pings();
+      }
       r = done.get();
       r.ticket = job.ticket;
     }
+    // a large result is sent only once rank 0 takes it: wait for that without giving up the watch on rank 0
     const std::string out = result_json(r);
-    MPI_Send(out.data(), static_cast<int>(out.size()), MPI_CHAR, 0, kResult, MPI_COMM_WORLD);
+    MPI_Request sent = MPI_REQUEST_NULL;
+    MPI_Isend(out.data(), static_cast<int>(out.size()), MPI_CHAR, 0, kResult, MPI_COMM_WORLD, &sent);
+    for (int complete = 0;;) {
+      if (MPI_Test(&sent, &complete, MPI_STATUS_IGNORE) != MPI_SUCCESS || complete) break;
+      rank0.drain_pings();
+      if (rank0.silent()) return rank0.give_up();
+      std::this_thread::sleep_for(kPollSleep);
+    }
   }
 }
 

@@ -125,6 +125,19 @@ TEST(Mpi, AKilledRankIsOneFailedEvaluationAndTheSearchGoesOn) {
   EXPECT_EQ(failed, 1);
 }
 
+// Rank 0 kills itself once it has handed out its first job: with --enable-recovery Open MPI keeps the workers
+// running, so each one must notice that rank 0 went silent (20 timeouts: 10 s here) and stop, or mpirun would
+// wait to the end of the allocation (here: `timeout` would stop it, exit 124).
+TEST(Mpi, WorkersStopWhenRankZeroDies) {
+  REQUIRE_MPIRUN();
+  const auto db = scratch() / "killed_rank0.db";
+  const Result r = liftopt("optimize --problem zdt1 --initial 8 --budget 8 --overwrite --archive " + db.string() + " --executor mpi",
+                           mpirun("LIFTOPT_MPI_KILL_RANK_AT_FIRST_JOB=0 LIFTOPT_MPI_TIMEOUT_S=0.5"));
+  EXPECT_NE(r.status, 124) << r.output;
+  EXPECT_NE(r.output.find("liftopt: rank 1: nothing from rank 0 for 10 s: it died or hangs; this rank stops"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("liftopt: rank 2: nothing from rank 0 for 10 s"), std::string::npos) << r.output;
+}
+
 // An evaluation that throws in a worker's child (an energy tolerance of 1e-6 fails every DEM run) is a failed
 // evaluation with the evaluator's own message, and the ranks go on to the next job.
 TEST(Mpi, AnEvaluationThatThrowsIsAFailedEvaluationWithItsMessage) {
@@ -184,7 +197,15 @@ TEST(Mpi, SweepGivesTheSameTableAsTwoJobs) {
   ASSERT_EQ(jobs.status, 0) << jobs.output;
   const Result mpi = liftopt(args + "--executor mpi --csv " + csv_mpi.string() + " --archive " + (scratch() / "sweep_mpi.db").string(), mpirun());
   ASSERT_EQ(mpi.status, 0) << mpi.output;
-  const auto table = [](const std::string& out) { return out.substr(out.find("\nliftopt sweep ")); };
+  // mpirun forwards stdout and stderr on their own channels, so a progress line (stderr) can land inside the table
+  // (stdout): the table is its header and the lines after it that are no progress or diagnostic line
+  const auto table = [](const std::string& out) {
+    std::stringstream in(out.substr(out.find("\nliftopt sweep ")));
+    std::string t;
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("  [", 0) != 0 && line.rfind("liftopt: ", 0) != 0 && line.rfind("[", 0) != 0) t += line + "\n";
+    return t;
+  };
   ASSERT_NE(jobs.output.find("\nliftopt sweep "), std::string::npos) << jobs.output;
   ASSERT_NE(mpi.output.find("\nliftopt sweep "), std::string::npos) << mpi.output;
   EXPECT_EQ(table(jobs.output), table(mpi.output));
