@@ -146,6 +146,7 @@ class MpiExecutor final : public Executor {
         rank0_timeout_s_(kRank0TimeoutFactor * timeout_s_) {
     const char* kill_text = std::getenv(kKillEnv);
     kill_self_ = kill_text && std::string(kill_text) == "0";
+    ping_payload_ = rank0_timeout_s_;
     for (int r = 1; r < g.size; ++r) {
       Worker w;
       w.rank = r;
@@ -161,6 +162,15 @@ class MpiExecutor final : public Executor {
   ~MpiExecutor() override {
     for (const auto& w : workers_) g.peers_lost = g.peers_lost || w.state == Worker::lost;
     send_stop();
+    // A send to a rank that was given up may never complete, and MPI may still read its buffer: those buffers
+    // are kept to the end of the process (a few hundred bytes per lost rank).
+    static std::vector<std::string> unsent;
+    for (auto& w : workers_) {
+      if (w.ping != MPI_REQUEST_NULL) MPI_Request_free(&w.ping);
+      if (w.request == MPI_REQUEST_NULL) continue;
+      MPI_Request_free(&w.request);
+      unsent.push_back(std::move(w.out));  // a job's text is longer than the small-string buffer: its heap block moves
+    }
   }
 
   std::size_t capacity() const override {
@@ -227,7 +237,7 @@ class MpiExecutor final : public Executor {
     for (auto& w : workers_) {
       int done = 1;
       if (w.ping != MPI_REQUEST_NULL) MPI_Test(&w.ping, &done, MPI_STATUS_IGNORE);
-      if (done) MPI_Isend(&rank0_timeout_s_, 1, MPI_DOUBLE, w.rank, kPing, MPI_COMM_WORLD, &w.ping);
+      if (done) MPI_Isend(&ping_payload_, 1, MPI_DOUBLE, w.rank, kPing, MPI_COMM_WORLD, &w.ping);
     }
   }
 
@@ -297,6 +307,7 @@ class MpiExecutor final : public Executor {
   }
 
   double timeout_s_, heartbeat_s_, rank0_timeout_s_;
+  static inline double ping_payload_ = 0;  ///< rank0_timeout_s_; static: a ping to a lost rank may outlive this
   bool kill_self_ = false;
   Clock::time_point last_ping_{};
   std::vector<Worker> workers_;
