@@ -21,6 +21,9 @@
 // - MPI_Finalize is a collective fence over all ranks: with a dead rank it hung in 1 of 3 trials. So once a rank
 //   was given up, rank 0 and the surviving workers (told so in the stop message) leave without MPI_Finalize,
 //   which Open MPI accepts with --enable-recovery (mpirun then exits with rank 0's status).
+// - With --enable-recovery, mpirun 4.1.4 exits 0 whatever its ranks exit with (rank 0's 2 for an input error,
+//   a worker's 4, a signal): a script must read rank 0's output (`liftopt: error:`, "N ok, M failed") or the
+//   archive, not mpirun's status. Without it a non-zero status of any rank ends the job with that status.
 // - MPI_ERRORS_RETURN on MPI_COMM_WORLD turns a failed call into a status this code reports, not an abort.
 #include "optimizer/mpi_executor.hpp"
 

@@ -27,6 +27,8 @@ export OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}
 #                      one rank per node, free to use all its cores (the default binding would pin each rank,
 #                      and the DEM threads of its child, to one core)
 #   -x OMP_NUM_THREADS and the liftopt variables: mpirun passes only these to the other nodes' ranks
+# With --enable-recovery mpirun exits 0 whatever the ranks exit with: read the log (`liftopt: error:` lines, the
+# "N ok, M failed" line) or the archive (`liftopt pareto ARCHIVE`), not mpirun's status.
 # LIFTOPT_MPI_TIMEOUT_S: a rank silent this long while it evaluates is given up (default 30 s; a rank sends a
 # heartbeat every second, so raise it only for nodes that stall for long).
 export LIFTOPT_MPI_TIMEOUT_S=${LIFTOPT_MPI_TIMEOUT_S:-60}
