@@ -15,6 +15,7 @@ packages=(
   libdxflib-dev                        # reads lifter sections drawn in CAD (DXF)
   libexpat1-dev                        # tests only: reads the VTK (XML) output back
   pybind11-dev python3-dev             # the Python module liftopt (python/), for /usr/bin/python3; optional in CMake
+  libopenmpi-dev openmpi-bin           # optional: --executor mpi (mpirun -n K liftopt ...); builds without them too
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -22,6 +22,7 @@
 #include "core/error.hpp"
 #include "objectives/objective_table.hpp"
 #include "optimizer/search.hpp"
+#include "optimizer/mpi_executor.hpp"
 #include "optimizer/test_problems.hpp"
 
 namespace liftopt::app {
@@ -188,6 +189,10 @@ int run_test_problem(const OptimizeOptions& o) {
   t.resume = o.resume;
   t.search.overwrite = o.overwrite;
   t.search.allow_version_change = o.allow_version_change;
+  if (o.executor == "mpi") {
+    if (opt::mpi::rank() > 0) return opt::mpi::serve(opt::test_problem_evaluator(opt::test_problem(o.problem), o.noise_fraction));
+    t.search.make_executor = [](const opt::Evaluator&, std::size_t) { return opt::mpi::make_executor(); };
+  }
   const opt::TestRunResult r = opt::run_test_problem(t);
   std::cout << "liftopt optimize --problem " << o.problem << ": " << r.evaluations << " evaluations, seed " << o.seed
             << ", noise " << core::format_general(o.noise_fraction, 6) << " of the front range\n"
@@ -216,7 +221,8 @@ int run_optimize(const OptimizeOptions& o) {
     study::set_value(source, "search.evaluator.command", study::Node::text(o.evaluator_command), "--evaluator-command " + o.evaluator_command);
   // a mill (DEM or an outside command) or a problem of the user's own (study/search_problem.hpp)
   const study::SearchProblem search = study::read_search_problem(std::make_shared<const study::SpecSource>(std::move(source)));
-  for (const auto& w : search.warnings) std::cerr << "liftopt: " << w << '\n';
+  if (opt::mpi::rank() == 0)
+    for (const auto& w : search.warnings) std::cerr << "liftopt: " << w << '\n';
   check_front_outputs(o.csv_path, o.json_path, o.plot_path);
   const std::vector<Objective>& objectives = search.objectives;
   const opt::SearchSpec& spec = search.spec;
@@ -238,10 +244,15 @@ int run_optimize(const OptimizeOptions& o) {
   if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
 
   const opt::Evaluator evaluator = search.evaluator(study::threads_per_job(o.jobs), so.archive_path);
+  if (o.executor == "mpi") {  // ranks 1..K-1 evaluate; rank 0 alone searches, owns the archive and prints
+    if (opt::mpi::rank() > 0) return opt::mpi::serve(evaluator);
+    so.make_executor = [](const opt::Evaluator&, std::size_t) { return opt::mpi::make_executor(); };
+  }
 
   std::cout << "liftopt optimize " << o.config << ": " << spec.space.size() << " design variables, "
             << objectives.size() << " objectives, budget " << so.budget << (search.command.empty() ? " DEM runs (" : " evaluations (")
-            << so.initial_designs << " space-filling first), batches of " << so.batch_q << ", " << o.jobs << " at a time\n"
+            << so.initial_designs << " space-filling first), batches of " << so.batch_q << ", "
+            << (o.executor == "mpi" ? "one per MPI worker rank" : std::to_string(o.jobs) + " at a time") << "\n"
             << "  archive " << so.archive_path << (!std::filesystem::exists(so.archive_path) ? " (new)" : o.resume ? " (resumed)" : o.overwrite ? " (replaced)" : "") << "\n";
   if (!search.command.empty())
     std::cout << "  evaluator: " << search.command << "\n  work folders " << search.work_root(so.archive_path) << "/NNNN-SEED\n";
