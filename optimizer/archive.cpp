@@ -5,7 +5,9 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -13,6 +15,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <thread>
 
 #include "core/error.hpp"
 #include "liftopt_build_info.hpp"
@@ -68,7 +71,7 @@ std::vector<std::string> string_list(const std::string& s) {
 
 std::string show(const std::string& json_text) { return json_text.empty() ? "(absent)" : json_text; }
 
-const std::set<std::string> liftopt_tables = {"meta", "evaluations", "sqlite_sequence"};
+const std::set<std::string> liftopt_tables = {"meta", "evaluations", "reservations", "sqlite_sequence"};
 
 // What is at an archive path before it is opened for writing.
 struct Inspection {
@@ -199,11 +202,15 @@ struct Archive::Impl {
   }
 
   // Takes ARCHIVE.lock (see the class comment), or throws naming the process that holds it.
-  void lock() {
+  // With `wait_s` > 0 it retries for that long first (ask and tell hold the archive only for one transaction).
+  void lock(double wait_s) {
     const std::string lock_path = path + ".lock";
     lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (lock_fd < 0)
       throw core::InputError("archive " + path + ": cannot create its lock file " + lock_path + " (" + std::strerror(errno) + ")");
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(std::max(0.0, wait_s));
+    while (::flock(lock_fd, LOCK_EX | LOCK_NB) != 0 && std::chrono::steady_clock::now() < give_up)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     if (::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
       char buf[32] = {};
       const ssize_t n = ::pread(lock_fd, buf, sizeof buf - 1, 0);
@@ -211,7 +218,8 @@ struct Archive::Impl {
       while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
       ::close(lock_fd);
       lock_fd = -1;
-      throw core::InputError("archive " + path + " is in use by another liftopt (process " + (pid.empty() ? "unknown" : pid) +
+      const std::string waited = wait_s > 0 ? " for longer than " + std::to_string(static_cast<long>(std::ceil(wait_s))) + " s" : "";
+      throw core::InputError("archive " + path + " is in use by another liftopt" + waited + " (process " + (pid.empty() ? "unknown" : pid) +
                              ", lock " + lock_path + "): wait for it to finish, or choose another --archive");
     }
     const std::string me = std::to_string(::getpid()) + "\n";
@@ -238,6 +246,30 @@ struct Archive::Impl {
     exec("PRAGMA synchronous=FULL");
   }
 
+  // The designs `ask` handed out (schema 3): reserved until told; seed as decimal text like evaluations.seed;
+  // times in Unix seconds.
+  void create_reservations() {
+    exec(
+        "CREATE TABLE reservations ("
+        " id INTEGER PRIMARY KEY AUTOINCREMENT,"
+        " design_key TEXT NOT NULL UNIQUE,"
+        " design_values TEXT NOT NULL,"
+        " design_json TEXT NOT NULL,"
+        " seed TEXT NOT NULL,"
+        " submission INTEGER NOT NULL UNIQUE,"
+        " reserved_at REAL NOT NULL,"
+        " handed_out INTEGER NOT NULL DEFAULT 1,"
+        " state TEXT NOT NULL CHECK (state IN ('reserved', 'told')),"
+        " evaluation_id INTEGER,"
+        " told_at REAL)");
+  }
+  bool has_reservations_table() const {
+    sqlite3_stmt* st = prepare("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'reservations'");
+    const bool yes = sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int64(st, 0) > 0;
+    sqlite3_finalize(st);
+    return yes;
+  }
+
   void create_schema(const std::string& definition, const ArchiveOptions& o, const std::map<std::string, std::string>& identity) {
     exec("BEGIN IMMEDIATE");
     exec("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)");
@@ -258,6 +290,7 @@ struct Archive::Impl {
         " seed TEXT NOT NULL,"
         " version TEXT NOT NULL,"
         " finished_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')))");
+    create_reservations();
     set_meta("schema_version", std::to_string(archive_schema_version));
     set_meta("definition", definition);
     set_meta("objectives", json(o.objectives).dump());
@@ -297,7 +330,7 @@ Archive::Archive(const std::string& path, const std::string& definition, const A
     I.created = false;
     return;
   }
-  I.lock();
+  I.lock(o.lock_wait_s);
   try {
     const Inspection in = inspect(I.path);
     using K = Inspection::Kind;
@@ -307,7 +340,11 @@ Archive::Archive(const std::string& path, const std::string& definition, const A
     if (in.kind == K::damaged)
       throw core::InputError("archive " + I.path + " is damaged (SQLite: " + in.reason + "); " + damaged_advice());
     const bool exists = in.kind != K::absent;
-    if (exists && in.kind == K::liftopt && in.schema != archive_schema_version && !(o.overwrite && !o.resume))
+    if (exists && in.kind == K::liftopt && in.schema > archive_schema_version && !(o.overwrite && !o.resume))
+      throw core::InputError("archive " + I.path + " has the layout of a newer liftopt (archive schema " + std::to_string(in.schema) +
+                             ", this liftopt writes " + std::to_string(archive_schema_version) +
+                             "): continue or read it with the liftopt that wrote it (its meta table names it)");
+    if (exists && in.kind == K::liftopt && in.schema < archive_oldest_readable_schema && !(o.overwrite && !o.resume))
       throw core::InputError("archive " + I.path + " has the layout of an older liftopt (archive schema " + std::to_string(in.schema) +
                              ", this liftopt writes " + std::to_string(archive_schema_version) +
                              "): it cannot be resumed or read by this version; read it with the liftopt that wrote it (" +
@@ -356,7 +393,7 @@ Archive::Archive(const std::string& path, const std::string& definition, const A
         (k.rfind("liftopt.", 0) == 0 ? version_changes : problems).push_back(line);
       }
       if (!problems.empty()) {
-        problems.insert(problems.begin(), "archive " + I.path + ": --resume refused: these settings differ from the ones its " +
+        problems.insert(problems.begin(), "archive " + I.path + ": " + o.continuation + " refused: these settings differ from the ones its " +
                                               "evaluations were made with (resume with the archive's settings, or start a " +
                                               "new search with another --archive or --overwrite):");
         problems.insert(problems.end(), version_changes.begin(), version_changes.end());
@@ -364,7 +401,7 @@ Archive::Archive(const std::string& path, const std::string& definition, const A
       }
       if (!version_changes.empty() && !o.allow_version_change) {
         version_changes.insert(version_changes.begin(),
-                               "archive " + I.path + ": --resume refused: it was made by another liftopt build, whose " +
+                               "archive " + I.path + ": " + o.continuation + " refused: it was made by another liftopt build, whose " +
                                    "evaluations may differ from this one's; resume with the liftopt that made it, or add " +
                                    "--allow-version-change to continue anyway (each evaluation records its version):");
         throw core::InputError(version_changes);
@@ -373,6 +410,14 @@ Archive::Archive(const std::string& path, const std::string& definition, const A
     } else {
       I.objectives = string_list(I.meta("objectives")).size();
       I.variables = string_list(I.meta("variables")).size();
+    }
+    // a version-2 archive continued gets the (empty) reservations table: nothing else in it changes
+    if (in.schema < archive_schema_version) {
+      I.exec("BEGIN IMMEDIATE");
+      if (!I.has_reservations_table()) I.create_reservations();
+      I.set_meta("schema_version", std::to_string(archive_schema_version));
+      I.set_meta("upgraded_by", liftopt_build());
+      I.exec("COMMIT");
     }
   } catch (...) {
     I.close();
@@ -387,7 +432,7 @@ Archive::~Archive() {
   bool empty = false;
   if (I.db && I.created) {
     sqlite3_stmt* st = nullptr;
-    if (sqlite3_prepare_v2(I.db, "SELECT count(*) FROM evaluations", -1, &st, nullptr) == SQLITE_OK &&
+    if (sqlite3_prepare_v2(I.db, "SELECT (SELECT count(*) FROM evaluations) + (SELECT count(*) FROM reservations)", -1, &st, nullptr) == SQLITE_OK &&
         sqlite3_step(st) == SQLITE_ROW)
       empty = sqlite3_column_int64(st, 0) == 0;
     sqlite3_finalize(st);
@@ -434,9 +479,10 @@ ArchiveContents read_archive(const std::string& path) {
     throw core::InputError("archive " + path + ": not a liftopt search archive" + (in.reason.empty() ? "" : " (" + in.reason + ")"));
   if (in.kind == Inspection::Kind::damaged)
     throw core::InputError("archive " + path + " is damaged (SQLite: " + in.reason + "); " + damaged_advice());
-  if (in.schema != archive_schema_version)
-    throw core::InputError("archive " + path + " has the layout of an older liftopt (archive schema " + std::to_string(in.schema) +
-                           ", this liftopt reads " + std::to_string(archive_schema_version) +
+  if (in.schema < archive_oldest_readable_schema || in.schema > archive_schema_version)
+    throw core::InputError("archive " + path + " has the layout of " + (in.schema > archive_schema_version ? "a newer" : "an older") +
+                           " liftopt (archive schema " + std::to_string(in.schema) + ", this liftopt reads " +
+                           std::to_string(archive_oldest_readable_schema) + " to " + std::to_string(archive_schema_version) +
                            "); read it with the liftopt that wrote it");
   // read-only, no lock: the search that writes it may be running
   Archive a;
@@ -463,6 +509,11 @@ ArchiveContents read_archive(const std::string& path) {
     throw core::InputError("archive " + path + ": meta objectives '" + I.meta("objectives") + "' names no objective; " + damaged_advice());
   c.reference_point = a.reference_point();
   c.evaluations = a.load();
+  if (I.has_reservations_table()) c.reservations = a.reservations();
+  c.reservation_expiry_s = a.reservation_expiry_s();
+  sqlite3_stmt* st = I.prepare("SELECT key, value FROM meta ORDER BY key");
+  while (sqlite3_step(st) == SQLITE_ROW) c.meta[text(st, 0)] = text(st, 1);
+  sqlite3_finalize(st);
   return c;
 }
 
@@ -579,7 +630,113 @@ void Archive::append(EvaluationRecord& r) {
   const int rc = sqlite3_step(st);  // autocommit: one transaction per evaluation
   sqlite3_finalize(st);
   if (rc != SQLITE_DONE) throw core::RunError("archive " + impl_->path + ": " + sqlite3_errmsg(impl_->db));
-  r.id = sqlite3_last_insert_rowid(impl_->db);
+  r.id = sqlite3_changes(impl_->db) > 0 ? sqlite3_last_insert_rowid(impl_->db) : 0;
+}
+
+std::vector<Reservation> Archive::reservations() const {
+  const auto& I = *impl_;
+  sqlite3_stmt* st = I.prepare(
+      "SELECT id, design_values, design_json, seed, submission, reserved_at, handed_out, state, evaluation_id, told_at "
+      "FROM reservations ORDER BY id");
+  std::vector<Reservation> out;
+  std::string problem;
+  std::int64_t bad_row = 0;
+  while (problem.empty() && sqlite3_step(st) == SQLITE_ROW) {
+    Reservation r;
+    r.id = bad_row = sqlite3_column_int64(st, 0);
+    const json v = json::parse(text(st, 1), nullptr, false);
+    if (!v.is_array() || (I.variables && v.size() != I.variables)) {
+      problem = "design_values '" + text(st, 1).substr(0, 60) + "' is not " + std::to_string(I.variables) + " numbers";
+      break;
+    }
+    for (const auto& x : v) {
+      if (!x.is_number()) problem = "design_values holds " + x.dump() + ", not a number";
+      else r.design.values.push_back(x.get<double>());
+    }
+    r.design_json = text(st, 2);
+    const std::string seed = text(st, 3);
+    char* end = nullptr;
+    errno = 0;
+    r.seed = std::strtoull(seed.c_str(), &end, 10);
+    if (seed.empty() || seed[0] == '-' || *end != '\0' || errno == ERANGE) problem = "seed '" + seed + "' is not a number in 0 .. 2^64-1";
+    r.submission = sqlite3_column_int64(st, 4);
+    r.reserved_at_s = sqlite3_column_double(st, 5);
+    r.handed_out = sqlite3_column_int(st, 6);
+    const std::string state = text(st, 7);
+    r.evaluation_id = sqlite3_column_int64(st, 8);
+    r.told_at_s = sqlite3_column_double(st, 9);
+    if (state != "reserved" && state != "told") problem = "state '" + state + "' is neither reserved nor told";
+    else if ((state == "told") != (r.evaluation_id != 0)) problem = "state '" + state + "' and evaluation_id " + std::to_string(r.evaluation_id) + " disagree";
+    if (problem.empty()) out.push_back(std::move(r));
+  }
+  sqlite3_finalize(st);
+  if (!problem.empty())
+    throw core::InputError("archive " + I.path + ": reservations row id " + std::to_string(bad_row) + ": " + problem + "; " + damaged_advice());
+  return out;
+}
+
+void Archive::reserve(Reservation& r) {
+  auto& I = *impl_;
+  sqlite3_stmt* st = I.prepare(
+      "INSERT INTO reservations (design_key, design_values, design_json, seed, submission, reserved_at, handed_out, state) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, 1, 'reserved')");
+  const std::string key = design_key(r.design.values), values = json_array(r.design.values), seed = std::to_string(r.seed);
+  sqlite3_bind_text(st, 1, key.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 2, values.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 3, r.design_json.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 4, seed.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int64(st, 5, r.submission);
+  sqlite3_bind_double(st, 6, r.reserved_at_s);
+  const int rc = sqlite3_step(st);
+  sqlite3_finalize(st);
+  if (rc != SQLITE_DONE) throw core::RunError("archive " + I.path + ": cannot reserve a design: " + sqlite3_errmsg(I.db));
+  r.id = sqlite3_last_insert_rowid(I.db);
+  r.handed_out = 1;
+}
+
+void Archive::hand_out_again(std::int64_t id, double now_s) {
+  auto& I = *impl_;
+  sqlite3_stmt* st = I.prepare("UPDATE reservations SET reserved_at = ?2, handed_out = handed_out + 1 WHERE id = ?1 AND state = 'reserved'");
+  sqlite3_bind_int64(st, 1, id);
+  sqlite3_bind_double(st, 2, now_s);
+  const int rc = sqlite3_step(st);
+  sqlite3_finalize(st);
+  if (rc != SQLITE_DONE || sqlite3_changes(I.db) != 1)
+    throw core::RunError("archive " + I.path + ": cannot hand out reservation " + std::to_string(id) + " again: " + sqlite3_errmsg(I.db));
+}
+
+void Archive::mark_told(std::int64_t id, std::int64_t evaluation_id, double now_s) {
+  auto& I = *impl_;
+  sqlite3_stmt* st = I.prepare("UPDATE reservations SET state = 'told', evaluation_id = ?2, told_at = ?3 WHERE id = ?1 AND state = 'reserved'");
+  sqlite3_bind_int64(st, 1, id);
+  sqlite3_bind_int64(st, 2, evaluation_id);
+  sqlite3_bind_double(st, 3, now_s);
+  const int rc = sqlite3_step(st);
+  sqlite3_finalize(st);
+  if (rc != SQLITE_DONE || sqlite3_changes(I.db) != 1)
+    throw core::RunError("archive " + I.path + ": cannot mark reservation " + std::to_string(id) + " told: " + sqlite3_errmsg(I.db));
+}
+
+double Archive::reservation_expiry_s() const {
+  const std::string s = impl_->meta("reservation_expiry_s");
+  if (s.empty()) return default_reservation_expiry_s;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (*end != '\0' || !std::isfinite(v) || v <= 0)
+    throw core::InputError("archive " + impl_->path + ": meta reservation_expiry_s: '" + s + "' is not a positive number of seconds; " + damaged_advice());
+  return v;
+}
+
+void Archive::set_reservation_expiry_s(double seconds) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", seconds);
+  impl_->set_meta("reservation_expiry_s", buf);
+}
+
+void Archive::begin() { impl_->exec("BEGIN IMMEDIATE"); }
+void Archive::commit() { impl_->exec("COMMIT"); }
+void Archive::rollback() noexcept {
+  if (impl_->db && !sqlite3_get_autocommit(impl_->db)) sqlite3_exec(impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
 }
 
 }  // namespace liftopt::optimizer

@@ -13,7 +13,12 @@ namespace liftopt::optimizer {
 
 /// Layout of the archive's tables. 1: means/stderrs/design values as space-separated text, no identity (refused:
 /// its rows cannot be checked against the settings that made them). 2: JSON arrays, identity, reference point.
-inline constexpr int archive_schema_version = 2;
+/// 3: as 2, plus the table of reservations handed out by `ask` (optimizer/ask_tell.hpp). A version-2 archive
+/// is read as it is and gets the (empty) table when it is opened to be continued; a liftopt that writes version
+/// 2 refuses a version-3 archive without writing to it (it finds a table it does not know).
+inline constexpr int archive_schema_version = 3;
+/// The oldest layout this liftopt reads and continues (upgraded to archive_schema_version when continued).
+inline constexpr int archive_oldest_readable_schema = 2;
 
 /// liftopt's version ("0.2.0"), the git commit it was built from ("3894d39abcd1", "unknown" outside a git
 /// checkout) and whether the tree had uncommitted changes, all taken at build time.
@@ -43,6 +48,20 @@ struct EvaluationRecord {
   std::string version;                ///< liftopt_build() of the liftopt that ran it
 };
 
+/// A design handed out by `ask` and not yet evaluated here, or told since (optimizer/ask_tell.hpp).
+struct Reservation {
+  std::int64_t id = 0;             ///< the reservation id (never reused)
+  Design design;
+  std::string design_json;
+  std::uint64_t seed = 0;          ///< the evaluation seed, fixed at reservation
+  std::int64_t submission = 0;     ///< submission index the seed was made from
+  double reserved_at_s = 0;        ///< Unix time of its latest hand-out [s]
+  int handed_out = 1;              ///< how often it was handed out (more than once once it expired)
+  std::int64_t evaluation_id = 0;  ///< the evaluation its result was stored as; 0 while reserved
+  double told_at_s = 0;            ///< Unix time of its result [s]; 0 while reserved
+  bool told() const { return evaluation_id != 0; }
+};
+
 /// How an archive is opened.
 struct ArchiveOptions {
   bool resume = false;                ///< an existing archive is continued (a missing one is created)
@@ -53,7 +72,14 @@ struct ArchiveOptions {
   /// What decides an evaluation's result, key -> value as JSON text (e.g. "config.mill.speed_rpm" -> "71"). A
   /// resume must hold the same keys and values; the archive adds liftopt.version and liftopt.commit itself.
   std::map<std::string, std::string> identity;
+  /// Seconds to wait for another liftopt's lock on the archive before refusing (0: refuse at once).
+  double lock_wait_s = 0;
+  /// What a refused continuation is called in messages ("--resume", "ask").
+  std::string continuation = "--resume";
 };
+
+/// Default time after which a reservation never told is handed out again [s] (24 h).
+inline constexpr double default_reservation_expiry_s = 24 * 3600.0;
 
 /// An open archive file (WAL mode), held by one process at a time.
 ///
@@ -91,6 +117,22 @@ class Archive {
   std::vector<double> reference_point() const;
   void set_reference_point(const std::vector<double>& point);
 
+  /// Every reservation (reserved and told), by id.
+  std::vector<Reservation> reservations() const;
+  /// Stores a new reservation (sets its id).
+  void reserve(Reservation& r);
+  /// Hands an expired reservation out again at `now_s` (same design, seed and id).
+  void hand_out_again(std::int64_t id, double now_s);
+  /// Marks a reservation told: its result is evaluation `evaluation_id`.
+  void mark_told(std::int64_t id, std::int64_t evaluation_id, double now_s);
+  /// The time after which a reservation never told expires [s] (stored; default_reservation_expiry_s).
+  double reservation_expiry_s() const;
+  void set_reservation_expiry_s(double seconds);
+  /// One write transaction around several calls (BEGIN IMMEDIATE: taken at once, so no two writers interleave).
+  void begin();
+  void commit();
+  void rollback() noexcept;
+
  private:
   friend struct ArchiveContents read_archive(const std::string& path);
   Archive() = default;
@@ -106,6 +148,9 @@ struct ArchiveContents {
   std::map<std::string, std::string> identity;  ///< as stored (see ArchiveOptions::identity)
   std::vector<double> reference_point;    ///< empty when the search never fixed one
   std::vector<EvaluationRecord> evaluations;
+  std::vector<Reservation> reservations;  ///< empty for a version-2 archive
+  double reservation_expiry_s = default_reservation_expiry_s;
+  std::map<std::string, std::string> meta;  ///< the whole key/value table
 };
 
 /// Reads a stored search without knowing its definition (for `liftopt pareto ARCHIVE`); throws
