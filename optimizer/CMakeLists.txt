@@ -1,6 +1,7 @@
 # optimizer: design space, Gaussian processes, acquisition, Pareto, archive. Knows nothing of mills.
 add_library(liftopt_optimizer
   acquisition.cpp
+  ask_tell.cpp
   archive.cpp
   design_space.cpp
   executor.cpp

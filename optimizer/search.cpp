@@ -17,14 +17,6 @@ namespace liftopt::optimizer {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using DesignSet = std::unordered_set<Design, DesignHash>;
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 // The ok evaluations as GP training data.
 struct TrainingData {
@@ -172,14 +164,6 @@ Design polish(const DesignSpace& space, const Acquisition& acq, const Design& d,
   return at(r.x);
 }
 
-std::optional<Design> random_new_design(const DesignSpace& space, const DesignSet& seen, std::mt19937_64& rng) {
-  for (int attempt = 0; attempt < 2000; ++attempt) {
-    Design d = space.random(rng);
-    if (!seen.count(d) && space.invalid_reason(d).empty()) return d;
-  }
-  return std::nullopt;
-}
-
 // Maximises `acq` over new valid designs: candidate pool, then polish of the best few.
 std::optional<Design> maximise(const SearchSpec& spec, const Acquisition& acq, const std::vector<Design>& bases,
                                const DesignSet& seen, const AcquisitionOptions& o, std::mt19937_64& rng) {
@@ -232,6 +216,82 @@ std::vector<double> scaled(const std::vector<double>& f, const std::vector<doubl
 }
 
 }  // namespace
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t evaluation_seed(std::uint64_t search_seed, std::uint64_t submission) {
+  return splitmix64(search_seed * 0x100000001B3ull + submission);
+}
+
+int initial_design_count(const DesignSpace& space, const SearchOptions& options) {
+  return options.initial_designs > 0 ? options.initial_designs : std::max<int>(6, 2 * (static_cast<int>(space.size()) + 1));
+}
+
+InitialDesign initial_design(const DesignSpace& space, int n, std::uint64_t seed, const DesignSet& seen) {
+  InitialDesign out{{}, std::mt19937_64(seed)};
+  for (auto& d : space.latin_hypercube(static_cast<std::size_t>(n), out.rng))
+    if (!seen.count(d)) out.designs.push_back(std::move(d));
+  return out;
+}
+
+std::optional<Design> random_new_design(const DesignSpace& space, const DesignSet& seen, std::mt19937_64& rng) {
+  for (int attempt = 0; attempt < 2000; ++attempt) {
+    Design d = space.random(rng);
+    if (!seen.count(d) && space.invalid_reason(d).empty()) return d;
+  }
+  return std::nullopt;
+}
+
+std::vector<double> initial_reference_point(const std::vector<EvaluationRecord>& records, int initial, std::size_t m) {
+  std::vector<std::vector<double>> first;
+  int counted = 0;
+  for (const auto& r : records) {
+    if (r.status == Status::invalid) continue;
+    if (r.status == Status::ok && r.means.size() == m) first.push_back(r.means);
+    if (++counted >= initial && !first.empty()) return automatic_reference_point(first, m);
+  }
+  return {};
+}
+
+void check_search(const SearchSpec& spec, const SearchOptions& options) {
+  auto p = options.problems();
+  if (spec.objectives.empty()) p.push_back("a search needs at least one objective");
+  if (!options.reference_point.empty() && options.reference_point.size() != spec.objectives.size())
+    p.push_back("reference point has " + std::to_string(options.reference_point.size()) + " values for " +
+                std::to_string(spec.objectives.size()) + " objectives");
+  if (!p.empty()) throw core::InputError(p);
+}
+
+std::unique_ptr<Archive> open_search_archive(const SearchSpec& spec, const SearchOptions& options,
+                                             std::vector<double>& ref, const ArchiveOptions& extra) {
+  ArchiveOptions ao = extra;
+  ao.resume = options.resume;
+  ao.overwrite = options.overwrite;
+  ao.allow_version_change = options.allow_version_change;
+  ao.objectives = spec.objectives;
+  ao.variables.clear();
+  for (const auto& v : spec.space.variables()) ao.variables.push_back(v.name);
+  ao.identity = options.identity;
+  // the seed decides the initial design and every evaluation's seed: a resume with another one would be a
+  // different search
+  ao.identity["search.seed"] = std::to_string(options.seed);
+  auto archive = std::make_unique<Archive>(options.archive_path, spec.definition(), ao);
+  ref = archive->reference_point();
+  if (!options.reference_point.empty()) {
+    if (ref.empty()) {
+      ref = options.reference_point;
+      archive->set_reference_point(ref);
+    } else if (ref != options.reference_point) {
+      throw core::InputError("archive " + options.archive_path + ": it holds another hypervolume reference point than this search's");
+    }
+  }
+  return archive;
+}
 
 std::string SearchSpec::definition() const {
   std::string s = "variables:\n" + space.definition() + "objectives (minimised):";
@@ -416,37 +476,13 @@ SearchResult summarise(const SearchSpec& spec, std::vector<EvaluationRecord> eva
 }
 
 SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, const SearchOptions& options) {
-  {
-    auto p = options.problems();
-    if (spec.objectives.empty()) p.push_back("a search needs at least one objective");
-    if (!options.reference_point.empty() && options.reference_point.size() != spec.objectives.size())
-      p.push_back("reference point has " + std::to_string(options.reference_point.size()) + " values for " +
-                  std::to_string(spec.objectives.size()) + " objectives");
-    if (!p.empty()) throw core::InputError(p);
-  }
+  check_search(spec, options);
   const auto t0 = Clock::now();
   const auto& space = spec.space;
   const std::size_t m = spec.objectives.size();
-  ArchiveOptions ao;
-  ao.resume = options.resume;
-  ao.overwrite = options.overwrite;
-  ao.allow_version_change = options.allow_version_change;
-  ao.objectives = spec.objectives;
-  for (const auto& v : space.variables()) ao.variables.push_back(v.name);
-  ao.identity = options.identity;
-  // the seed decides the initial design and every evaluation's seed: a resume with another one would be a
-  // different search
-  ao.identity["search.seed"] = std::to_string(options.seed);
-  Archive archive(options.archive_path, spec.definition(), ao);
-  std::vector<double> ref = archive.reference_point();
-  if (!options.reference_point.empty()) {
-    if (ref.empty()) {
-      ref = options.reference_point;
-      archive.set_reference_point(ref);
-    } else if (ref != options.reference_point) {
-      throw core::InputError("archive " + options.archive_path + ": it holds another hypervolume reference point than this search's");
-    }
-  }
+  std::vector<double> ref;
+  const std::unique_ptr<Archive> archive_holder = open_search_archive(spec, options, ref);
+  Archive& archive = *archive_holder;
   std::vector<EvaluationRecord> records = archive.load();
   DesignSet seen;
   int finished = 0;
@@ -455,32 +491,35 @@ SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, cons
     if (r.status != Status::invalid) ++finished;
   }
   const int resumed_with = finished;
+  // Reservations handed out by ask and never told: the expired ones are run here first, the live ones are
+  // running elsewhere (fantasised, never run here); both are in the budget.
+  std::deque<Reservation> expired;
+  std::vector<Design> live;
+  {
+    const double expiry = archive.reservation_expiry_s();
+    const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    for (auto& r : archive.reservations()) {
+      if (r.told()) continue;
+      seen.insert(r.design);
+      if (r.reserved_at_s + expiry <= now) expired.push_back(std::move(r));
+      else live.push_back(std::move(r.design));
+    }
+  }
 
-  std::mt19937_64 rng(options.seed);
-  const int n_init = options.initial_designs > 0 ? options.initial_designs
-                                                 : std::max<int>(6, 2 * (static_cast<int>(space.size()) + 1));
+  const int n_init = initial_design_count(space, options);
   // Fixes the reference point (SearchOptions::reference_point) once the first n_init evaluations are in.
   auto fix_reference_point = [&] {
     if (!ref.empty()) return;
-    std::vector<std::vector<double>> first;
-    int counted = 0;
-    for (const auto& r : records) {
-      if (r.status == Status::invalid) continue;
-      if (r.status == Status::ok && r.means.size() == m) first.push_back(r.means);
-      if (++counted >= n_init && !first.empty()) {
-        ref = automatic_reference_point(first, m);
-        archive.set_reference_point(ref);
-        return;
-      }
-    }
+    ref = initial_reference_point(records, n_init, m);
+    if (!ref.empty()) archive.set_reference_point(ref);
   };
   fix_reference_point();
   auto current_reference = [&](const std::vector<std::vector<double>>& values) {
     return ref.empty() ? automatic_reference_point(values, m) : ref;
   };
-  std::deque<Design> initial;
-  for (auto& d : space.latin_hypercube(static_cast<std::size_t>(n_init), rng))
-    if (!seen.count(d)) initial.push_back(std::move(d));
+  InitialDesign start = initial_design(space, n_init, options.seed, seen);
+  std::deque<Design>& initial = start.designs;
+  std::mt19937_64& rng = start.rng;
   std::deque<Design> queue;
   ProposalState state;
   state.rng.seed(splitmix64(options.seed));
@@ -491,8 +530,9 @@ SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, cons
                                                                 : make_thread_pool(evaluator, jobs);
   if (!executor) throw core::InputError("make_executor returned no executor");
   std::map<std::uint64_t, std::pair<Design, std::uint64_t>> pending;  // ticket -> design, seed
+  std::map<std::uint64_t, std::int64_t> reservation_of;               // ticket -> reservation id
   std::uint64_t next_ticket = 1;
-  int submitted = finished, empty_refills = 0;
+  int submitted = finished + static_cast<int>(expired.size() + live.size()), empty_refills = 0;
   bool exhausted = false;
 
   auto record_invalid = [&](const Design& d, std::string reason) {
@@ -513,13 +553,21 @@ SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, cons
   };
 
   for (;;) {
-    while (executor->running() < executor->capacity() && submitted < options.budget && !exhausted) {
+    while (executor->running() < executor->capacity() && (submitted < options.budget || !expired.empty()) && !exhausted) {
+      if (!expired.empty()) {  // counted in `submitted` already, with its own seed
+        Reservation r = std::move(expired.front());
+        expired.pop_front();
+        pending[next_ticket] = {r.design, r.seed};
+        reservation_of[next_ticket] = r.id;
+        executor->submit(Job{next_ticket++, std::move(r.design), r.seed});
+        continue;
+      }
       if (queue.empty()) {
         if (!initial.empty()) {
           queue.push_back(std::move(initial.front()));
           initial.pop_front();
         } else {
-          std::vector<Design> running;
+          std::vector<Design> running = live;
           for (const auto& [t, p] : pending) running.push_back(p.first);
           const auto q = static_cast<std::size_t>(std::min(options.batch_q, options.budget - submitted));
           const auto point = current_reference(ok_values());
@@ -542,7 +590,7 @@ SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, cons
         if (auto r = random_new_design(space, seen, rng)) queue.push_front(std::move(*r));
         continue;
       }
-      Job job{next_ticket++, d, splitmix64(options.seed * 0x100000001B3ull + static_cast<std::uint64_t>(submitted))};
+      Job job{next_ticket++, d, evaluation_seed(options.seed, static_cast<std::uint64_t>(submitted))};
       pending[job.ticket] = {d, job.seed};
       seen.insert(d);
       executor->submit(std::move(job));
@@ -573,7 +621,22 @@ SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, cons
       r.status = Status::failed;
       r.error = res.error;
     }
-    archive.append(r);
+    if (const auto told = reservation_of.find(res.ticket); told != reservation_of.end()) {
+      // the evaluation and the end of its reservation in one transaction: neither is lost nor doubled by a kill
+      archive.begin();
+      try {
+        archive.append(r);
+        archive.mark_told(told->second, r.id,
+                          std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+        archive.commit();
+      } catch (...) {
+        archive.rollback();
+        throw;
+      }
+      reservation_of.erase(told);
+    } else {
+      archive.append(r);
+    }
     records.push_back(r);
     ++finished;
     fix_reference_point();

@@ -1,11 +1,13 @@
 #pragma once
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <random>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "optimizer/archive.hpp"
@@ -114,7 +116,48 @@ std::vector<Design> propose_batch(const SearchSpec& spec, const std::vector<Eval
 std::vector<double> automatic_reference_point(const std::vector<std::vector<double>>& values, std::size_t objectives);
 
 /// Runs (or resumes) a search. Invalid designs never reach the evaluator; a failed evaluation does not stop it.
+/// An archive holding reservations of `ask` (optimizer/ask_tell.hpp): the expired ones are run first (same
+/// design, seed and id; their result tells them), the live ones count as running (fantasised, in the budget) and
+/// are left for their own `tell`.
 SearchResult run_search(const SearchSpec& spec, const Evaluator& evaluator, const SearchOptions& options);
+
+// Pieces shared by run_search and ask/tell (optimizer/ask_tell.hpp), so that an archive is the same whichever
+// way it is driven.
+
+/// SplitMix64 (Steele, Lea & Flood 2014): one well-mixed 64-bit value from another.
+std::uint64_t splitmix64(std::uint64_t x);
+/// The seed of the evaluation submitted `submission`-th (0-based, counting every ok or failed evaluation and
+/// every reservation of the archive): splitmix64(search_seed * 0x100000001B3 + submission).
+std::uint64_t evaluation_seed(std::uint64_t search_seed, std::uint64_t submission);
+/// Size of the initial Latin hypercube: options.initial_designs, or 2 (d + 1) for d variables (at least 6).
+int initial_design_count(const DesignSpace& space, const SearchOptions& options);
+
+using DesignSet = std::unordered_set<Design, DesignHash>;
+
+/// The initial design as run_search hands it out: the Latin hypercube of `n` designs drawn from
+/// mt19937_64(seed), in order, without those in `seen`; `rng` continues that stream and draws the replacement
+/// of an invalid one (random_new_design), so a replacement too is the same whoever draws it.
+struct InitialDesign {
+  std::deque<Design> designs;
+  std::mt19937_64 rng;
+};
+InitialDesign initial_design(const DesignSpace& space, int n, std::uint64_t seed, const DesignSet& seen);
+
+/// A random valid design not in `seen` (std::nullopt after 2000 tries).
+std::optional<Design> random_new_design(const DesignSpace& space, const DesignSet& seen, std::mt19937_64& rng);
+
+/// The reference point fixed once the first `initial` evaluations (ok or failed) are in, from their ok values
+/// (SearchOptions::reference_point); empty while fewer are in.
+std::vector<double> initial_reference_point(const std::vector<EvaluationRecord>& records, int initial, std::size_t objectives);
+
+/// Throws core::InputError listing what is wrong with `options` for `spec` (SearchOptions::problems and more).
+void check_search(const SearchSpec& spec, const SearchOptions& options);
+
+/// Opens the archive of a search as run_search does (options.archive_path, .resume, .overwrite, the identity
+/// with the search seed), stores options.reference_point in it or checks it against the stored one; `reference`
+/// gets the archive's point (empty until fixed). `archive` adds lock_wait_s and continuation.
+std::unique_ptr<Archive> open_search_archive(const SearchSpec& spec, const SearchOptions& options,
+                                             std::vector<double>& reference, const ArchiveOptions& archive = {});
 
 /// Result of a finished/stored search without running anything (front, hypervolume) from archive records.
 SearchResult summarise(const SearchSpec& spec, std::vector<EvaluationRecord> evaluations,

@@ -1,0 +1,379 @@
+// Ask / tell over a search archive: reservations that never collide, expire and come back with their seed,
+// mix with run_search, and refuse what cannot be right.
+#include "optimizer/ask_tell.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "core/error.hpp"
+
+namespace opt = liftopt::optimizer;
+
+namespace {
+
+std::string temp_path(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("liftopt_asktell_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto p = dir / name;
+  for (const char* s : {"", "-wal", "-shm", ".lock"}) std::filesystem::remove(p.string() + s);
+  return p.string();
+}
+
+opt::SearchSpec spec() {
+  return {opt::DesignSpace({{"a", opt::Continuous{0, 1}, {}}, {"b", opt::Continuous{0, 1}, {}}}), {"f1", "f2"}};
+}
+
+// deterministic: the same design and seed give the same result in every test process
+opt::Evaluation simple(const opt::Design& d) {
+  const double a = d.values[0], b = d.values[1];
+  return {{a, (1 + b) * (1 - std::sqrt(a))}, {0, 0}, ""};
+}
+
+opt::ResultDocument ok_result(const opt::Design& d) {
+  opt::ResultDocument r;
+  r.ok = true;
+  r.evaluation = simple(d);
+  return r;
+}
+
+opt::SearchOptions quick(int budget) {
+  opt::SearchOptions o;
+  o.budget = budget;
+  o.initial_designs = 6;
+  o.seed = 7;
+  o.acquisition.random_candidates = 200;
+  o.acquisition.perturbed_candidates = 100;
+  o.acquisition.polish_starts = 2;
+  o.acquisition.polish_evaluations = 40;
+  o.gp.starts = 2;
+  o.gp.max_evaluations = 40;
+  o.executor = opt::ExecutorKind::threads;
+  o.identity["evaluator"] = "\"simple\"";
+  return o;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const liftopt::core::InputError& e) {
+    std::string all;
+    for (const auto& p : e.problems()) all += p + "\n";
+    return all;
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+// Two processes asking at the same moment (released together from a barrier in shared memory), in the initial
+// design and again in the GP phase: every design and every id is handed out once, and all are in the archive.
+TEST(AskTell, TwoProcessesAskingAtOnceNeverGetTheSameDesign) {
+  const std::string path = temp_path("race.db");
+  const auto o = quick(40);
+  // shared: a start flag, then per child 4 designs (2 values) + 4 ids + 4 seeds
+  struct Shared {
+    std::atomic<int> go;
+    double values[2][4][2];
+    long long ids[2][4];
+    unsigned long long seeds[2][4];
+    int got[2];
+  };
+  auto* sh = static_cast<Shared*>(mmap(nullptr, sizeof(Shared), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0));
+  ASSERT_NE(sh, MAP_FAILED);
+  auto round = [&](int phase) {
+    new (&sh->go) std::atomic<int>(0);
+    pid_t child[2];
+    for (int c = 0; c < 2; ++c) {
+      child[c] = fork();
+      ASSERT_GE(child[c], 0);
+      if (child[c] == 0) {
+        while (sh->go.load() == 0) std::this_thread::yield();
+        try {
+          const auto p = opt::ask(path, spec(), o, 4);
+          sh->got[c] = static_cast<int>(p.size());
+          for (std::size_t i = 0; i < p.size(); ++i) {
+            sh->values[c][i][0] = p[i].design.values[0];
+            sh->values[c][i][1] = p[i].design.values[1];
+            sh->ids[c][i] = p[i].id;
+            sh->seeds[c][i] = p[i].seed;
+          }
+        } catch (...) {
+          _exit(2);
+        }
+        _exit(0);
+      }
+    }
+    sh->go.store(1);
+    for (int c = 0; c < 2; ++c) {
+      int status = 0;
+      ASSERT_EQ(::waitpid(child[c], &status, 0), child[c]);
+      ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "phase " << phase << ": child " << c << " failed";
+      ASSERT_EQ(sh->got[c], 4) << "phase " << phase;
+    }
+    std::set<std::vector<double>> designs;
+    std::set<long long> ids;
+    std::set<unsigned long long> seeds;
+    for (int c = 0; c < 2; ++c)
+      for (int i = 0; i < 4; ++i) {
+        designs.insert({sh->values[c][i][0], sh->values[c][i][1]});
+        ids.insert(sh->ids[c][i]);
+        seeds.insert(sh->seeds[c][i]);
+      }
+    EXPECT_EQ(designs.size(), 8u) << "phase " << phase << ": a design was handed out twice";
+    EXPECT_EQ(ids.size(), 8u) << "phase " << phase;
+    EXPECT_EQ(seeds.size(), 8u) << "phase " << phase;
+  };
+  round(0);  // 6 initial designs and 2 more
+  const auto a = opt::read_archive(path);
+  ASSERT_EQ(a.reservations.size(), 8u);
+  for (const auto& r : a.reservations) opt::tell(path, spec(), o, r.id, ok_result(r.design));
+  round(1);  // GP proposals with 8 told
+  const auto b = opt::read_archive(path);
+  EXPECT_EQ(b.evaluations.size(), 8u);
+  EXPECT_EQ(opt::open_reservations(b).size(), 8u);
+  std::set<std::vector<double>> all;
+  for (const auto& e : b.evaluations) all.insert(e.design.values);
+  for (const auto& r : b.reservations) all.insert(r.design.values);
+  EXPECT_EQ(all.size(), 16u);
+  munmap(sh, sizeof(Shared));
+}
+
+TEST(AskTell, TellRefusesAnUnknownAndAnAlreadyToldId) {
+  const std::string path = temp_path("refuse.db");
+  const auto o = quick(10);
+  EXPECT_NE(error_of([&] { opt::tell(path, spec(), o, 1, ok_result({{0.5, 0.5}})); }).find("tell --id 1: no such reservation (ask has handed out none yet)"),
+            std::string::npos);
+  const auto p = opt::ask(path, spec(), o, 2);
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_NE(error_of([&] { opt::tell(path, spec(), o, 9, ok_result(p[0].design)); }).find("tell --id 9: no such reservation (ask has handed out ids 1 to 2)"),
+            std::string::npos);
+  opt::ResultDocument failed;
+  failed.error = "the solver diverged at t = 1.2 s";
+  const opt::Told t = opt::tell(path, spec(), o, p[0].id, failed);
+  EXPECT_EQ(t.record.status, opt::Status::failed);
+  EXPECT_EQ(t.reserved, 1);
+  const std::string again = error_of([&] { opt::tell(path, spec(), o, p[0].id, ok_result(p[0].design)); });
+  EXPECT_NE(again.find("tell --id 1: this reservation was told already (its result is evaluation 1)"), std::string::npos) << again;
+  // a result with the wrong number of objectives is refused before the archive is touched
+  opt::ResultDocument short_one;
+  short_one.ok = true;
+  short_one.evaluation.means = {0.1};
+  EXPECT_NE(error_of([&] { opt::tell(path, spec(), o, p[1].id, short_one); }).find("the result has 1 objective values; the search has 2"),
+            std::string::npos);
+  const auto a = opt::read_archive(path);
+  ASSERT_EQ(a.evaluations.size(), 1u);
+  EXPECT_EQ(a.evaluations[0].error, "the solver diverged at t = 1.2 s");
+  EXPECT_EQ(a.evaluations[0].seed, p[0].seed);
+}
+
+// Driving one archive by ask/tell for the first 4 evaluations and by run_search for the rest gives the archive a
+// run_search-only search gives (a deterministic evaluator): the same designs in the same order with the same
+// seeds and values. Each proposal round restarts from the search seed as a resume does, so this holds while the
+// switch to run_search falls in the initial design; ask/tell into the GP phase keeps the initial design, every
+// seed (a function of the submission index only) and the first GP proposal after it, and never repeats a design.
+TEST(AskTell, HalfAskTellHalfRunSearchIsTheSameArchiveAsRunSearchAlone) {
+  const opt::Evaluator ev = [](const opt::Design& d, std::uint64_t) { return simple(d); };
+  auto o = quick(14);
+  o.archive_path = temp_path("alone.db");
+  const auto alone = opt::run_search(spec(), ev, o).evaluations;
+  ASSERT_EQ(alone.size(), 14u);
+
+  const std::string mixed = temp_path("mixed.db");
+  for (int i = 0; i < 4; ++i) {
+    const auto p = opt::ask(mixed, spec(), o, 1);
+    ASSERT_EQ(p.size(), 1u);
+    opt::tell(mixed, spec(), o, p[0].id, ok_result(p[0].design));
+  }
+  auto resume = o;
+  resume.archive_path = mixed;
+  resume.resume = true;
+  const auto both = opt::run_search(spec(), ev, resume).evaluations;
+  ASSERT_EQ(both.size(), alone.size());
+  for (std::size_t i = 0; i < alone.size(); ++i) {
+    EXPECT_EQ(both[i].design, alone[i].design) << i;
+    EXPECT_EQ(both[i].seed, alone[i].seed) << i;
+    EXPECT_EQ(both[i].means, alone[i].means) << i;
+  }
+
+  // ask/tell through the initial design and 3 GP rounds, then run_search
+  const std::string deep = temp_path("deep.db");
+  for (int i = 0; i < 9; ++i) {
+    const auto p = opt::ask(deep, spec(), o, 1);
+    ASSERT_EQ(p.size(), 1u);
+    EXPECT_EQ(p[0].seed, opt::evaluation_seed(o.seed, static_cast<std::uint64_t>(i)));
+    opt::tell(deep, spec(), o, p[0].id, ok_result(p[0].design));
+  }
+  resume.archive_path = deep;
+  const auto later = opt::run_search(spec(), ev, resume).evaluations;
+  ASSERT_EQ(later.size(), 14u);
+  std::set<std::vector<double>> distinct;
+  for (std::size_t i = 0; i < later.size(); ++i) {
+    distinct.insert(later[i].design.values);
+    EXPECT_EQ(later[i].seed, alone[i].seed) << i;
+    if (i <= 6) {  // 6 initial + the first proposal
+      EXPECT_EQ(later[i].design, alone[i].design) << i;
+    }
+  }
+  EXPECT_EQ(distinct.size(), 14u);
+  EXPECT_EQ(opt::read_archive(deep).reservations.size(), 9u);
+}
+
+// A reservation never told is handed out again after its expiry, before anything new, with its design, seed and
+// id; a live one is not.
+TEST(AskTell, ExpiredReservationIsHandedOutAgainWithItsSeed) {
+  const std::string path = temp_path("expire.db");
+  const auto o = quick(20);
+  const double t0 = 1.8e9;  // Unix seconds (2027)
+  opt::AskTellSettings at;
+  at.now_s = t0;
+  const auto first = opt::ask(path, spec(), o, 2, at);
+  ASSERT_EQ(first.size(), 2u);
+  at.now_s = t0 + 23 * 3600.0;
+  const auto second = opt::ask(path, spec(), o, 1, at);
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_FALSE(second[0].handed_out_again);
+  EXPECT_EQ(second[0].id, 3);
+  at.now_s = t0 + 24.5 * 3600.0;  // the first two expired (24 h), the third not
+  const auto third = opt::ask(path, spec(), o, 3, at);
+  ASSERT_EQ(third.size(), 3u);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_TRUE(third[i].handed_out_again);
+    EXPECT_EQ(third[i].id, first[i].id);
+    EXPECT_EQ(third[i].seed, first[i].seed);
+    EXPECT_EQ(third[i].design, first[i].design);
+  }
+  EXPECT_EQ(third[2].id, 4);
+  EXPECT_FALSE(third[2].handed_out_again);
+  EXPECT_EQ(third[2].seed, opt::evaluation_seed(o.seed, 3));
+  // an expiry of 1 h, given once, is stored and applies to later asks too: id 3 (handed out at 23 h) is expired
+  // at 24.6 h, ids 1, 2 and 4 (handed out at 24.5 h) are not
+  at.expire_after_h = 1;
+  at.now_s = t0 + 24.6 * 3600.0;
+  const auto fourth = opt::ask(path, spec(), o, 1, at);
+  ASSERT_EQ(fourth.size(), 1u);
+  EXPECT_EQ(fourth[0].id, 3);
+  EXPECT_TRUE(fourth[0].handed_out_again);
+  opt::AskTellSettings later;
+  later.now_s = t0 + 25.55 * 3600.0;  // 1.05 h after 24.5 h: ids 1, 2 and 4 expired, 3 not
+  const auto fifth = opt::ask(path, spec(), o, 4, later);
+  ASSERT_EQ(fifth.size(), 4u);
+  EXPECT_EQ(fifth[0].id, 1);
+  EXPECT_EQ(fifth[1].id, 2);
+  EXPECT_EQ(fifth[2].id, 4);
+  EXPECT_EQ(fifth[3].id, 5);
+  EXPECT_FALSE(fifth[3].handed_out_again);
+  const auto list = opt::open_reservations(opt::read_archive(path), later.now_s);
+  ASSERT_EQ(list.size(), 5u);
+  EXPECT_EQ(list[0].reservation.handed_out, 3);
+  EXPECT_EQ(opt::read_archive(path).reservation_expiry_s, 3600.0);
+}
+
+// The budget counts told and reserved evaluations.
+TEST(AskTell, BudgetCountsToldAndReservedEvaluations) {
+  const std::string path = temp_path("budget.db");
+  const auto o = quick(5);
+  const auto p = opt::ask(path, spec(), o, 3);
+  ASSERT_EQ(p.size(), 3u);
+  opt::tell(path, spec(), o, p[0].id, ok_result(p[0].design));
+  EXPECT_EQ(opt::ask(path, spec(), o, 10).size(), 2u);
+  EXPECT_TRUE(opt::ask(path, spec(), o, 10).empty());
+}
+
+// optimize --resume on an archive with reservations: the expired ones are run first with their seeds and told,
+// the live ones are never run and stay reserved for their tell, and the budget counts them.
+TEST(AskTell, RunSearchRunsExpiredReservationsAndLeavesLiveOnes) {
+  const std::string path = temp_path("resume.db");
+  auto o = quick(12);
+  const auto live = opt::ask(path, spec(), o, 1);
+  opt::AskTellSettings long_ago;  // handed out 48 h ago: expired
+  long_ago.now_s = opt::unix_now_s() - 48 * 3600.0;
+  const auto expired = opt::ask(path, spec(), o, 2, long_ago);
+  ASSERT_EQ(expired.size(), 2u);
+  ASSERT_EQ(live.size(), 1u);
+  std::mutex mutex;
+  std::map<std::vector<double>, std::uint64_t> run;
+  const opt::Evaluator ev = [&](const opt::Design& d, std::uint64_t seed) {
+    std::lock_guard<std::mutex> lock(mutex);
+    run[d.values] = seed;
+    return simple(d);
+  };
+  o.archive_path = path;
+  o.resume = true;
+  const auto r = opt::run_search(spec(), ev, o);
+  EXPECT_EQ(r.evaluations.size(), 11u);  // 12 minus the live reservation
+  for (const auto& e : expired) {
+    ASSERT_TRUE(run.count(e.design.values));
+    EXPECT_EQ(run[e.design.values], e.seed);
+  }
+  EXPECT_FALSE(run.count(live[0].design.values)) << "a live reservation was run by run_search";
+  const auto a = opt::read_archive(path);
+  ASSERT_EQ(a.reservations.size(), 3u);
+  EXPECT_FALSE(a.reservations[0].told());
+  EXPECT_TRUE(a.reservations[1].told());
+  EXPECT_TRUE(a.reservations[2].told());
+  std::set<std::uint64_t> seeds;
+  for (const auto& e : a.evaluations) seeds.insert(e.seed);
+  seeds.insert(live[0].seed);
+  EXPECT_EQ(seeds.size(), 12u);
+  opt::tell(path, spec(), o, live[0].id, ok_result(live[0].design));
+  EXPECT_EQ(opt::read_archive(path).evaluations.size(), 12u);
+  EXPECT_TRUE(opt::ask(path, spec(), o, 1).empty());
+}
+
+// ask and tell wait for the lock of another process instead of being refused at once, and give up after the
+// wait with the holder's process id.
+TEST(AskTell, AskWaitsForTheLockAndGivesUpAfterItsWait) {
+  const std::string path = temp_path("lock.db");
+  const auto o = quick(10);
+  ASSERT_EQ(opt::ask(path, spec(), o, 1).size(), 1u);
+  {
+    std::vector<double> ref;
+    auto so = o;
+    so.archive_path = path;
+    so.resume = true;
+    const auto held = opt::open_search_archive(spec(), so, ref);
+    opt::AskTellSettings brief;
+    brief.lock_wait_s = 0.3;
+    const std::string e = error_of([&] { opt::ask(path, spec(), o, 1, brief); });
+    EXPECT_NE(e.find("is in use by another liftopt for longer than 1 s (process " + std::to_string(::getpid())), std::string::npos) << e;
+  }
+  // released 0.3 s after a waiting ask started: it gets its design
+  std::vector<double> ref;
+  auto so = o;
+  so.archive_path = path;
+  so.resume = true;
+  auto held = opt::open_search_archive(spec(), so, ref);
+  std::thread release([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    held.reset();
+  });
+  opt::AskTellSettings patient;
+  patient.lock_wait_s = 20;
+  EXPECT_EQ(opt::ask(path, spec(), o, 1, patient).size(), 1u);
+  release.join();
+}
+
+// A different identity (settings of the evaluator) or seed is refused listing each difference.
+TEST(AskTell, AskOnAnArchiveOfOtherSettingsIsRefusedListingTheDifferences) {
+  const std::string path = temp_path("identity.db");
+  auto o = quick(10);
+  ASSERT_EQ(opt::ask(path, spec(), o, 1).size(), 1u);
+  o.identity["evaluator"] = "\"other\"";
+  o.seed = 8;
+  const std::string e = error_of([&] { opt::ask(path, spec(), o, 1); });
+  EXPECT_NE(e.find("ask refused: these settings differ"), std::string::npos) << e;
+  EXPECT_NE(e.find("evaluator: archive \"simple\", this run \"other\""), std::string::npos) << e;
+  EXPECT_NE(e.find("search.seed: archive 7, this run 8"), std::string::npos) << e;
+}
