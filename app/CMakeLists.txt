@@ -14,6 +14,7 @@ add_library(liftopt_app STATIC
   vtk.cpp
   cmd_geometry.cpp
   cmd_calibrate.cpp
+  cmd_ask_tell.cpp
 )
 target_link_libraries(liftopt_app
   PUBLIC liftopt::study

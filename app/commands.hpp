@@ -143,3 +143,30 @@ struct CalibrateOptions {
 int run_calibrate(const CalibrateOptions& o);
 
 }  // namespace liftopt::app
+
+namespace liftopt::app {
+
+/// `liftopt ask ARCHIVE`: hands out the next designs of a search (optimizer/ask_tell.hpp), one design request
+/// JSON line each (study/design_request.hpp) with its reservation "id".
+struct AskOptions {
+  std::string archive_path;
+  std::string config;                 ///< required for a new archive; else the one stored in the archive
+  std::vector<std::string> overrides;
+  int count = 1;
+  bool seed_given = false;            ///< --seed given (else the archive's, 1 for a new one)
+  std::uint64_t seed = 1;
+  double expire_after_h = 0;          ///< 0: the archive's (24 h for a new one)
+  bool list = false;                  ///< only list the reservations not yet told
+};
+int run_ask(const AskOptions& o);
+
+/// `liftopt tell ARCHIVE --id N --result FILE`: stores the result document (optimizer/result_document.hpp) of
+/// a reservation.
+struct TellOptions {
+  std::string archive_path;
+  std::int64_t id = 0;
+  std::string result_path;
+};
+int run_tell(const TellOptions& o);
+
+}  // namespace liftopt::app

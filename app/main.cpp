@@ -148,6 +148,24 @@ int main(int argc, char** argv) {
   calibrate->add_option("--json", ca.json_path, "write the result as JSON");
   calibrate->add_option("--csv", ca.csv_path, "write the per-setup table as CSV");
 
+  // ask / tell: a search driven from outside, one design at a time (optimizer/ask_tell.hpp)
+  app::AskOptions ak;
+  CLI::App* ask = app.add_subcommand("ask", "hand out the next designs of a search as design request JSON lines, reserved in its archive");
+  ask->add_option("archive", ak.archive_path, "SQLite archive of the search (created from --config when missing)")->required();
+  ask->add_option("--config", ak.config, "mill configuration (TOML) with a [search] table; needed to create the archive, stored in it");
+  add_set_option(ask, ak.overrides);
+  ask->add_option("--count", ak.count, "designs to hand out (default 1)")->check(CLI::PositiveNumber);
+  ask->add_option("--seed", ak.seed, "seed of a new search, 0 .. 2^64-1 (default: the archive's; 1 for a new one)")->check(seed_check)
+      ->each([&ak](const std::string&) { ak.seed_given = true; });
+  ask->add_option("--expire-after", ak.expire_after_h, "hours after which a design never told is handed out again (default: the archive's; 24)")
+      ->check(CLI::PositiveNumber);
+  ask->add_flag("--list", ak.list, "only list the reservations waiting for their result (live and expired)");
+  app::TellOptions tl;
+  CLI::App* tell = app.add_subcommand("tell", "store the result of a design handed out by ask");
+  tell->add_option("archive", tl.archive_path, "SQLite archive of the search")->required();
+  tell->add_option("--id", tl.id, "the reservation id ask printed")->required()->check(CLI::PositiveNumber);
+  tell->add_option("--result", tl.result_path, "result document: {\"objectives\": {...}} or {\"error\": \"...\"}")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -170,6 +188,8 @@ int main(int argc, char** argv) {
     if (*optimize) return app::run_optimize(op);
     if (*pareto) return app::run_pareto(pa);
     if (*calibrate) return app::run_calibrate(ca);
+    if (*ask) return app::run_ask(ak);
+    if (*tell) return app::run_tell(tl);
   } catch (const core::InputError& e) {
     for (const auto& p : e.problems()) std::cerr << "liftopt: error: " << p << '\n';
     return exit_input_error;

@@ -1,0 +1,195 @@
+// liftopt ask / tell: a search driven from outside (a job array, a user's own simulator), one design at a time.
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "app/commands.hpp"
+#include "app/config.hpp"
+#include "core/error.hpp"
+#include "core/text.hpp"
+#include "optimizer/ask_tell.hpp"
+#include "study/mill_search.hpp"
+
+namespace liftopt::app {
+namespace {
+
+namespace opt = liftopt::optimizer;
+
+// Meta keys of an archive made or continued by ask: what re-creates its search, so later asks and tells need
+// only the archive.
+constexpr const char* meta_config = "ask.config";
+constexpr const char* meta_overrides = "ask.set";
+
+// "2026-12-18 07:50 UTC"
+std::string utc(double unix_s) {
+  const std::time_t t = static_cast<std::time_t>(std::floor(unix_s));
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
+  return buf;
+}
+
+// The search of an archive: the config and --set texts given, or the ones it stores; the seed given, or the one
+// it stores. `given_config` empty: the stored ones (refused when the archive has none).
+struct Setup {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::uint64_t seed = 1;
+  bool from_command_line = false;
+};
+
+Setup setup_of(const std::string& archive, const std::string& command, const std::string& given_config,
+               const std::vector<std::string>& given_overrides, bool seed_given, std::uint64_t seed) {
+  Setup s;
+  s.seed = seed;
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(archive, ec);
+  if (!given_config.empty()) {
+    s.config = std::filesystem::absolute(given_config).lexically_normal().string();
+    s.overrides = given_overrides;
+    s.from_command_line = true;
+  } else if (!given_overrides.empty()) {
+    throw core::InputError(command + ": --set needs --config (the archive's own settings are used without it)");
+  }
+  if (!exists) {
+    if (!s.from_command_line)
+      throw core::InputError("archive " + archive + ": no such file; the first ask of a search needs --config CONFIG (and its --set texts) to create it");
+    return s;
+  }
+  const opt::ArchiveContents a = opt::read_archive(archive);
+  if (!seed_given) {
+    const auto it = a.identity.find("search.seed");
+    const std::string stored = it == a.identity.end() ? "" : it->second;
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long v = std::strtoull(stored.c_str(), &end, 10);
+    if (stored.empty() || *end != '\0' || errno == ERANGE)
+      throw core::InputError("archive " + archive + ": identity search.seed '" + stored + "' is not a seed; give --seed");
+    s.seed = v;
+  }
+  if (s.from_command_line) return s;
+  const auto c = a.meta.find(meta_config);
+  if (c == a.meta.end() || c->second.empty())
+    throw core::InputError("archive " + archive + ": it does not name its config (it was not made by liftopt ask): give --config CONFIG " +
+                           "and the --set texts it was made with; " + command + " stores them for the next time");
+  s.config = c->second;
+  const auto o = a.meta.find(meta_overrides);
+  const nlohmann::json list = nlohmann::json::parse(o == a.meta.end() ? "[]" : o->second, nullptr, false);
+  if (!list.is_array()) throw core::InputError("archive " + archive + ": meta " + meta_overrides + " is not a JSON array of --set texts");
+  for (const auto& x : list) {
+    if (!x.is_string()) throw core::InputError("archive " + archive + ": meta " + meta_overrides + " holds " + x.dump() + ", not a --set text");
+    s.overrides.push_back(x.get<std::string>());
+  }
+  return s;
+}
+
+opt::SearchOptions search_options(const study::MillSearch& search, std::uint64_t seed) {
+  opt::SearchOptions so;
+  const study::MillSpec& base = search.base();
+  so.budget = base.search.budget;
+  so.batch_q = base.search.batch;
+  so.initial_designs = base.search.initial_designs;
+  so.seed = seed;
+  so.identity = search.identity();
+  so.reference_point = search.reference_point();
+  return so;
+}
+
+int list_reservations(const AskOptions& o) {
+  const opt::ArchiveContents a = opt::read_archive(o.archive_path);
+  const auto open = opt::open_reservations(a);
+  int told = 0;
+  for (const auto& r : a.reservations) told += r.told();
+  std::cout << "liftopt ask " << o.archive_path << ": " << open.size() << " reservations waiting for their result, " << told
+            << " told; a reservation expires " << core::format_number(a.reservation_expiry_s / 3600, 4) << " h after it was handed out\n";
+  if (open.empty()) return 0;
+  std::cout << "  " << std::left << std::setw(6) << "id" << std::setw(12) << "submission" << std::setw(22) << "seed" << std::setw(12)
+            << "handed out" << "state\n";
+  for (const auto& s : open) {
+    const auto& r = s.reservation;
+    std::cout << "  " << std::left << std::setw(6) << r.id << std::setw(12) << r.submission << std::setw(22) << r.seed << std::setw(12)
+              << (std::to_string(r.handed_out) + "x") << (s.expired ? "expired " : "live, expires ") << utc(s.expires_at_s) << "  "
+              << r.design_json << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int run_ask(const AskOptions& o) {
+  if (o.list) return list_reservations(o);
+  if (!(o.expire_after_h >= 0) || !std::isfinite(o.expire_after_h))
+    throw core::InputError("ask: --expire-after " + core::format_general(o.expire_after_h, 6) + " h: allowed a positive number of hours");
+  const Setup s = setup_of(o.archive_path, "ask", o.config, o.overrides, o.seed_given, o.seed);
+  const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
+  for (const auto& w : search.base().warnings) std::cerr << "liftopt: " << w << '\n';
+  const opt::SearchOptions so = search_options(search, s.seed);
+  opt::AskTellSettings at;
+  at.expire_after_h = o.expire_after_h;
+  if (s.from_command_line) {
+    at.meta[meta_config] = s.config;
+    at.meta[meta_overrides] = nlohmann::json(s.overrides).dump();
+  }
+  const std::vector<opt::Proposal> proposals = opt::ask(o.archive_path, search.spec(), so, static_cast<std::size_t>(o.count), at);
+  std::ostringstream lines;
+  int again = 0;
+  for (const auto& p : proposals) {
+    nlohmann::json j = search.request(p.design, p.seed);
+    j["id"] = p.id;
+    lines << j.dump() << '\n';
+    again += p.handed_out_again;
+  }
+  std::cout << lines.str() << std::flush;
+  const opt::ArchiveContents a = opt::read_archive(o.archive_path);
+  int finished = 0;
+  for (const auto& e : a.evaluations) finished += e.status != opt::Status::invalid;
+  const std::size_t waiting = opt::open_reservations(a).size();
+  if (proposals.empty()) {
+    std::cerr << "liftopt ask " << o.archive_path << ": nothing to hand out: " << finished << " evaluations told and " << waiting
+              << " reserved of a budget of " << so.budget << " (search.budget)\n";
+  } else {
+    std::cerr << "liftopt ask " << o.archive_path << ": " << proposals.size() << " design" << (proposals.size() == 1 ? "" : "s")
+              << " handed out (" << again << " of them expired and handed out again), to be told by "
+              << utc(proposals.front().expires_at_s) << "; " << finished << " evaluations told, " << waiting << " reserved, budget "
+              << so.budget << "\n";
+  }
+  return 0;
+}
+
+int run_tell(const TellOptions& o) {
+  std::error_code ec;
+  if (!std::filesystem::exists(o.result_path, ec)) throw core::InputError(o.result_path + ": no such file (the --result of tell)");
+  if (!std::filesystem::is_regular_file(o.result_path, ec)) throw core::InputError(o.result_path + ": not a regular file (the --result of tell)");
+  std::ifstream in(o.result_path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in && !in.eof()) throw core::InputError(o.result_path + ": cannot be read");
+  const Setup s = setup_of(o.archive_path, "tell", "", {}, false, 1);
+  const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
+  const opt::ResultDocument doc = opt::read_result_document(text.str(), o.result_path, search.spec().objectives);
+  const opt::Told t = opt::tell(o.archive_path, search.spec(), search_options(search, s.seed), o.id, doc);
+  std::ostringstream line;
+  line << "liftopt tell " << o.archive_path << ": reservation " << o.id << " stored as evaluation " << t.record.id << " ("
+       << opt::status_name(t.record.status);
+  if (t.record.status == opt::Status::ok) {
+    const auto& obs = search.objectives();
+    for (std::size_t k = 0; k < obs.size(); ++k)
+      line << (k ? ", " : ": ") << obs[k].name << " " << core::format_estimate(obs[k].reported(t.record.means[k]), t.record.stderrs[k], 4)
+           << " " << obs[k].unit;
+  } else {
+    line << ": " << t.record.error.substr(0, 160);
+  }
+  line << "); " << t.finished << " evaluations told, " << t.reserved << " reserved\n";
+  std::cout << line.str();
+  return 0;
+}
+
+}  // namespace liftopt::app

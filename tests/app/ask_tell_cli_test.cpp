@@ -1,0 +1,146 @@
+// liftopt ask / tell on a mill config as a user's driver script meets them: design request lines with their id,
+// a hand-written result told once, the archive remembering its config, and a changed config refused.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "optimizer/archive.hpp"
+#include "run_liftopt.hpp"
+
+namespace {
+
+using cli_testing::Result;
+Result run_cli(const std::string& args) { return cli_testing::run(args); }
+
+std::string config(const std::string& name) { return std::string(LIFTOPT_SOURCE_DIR) + "/configs/" + name; }
+
+std::filesystem::path scratch() {
+  auto d = std::filesystem::temp_directory_path() / ("liftopt_asktell_cli_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+std::string fresh(const std::string& name) {
+  const auto p = scratch() / name;
+  for (const char* s : {"", "-wal", "-shm", ".lock"}) std::filesystem::remove(p.string() + s);
+  return p.string();
+}
+
+// The design request lines of an ask's output (stderr's summary line is mixed in by the runner).
+std::vector<nlohmann::json> requests(const std::string& output) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(output);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] == '{') out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+std::string write(const std::string& name, const std::string& text) {
+  const auto p = scratch() / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+// the short run of the other CLI tests (nothing is simulated by ask or tell; the settings are the search's)
+const std::string kTinyRun = " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04"
+                             " --set run.measured_revolutions=1 --set run.spinup_revolutions=0.5 --set run.threads=1";
+
+}  // namespace
+
+TEST(AskTellCli, AskPrintsDesignRequestsAndTellStoresAHandWrittenResult) {
+  const std::string db = fresh("lab.search.db");
+  const Result first = run_cli("ask " + db + " --config " + config("tehran_lab_mill.toml") + kTinyRun + " --count 2");
+  ASSERT_EQ(first.status, 0) << first.output;
+  const auto lines = requests(first.output);
+  ASSERT_EQ(lines.size(), 2u) << first.output;
+  EXPECT_EQ(lines[0]["id"], 1);
+  EXPECT_EQ(lines[1]["id"], 2);
+  EXPECT_NE(lines[0]["seed"], lines[1]["seed"]);
+  EXPECT_EQ(lines[0]["objectives"],
+            nlohmann::json::array({"net_power:min", "kinetic_energy:max", "milling_rate:max", "cataracting_fraction:max"}));
+  EXPECT_TRUE(lines[0]["design"].contains("lifters.count"));
+  EXPECT_EQ(lines[0]["resolved_config"]["media"]["small"]["count"], 40);  // the --set texts are in it
+  EXPECT_NE(first.output.find("2 designs handed out (0 of them expired and handed out again)"), std::string::npos) << first.output;
+
+  const std::string good = write("good.json",
+                                 R"({"objectives": {"net_power": {"mean": 812.4, "stderr": 3.1}, "kinetic_energy": 5.2,
+                                      "milling_rate": 0.8, "cataracting_fraction": {"mean": 0.3, "stderr": null}},
+                                     "extra": {"solver": "my-dem 2.1"}})");
+  const Result told = run_cli("tell " + db + " --id 1 --result " + good);
+  ASSERT_EQ(told.status, 0) << told.output;
+  EXPECT_NE(told.output.find("reservation 1 stored as evaluation 1 (ok: net_power 812.4 ± 3.1 W"), std::string::npos) << told.output;
+  EXPECT_NE(told.output.find("1 evaluations told, 1 reserved"), std::string::npos) << told.output;
+  const Result again = run_cli("tell " + db + " --id 1 --result " + good);
+  EXPECT_EQ(again.status, 2) << again.output;
+  EXPECT_NE(again.output.find("tell --id 1: this reservation was told already (its result is evaluation 1)"), std::string::npos) << again.output;
+  const Result unknown = run_cli("tell " + db + " --id 7 --result " + good);
+  EXPECT_EQ(unknown.status, 2) << unknown.output;
+  EXPECT_NE(unknown.output.find("tell --id 7: no such reservation (ask has handed out ids 1 to 2)"), std::string::npos) << unknown.output;
+
+  const std::string bad = write("bad.json", R"({"objectives": {"net_power": "812", "kinetic_energy": 5.2, "milling_rate": 0.8, "cataracting_fraction": 0.3}})");
+  const Result malformed = run_cli("tell " + db + " --id 2 --result " + bad);
+  EXPECT_EQ(malformed.status, 2) << malformed.output;
+  EXPECT_NE(malformed.output.find(bad + ": objectives.net_power: is a string"), std::string::npos) << malformed.output;
+  const std::string failed = write("failed.json", R"({"error": "the solver diverged at t = 1.2 s"})");
+  const Result told_failed = run_cli("tell " + db + " --id 2 --result " + failed);
+  ASSERT_EQ(told_failed.status, 0) << told_failed.output;
+  EXPECT_NE(told_failed.output.find("(failed: the solver diverged at t = 1.2 s)"), std::string::npos) << told_failed.output;
+
+  // the archive remembers the config and its --set texts: later asks need only the archive
+  const Result later = run_cli("ask " + db);
+  ASSERT_EQ(later.status, 0) << later.output;
+  const auto more = requests(later.output);
+  ASSERT_EQ(more.size(), 1u) << later.output;
+  EXPECT_EQ(more[0]["id"], 3);
+  EXPECT_EQ(more[0]["resolved_config"]["media"]["small"]["count"], 40);
+  const Result list = run_cli("ask " + db + " --list");
+  ASSERT_EQ(list.status, 0) << list.output;
+  EXPECT_NE(list.output.find("1 reservations waiting for their result, 2 told; a reservation expires 24 h after it was handed out"),
+            std::string::npos) << list.output;
+  EXPECT_NE(list.output.find("live, expires"), std::string::npos) << list.output;
+
+  const auto a = liftopt::optimizer::read_archive(db);
+  ASSERT_EQ(a.evaluations.size(), 2u);
+  EXPECT_EQ(a.evaluations[0].means[0], 812.4);
+  EXPECT_EQ(a.evaluations[0].means[1], -5.2);  // maximised: stored negated, as the search sees it
+  EXPECT_TRUE(std::isnan(a.evaluations[0].stderrs[1]));
+  EXPECT_EQ(a.evaluations[0].seed, lines[0]["seed"].get<std::uint64_t>());
+  EXPECT_EQ(a.evaluations[0].extra_json, R"({"solver":"my-dem 2.1"})");
+  EXPECT_EQ(a.evaluations[1].status, liftopt::optimizer::Status::failed);
+}
+
+TEST(AskTellCli, AskOnAnArchiveWhoseConfigChangedIsRefusedListingTheDifference) {
+  const std::string db = fresh("changed.search.db");
+  const auto copy = scratch() / "changed_mill.toml";
+  std::filesystem::copy_file(config("tehran_lab_mill.toml"), copy, std::filesystem::copy_options::overwrite_existing);
+  ASSERT_EQ(run_cli("ask " + db + " --config " + copy.string() + kTinyRun).status, 0);
+  {  // the user edits the config between two asks
+    std::ifstream in(copy);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto at = text.find("speed_rpm = 71");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, 14, "speed_rpm = 65");
+    std::ofstream(copy) << text;
+  }
+  const Result r = run_cli("ask " + db);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("ask refused: these settings differ from the ones its evaluations were made with"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("config.mill.speed_rpm: archive 71"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("this run 65"), std::string::npos) << r.output;
+  // a --set that differs too, listed with it
+  const Result both = run_cli("ask " + db + " --config " + copy.string() + kTinyRun + " --set media.small.count=30");
+  EXPECT_EQ(both.status, 2) << both.output;
+  EXPECT_NE(both.output.find("config.mill.speed_rpm: archive 71"), std::string::npos) << both.output;
+  EXPECT_NE(both.output.find("config.media.small.count: archive 40, this run 30"), std::string::npos) << both.output;
+  EXPECT_EQ(liftopt::optimizer::read_archive(db).reservations.size(), 1u);  // nothing reserved by the refused asks
+  // a new archive without --config is refused naming what is needed
+  const Result none = run_cli("ask " + fresh("none.search.db"));
+  EXPECT_EQ(none.status, 2) << none.output;
+  EXPECT_NE(none.output.find("no such file; the first ask of a search needs --config CONFIG"), std::string::npos) << none.output;
+}
