@@ -20,6 +20,7 @@
 #include "app/plot.hpp"
 #include "core/error.hpp"
 #include "objectives/objective_table.hpp"
+#include "optimizer/ask_tell.hpp"
 #include "optimizer/search.hpp"
 #include "optimizer/test_problems.hpp"
 
@@ -240,6 +241,20 @@ int run_optimize(const OptimizeOptions& o) {
             << objectives.size() << " objectives, budget " << so.budget << " DEM runs (" << so.initial_designs
             << " space-filling first), batches of " << so.batch_q << ", " << o.jobs << " at a time\n"
             << "  archive " << so.archive_path << (!std::filesystem::exists(so.archive_path) ? " (new)" : o.resume ? " (resumed)" : o.overwrite ? " (replaced)" : "") << "\n";
+  if (o.resume && std::filesystem::exists(so.archive_path)) {
+    std::vector<opt::ReservationState> held;
+    try {
+      held = opt::open_reservations(opt::read_archive(so.archive_path));
+    } catch (const core::InputError&) {
+      // the search itself refuses such an archive below, with the message of a resume
+    }
+    std::size_t expired = 0;
+    for (const auto& h : held) expired += h.expired;
+    if (!held.empty())
+      std::cout << "  " << held.size() << " designs handed out by liftopt ask wait for their result: " << expired
+                << " expired (run first, each with its seed), " << held.size() - expired
+                << " live (counted as running and in the budget, not run here; tell their results after this search)\n";
+  }
   so.progress = [&](const opt::Progress& p) {
     if (!p.record) return;
     const auto& r = *p.record;

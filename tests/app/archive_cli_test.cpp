@@ -356,3 +356,42 @@ TEST(ArchiveCli, ArchiveOfTheOldLayoutIsRefusedSayingSo) {
     EXPECT_NE(r.output.find("has the layout of an older liftopt (archive schema 1"), std::string::npos) << r.output;
   }
 }
+
+// An archive of layout 2 (before ask's reservations) is read as it is and, when continued, gets the empty
+// reservations table and layout 3; nothing stored in it changes.
+TEST(ArchiveCli, ArchiveOfLayoutTwoIsReadAndContinuedGettingTheReservationsTable) {
+  const std::string path = fresh("schema2.db");
+  ASSERT_EQ(zdt1(path, 8).status, 0);
+  sql(path, "DROP TABLE reservations");
+  sql(path, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+  const auto before = opt::read_archive(path);
+  EXPECT_EQ(before.meta.at("schema_version"), "2");
+  EXPECT_TRUE(before.reservations.empty());
+  const Result pareto = run_cli("pareto " + path + outputs());
+  EXPECT_EQ(pareto.status, 0) << pareto.output;
+  EXPECT_EQ(opt::read_archive(path).meta.at("schema_version"), "2");  // reading changes nothing
+  const Result resumed = zdt1(path, 10, "--resume");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  const auto after = opt::read_archive(path);
+  EXPECT_EQ(after.meta.at("schema_version"), "3");
+  EXPECT_EQ(after.meta.count("upgraded_by"), 1u);
+  ASSERT_EQ(after.evaluations.size(), 10u);
+  for (std::size_t i = 0; i < before.evaluations.size(); ++i) {
+    EXPECT_EQ(after.evaluations[i].design, before.evaluations[i].design);
+    EXPECT_EQ(after.evaluations[i].seed, before.evaluations[i].seed);
+  }
+}
+
+// An archive of a newer layout is refused saying so, and not written to.
+TEST(ArchiveCli, ArchiveOfANewerLayoutIsRefusedSayingSo) {
+  const std::string path = fresh("schema4.db");
+  ASSERT_EQ(zdt1(path, 8).status, 0);
+  sql(path, "UPDATE meta SET value = '4' WHERE key = 'schema_version'");
+  const auto size = std::filesystem::file_size(path);
+  for (const std::string& cmd : {"pareto " + path + outputs(), "optimize --problem zdt1 --budget 10 --initial 6 --resume --archive " + path + outputs()}) {
+    const Result r = run_cli(cmd);
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("has the layout of a newer liftopt (archive schema 4"), std::string::npos) << r.output;
+  }
+  EXPECT_EQ(std::filesystem::file_size(path), size);
+}

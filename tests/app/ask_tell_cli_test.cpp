@@ -144,3 +144,31 @@ TEST(AskTellCli, AskOnAnArchiveWhoseConfigChangedIsRefusedListingTheDifference) 
   EXPECT_EQ(none.status, 2) << none.output;
   EXPECT_NE(none.output.find("no such file; the first ask of a search needs --config CONFIG"), std::string::npos) << none.output;
 }
+
+// optimize --resume on an archive driven by ask/tell: the told evaluation is kept, the live reservation counts in
+// the budget and is not run, and the archive takes its tell afterwards. One tiny DEM run.
+TEST(AskTellCli, OptimizeResumeKeepsToldAndLiveReservations) {
+  const std::string db = fresh("mixed.search.db");
+  const std::string base = config("tehran_lab_mill.toml") + kTinyRun + " --set search.budget=3";
+  const Result asked = run_cli("ask " + db + " --config " + base + " --count 2");
+  ASSERT_EQ(asked.status, 0) << asked.output;
+  ASSERT_EQ(requests(asked.output).size(), 2u);
+  const std::string good = write("mixed.json", R"({"objectives": {"net_power": 1.5, "kinetic_energy": 0.02, "milling_rate": 0.1, "cataracting_fraction": 0.0}})");
+  ASSERT_EQ(run_cli("tell " + db + " --id 1 --result " + good).status, 0);
+  const Result opt = run_cli("optimize " + base + " --archive " + db + " --resume --plot '' --csv ''");
+  ASSERT_EQ(opt.status, 0) << opt.output;
+  EXPECT_NE(opt.output.find("1 designs handed out by liftopt ask wait for their result: 0 expired (run first, each with its seed), 1 live"),
+            std::string::npos) << opt.output;
+  EXPECT_NE(opt.output.find("[2/3]"), std::string::npos) << opt.output;  // one DEM run: the told one and the live one count
+  EXPECT_EQ(opt.output.find("[3/3]"), std::string::npos) << opt.output;
+  auto a = liftopt::optimizer::read_archive(db);
+  ASSERT_EQ(a.evaluations.size(), 2u);
+  EXPECT_NE(a.evaluations[1].design, a.reservations[1].design);
+  const Result late = run_cli("tell " + db + " --id 2 --result " + good);
+  ASSERT_EQ(late.status, 0) << late.output;
+  EXPECT_NE(late.output.find("3 evaluations told, 0 reserved"), std::string::npos) << late.output;
+  const Result done = run_cli("ask " + db);
+  EXPECT_EQ(done.status, 0) << done.output;
+  EXPECT_TRUE(requests(done.output).empty());
+  EXPECT_NE(done.output.find("nothing to hand out: 3 evaluations told and 0 reserved of a budget of"), std::string::npos) << done.output;
+}
