@@ -91,18 +91,6 @@ Setup setup_of(const std::string& archive, const std::string& command, const std
   return s;
 }
 
-opt::SearchOptions search_options(const study::MillSearch& search, std::uint64_t seed) {
-  opt::SearchOptions so;
-  const study::MillSpec& base = search.base();
-  so.budget = base.search.budget;
-  so.batch_q = base.search.batch;
-  so.initial_designs = base.search.initial_designs;
-  so.seed = seed;
-  so.identity = search.identity();
-  so.reference_point = search.reference_point();
-  return so;
-}
-
 int list_reservations(const AskOptions& o) {
   const opt::ArchiveContents a = opt::read_archive(o.archive_path);
   const auto open = opt::open_reservations(a);
@@ -131,9 +119,10 @@ int run_ask(const AskOptions& o) {
   const Setup s = setup_of(o.archive_path, "ask", o.config, o.overrides, o.seed_given, o.seed);
   const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
   for (const auto& w : search.base().warnings) std::cerr << "liftopt: " << w << '\n';
-  const opt::SearchOptions so = search_options(search, s.seed);
+  const opt::SearchOptions so = search.search_options(s.seed);
   opt::AskTellSettings at;
   at.expire_after_h = o.expire_after_h;
+  at.lock_wait_s = o.lock_wait_s;
   if (s.from_command_line) {
     at.meta[meta_config] = s.config;
     at.meta[meta_overrides] = nlohmann::json(s.overrides).dump();
@@ -175,7 +164,9 @@ int run_tell(const TellOptions& o) {
   const Setup s = setup_of(o.archive_path, "tell", "", {}, false, 1);
   const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
   const opt::ResultDocument doc = opt::read_result_document(text.str(), o.result_path, search.spec().objectives);
-  const opt::Told t = opt::tell(o.archive_path, search.spec(), search_options(search, s.seed), o.id, doc);
+  opt::AskTellSettings at;
+  at.lock_wait_s = o.lock_wait_s;
+  const opt::Told t = opt::tell(o.archive_path, search.spec(), search.search_options(s.seed), o.id, doc, at);
   std::ostringstream line;
   line << "liftopt tell " << o.archive_path << ": reservation " << o.id << " stored as evaluation " << t.record.id << " ("
        << opt::status_name(t.record.status);

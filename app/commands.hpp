@@ -156,6 +156,7 @@ struct AskOptions {
   bool seed_given = false;            ///< --seed given (else the archive's, 1 for a new one)
   std::uint64_t seed = 1;
   double expire_after_h = 0;          ///< 0: the archive's (24 h for a new one)
+  double lock_wait_s = 10;            ///< how long to wait for another ask/tell/optimize on the archive
   bool list = false;                  ///< only list the reservations not yet told
 };
 int run_ask(const AskOptions& o);
@@ -166,6 +167,7 @@ struct TellOptions {
   std::string archive_path;
   std::int64_t id = 0;
   std::string result_path;
+  double lock_wait_s = 10;  ///< how long to wait for another ask/tell/optimize on the archive
 };
 int run_tell(const TellOptions& o);
 

@@ -159,11 +159,15 @@ int main(int argc, char** argv) {
       ->each([&ak](const std::string&) { ak.seed_given = true; });
   ask->add_option("--expire-after", ak.expire_after_h, "hours after which a design never told is handed out again (default: the archive's; 24)")
       ->check(CLI::PositiveNumber);
+  ask->add_option("--wait", ak.lock_wait_s, "seconds to wait while another ask, tell or optimize holds the archive (default 10)")
+      ->check(CLI::Range(0.0, 86400.0));
   ask->add_flag("--list", ak.list, "only list the reservations waiting for their result (live and expired)");
   app::TellOptions tl;
   CLI::App* tell = app.add_subcommand("tell", "store the result of a design handed out by ask");
   tell->add_option("archive", tl.archive_path, "SQLite archive of the search")->required();
   tell->add_option("--id", tl.id, "the reservation id ask printed")->required()->check(CLI::PositiveNumber);
+  tell->add_option("--wait", tl.lock_wait_s, "seconds to wait while another ask, tell or optimize holds the archive (default 10)")
+      ->check(CLI::Range(0.0, 86400.0));
   tell->add_option("--result", tl.result_path, "result document: {\"objectives\": {...}} or {\"error\": \"...\"}")->required();
 
   try {

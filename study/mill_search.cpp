@@ -90,6 +90,17 @@ opt::Evaluator MillSearch::dem_evaluator(int threads) const {
   };
 }
 
+opt::SearchOptions MillSearch::search_options(std::uint64_t seed) const {
+  opt::SearchOptions so;
+  so.budget = base_.search.budget;
+  so.batch_q = base_.search.batch;
+  so.initial_designs = base_.search.initial_designs;
+  so.seed = seed;
+  so.identity = identity_;
+  so.reference_point = reference_point_;
+  return so;
+}
+
 nlohmann::json MillSearch::request(const opt::Design& d, std::uint64_t seed) const {
   return design_request_json(*source_, *state_->space, d, seed, spec_.objectives);
 }

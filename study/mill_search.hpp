@@ -54,6 +54,9 @@ class MillSearch {
   /// The DEM evaluator: each design's settings on top of the config, `threads` DEM threads per run where the
   /// config says run.threads = 0 (study::threads_per_job). It holds what it needs; it outlives this object.
   optimizer::Evaluator dem_evaluator(int threads) const;
+  /// The options of this search as the config gives them (search.budget, .batch, .initial_designs, the
+  /// identity, the reference point) with `seed`: what ask, tell and a Python driver pass to the optimizer.
+  optimizer::SearchOptions search_options(std::uint64_t seed) const;
   /// The design request document of a design (study/design_request.hpp).
   nlohmann::json request(const optimizer::Design& d, std::uint64_t seed) const;
 

@@ -2,6 +2,8 @@
 // a hand-written result told once, the archive remembering its config, and a changed config refused.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -171,4 +173,25 @@ TEST(AskTellCli, OptimizeResumeKeepsToldAndLiveReservations) {
   EXPECT_EQ(done.status, 0) << done.output;
   EXPECT_TRUE(requests(done.output).empty());
   EXPECT_NE(done.output.find("nothing to hand out: 3 evaluations told and 0 reserved of a budget of"), std::string::npos) << done.output;
+}
+
+// While another process holds the archive (here: the test, by the lock file's flock), ask waits --wait seconds
+// and then gives up with exit 2 naming the wait; released, the same ask succeeds.
+TEST(AskTellCli, AskWaitsForABusyArchiveAndGivesUpAfterWait) {
+  const std::string db = fresh("busy.search.db");
+  const std::string cmd = "ask " + db + " --config " + config("tehran_lab_mill.toml") + kTinyRun;
+  ASSERT_EQ(run_cli(cmd).status, 0);
+  const int fd = ::open((db + ".lock").c_str(), O_RDWR);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const Result busy = run_cli(cmd + " --wait 0.5");
+  EXPECT_EQ(busy.status, 2) << busy.output;
+  EXPECT_NE(busy.output.find("is in use by another liftopt for longer than 1 s"), std::string::npos) << busy.output;
+  const Result busy_tell = run_cli("tell " + db + " --id 1 --wait 0 --result " + write("busy.json", R"({"error": "x"})"));
+  EXPECT_EQ(busy_tell.status, 2) << busy_tell.output;
+  EXPECT_NE(busy_tell.output.find("is in use by another liftopt ("), std::string::npos) << busy_tell.output;
+  ::close(fd);
+  const Result free = run_cli(cmd + " --wait 0.5");
+  ASSERT_EQ(free.status, 0) << free.output;
+  EXPECT_EQ(requests(free.output).size(), 1u);
 }
