@@ -393,9 +393,11 @@ Archive::Archive(const std::string& path, const std::string& definition, const A
         (k.rfind("liftopt.", 0) == 0 ? version_changes : problems).push_back(line);
       }
       if (!problems.empty()) {
+        const std::string advice = o.continuation == "--resume"
+                                       ? "resume with the archive's settings, or start a new search with another --archive or --overwrite"
+                                       : "use the archive's settings, or start a new search in another archive";
         problems.insert(problems.begin(), "archive " + I.path + ": " + o.continuation + " refused: these settings differ from the ones its " +
-                                              "evaluations were made with (resume with the archive's settings, or start a " +
-                                              "new search with another --archive or --overwrite):");
+                                              "evaluations were made with (" + advice + "):");
         problems.insert(problems.end(), version_changes.begin(), version_changes.end());
         throw core::InputError(problems);
       }

@@ -132,7 +132,8 @@ TEST(AskTellCli, AskOnAnArchiveWhoseConfigChangedIsRefusedListingTheDifference) 
   }
   const Result r = run_cli("ask " + db);
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("ask refused: these settings differ from the ones its evaluations were made with"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("ask refused: these settings differ from the ones its evaluations were made with (use the archive's settings, "
+                          "or start a new search in another archive)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("config.mill.speed_rpm: archive 71"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("this run 65"), std::string::npos) << r.output;
   // a --set that differs too, listed with it
