@@ -119,7 +119,8 @@ int run_ask(const AskOptions& o) {
   const Setup s = setup_of(o.archive_path, "ask", o.config, o.overrides, o.seed_given, o.seed);
   const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
   for (const auto& w : search.base().warnings) std::cerr << "liftopt: " << w << '\n';
-  const opt::SearchOptions so = search.search_options(s.seed);
+  opt::SearchOptions so = search.search_options(s.seed);
+  so.allow_version_change = o.allow_version_change;
   opt::AskTellSettings at;
   at.expire_after_h = o.expire_after_h;
   at.lock_wait_s = o.lock_wait_s;
@@ -166,7 +167,9 @@ int run_tell(const TellOptions& o) {
   const opt::ResultDocument doc = opt::read_result_document(text.str(), o.result_path, search.spec().objectives);
   opt::AskTellSettings at;
   at.lock_wait_s = o.lock_wait_s;
-  const opt::Told t = opt::tell(o.archive_path, search.spec(), search.search_options(s.seed), o.id, doc, at);
+  opt::SearchOptions so = search.search_options(s.seed);
+  so.allow_version_change = o.allow_version_change;
+  const opt::Told t = opt::tell(o.archive_path, search.spec(), so, o.id, doc, at);
   std::ostringstream line;
   line << "liftopt tell " << o.archive_path << ": reservation " << o.id << " stored as evaluation " << t.record.id << " ("
        << opt::status_name(t.record.status);

@@ -157,6 +157,7 @@ struct AskOptions {
   std::uint64_t seed = 1;
   double expire_after_h = 0;          ///< 0: the archive's (24 h for a new one)
   double lock_wait_s = 10;            ///< how long to wait for another ask/tell/optimize on the archive
+  bool allow_version_change = false;  ///< continue an archive made by another liftopt build
   bool list = false;                  ///< only list the reservations not yet told
 };
 int run_ask(const AskOptions& o);
@@ -168,6 +169,7 @@ struct TellOptions {
   std::int64_t id = 0;
   std::string result_path;
   double lock_wait_s = 10;  ///< how long to wait for another ask/tell/optimize on the archive
+  bool allow_version_change = false;  ///< continue an archive made by another liftopt build
 };
 int run_tell(const TellOptions& o);
 

@@ -161,6 +161,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   ask->add_option("--wait", ak.lock_wait_s, "seconds to wait while another ask, tell or optimize holds the archive (default 10)")
       ->check(CLI::Range(0.0, 86400.0));
+  ask->add_flag("--allow-version-change", ak.allow_version_change, "continue an archive made by another liftopt version or commit");
   ask->add_flag("--list", ak.list, "only list the reservations waiting for their result (live and expired)");
   app::TellOptions tl;
   CLI::App* tell = app.add_subcommand("tell", "store the result of a design handed out by ask");
@@ -168,6 +169,7 @@ int main(int argc, char** argv) {
   tell->add_option("--id", tl.id, "the reservation id ask printed")->required()->check(CLI::PositiveNumber);
   tell->add_option("--wait", tl.lock_wait_s, "seconds to wait while another ask, tell or optimize holds the archive (default 10)")
       ->check(CLI::Range(0.0, 86400.0));
+  tell->add_flag("--allow-version-change", tl.allow_version_change, "continue an archive made by another liftopt version or commit");
   tell->add_option("--result", tl.result_path, "result document: {\"objectives\": {...}} or {\"error\": \"...\"}")->required();
 
   try {

@@ -395,3 +395,21 @@ TEST(ArchiveCli, ArchiveOfANewerLayoutIsRefusedSayingSo) {
   }
   EXPECT_EQ(std::filesystem::file_size(path), size);
 }
+
+// ask and tell continue an archive of another liftopt build only with --allow-version-change, as optimize does.
+TEST(ArchiveCli, AskAndTellOnAnArchiveOfAnotherBuildNeedAllowVersionChange) {
+  const std::string path = fresh("ask_other_build.db");
+  const std::string lab = std::string(LIFTOPT_SOURCE_DIR) + "/configs/tehran_lab_mill.toml";
+  ASSERT_EQ(run_cli("ask " + path + " --config " + lab).status, 0);
+  sql(path, "UPDATE meta SET value = replace(value, '" + opt::liftopt_commit() + "', 'abcdef123456') WHERE key = 'identity'");
+  const Result refused = run_cli("ask " + path);
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("ask refused: it was made by another liftopt build"), std::string::npos) << refused.output;
+  EXPECT_EQ(run_cli("ask " + path + " --allow-version-change").status, 0);
+  const auto result = std::filesystem::path(path).parent_path() / "ask_other_build.json";
+  std::ofstream(result) << R"({"error": "not run"})";
+  EXPECT_EQ(run_cli("tell " + path + " --id 1 --result " + result.string()).status, 2);
+  const Result told = run_cli("tell " + path + " --id 1 --allow-version-change --result " + result.string());
+  EXPECT_EQ(told.status, 0) << told.output;
+  EXPECT_EQ(opt::read_archive(path).evaluations.size(), 1u);
+}
