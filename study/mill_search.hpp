@@ -46,6 +46,9 @@ class MillSearch {
   /// The outside command's evaluator (study/external_evaluator.hpp): each design's request document (below) in a
   /// work folder under the evaluator's work_dir, by default ARCHIVE-STEM.runs next to `archive_path`.
   optimizer::Evaluator external_evaluator(const std::string& archive_path) const;
+  /// The options of this search as the config gives them (search.budget, .batch, .initial_designs, the
+  /// identity, the reference point) with `seed`: what ask, tell and a Python driver pass to the optimizer.
+  optimizer::SearchOptions search_options(std::uint64_t seed) const;
   /// The design request document of a design (study/design_request.hpp).
   nlohmann::json request(const optimizer::Design& d, std::uint64_t seed) const;
 

@@ -408,3 +408,60 @@ TEST(ArchiveCli, ObjectivesThatAreNoListAreDamage) {
         << stored;
   }
 }
+
+// An archive of layout 2 (before ask's reservations) is read as it is and, when continued, gets the empty
+// reservations table and layout 3; nothing stored in it changes.
+TEST(ArchiveCli, ArchiveOfLayoutTwoIsReadAndContinuedGettingTheReservationsTable) {
+  const std::string path = fresh("schema2.db");
+  ASSERT_EQ(zdt1(path, 8).status, 0);
+  sql(path, "DROP TABLE reservations");
+  sql(path, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+  const auto before = opt::read_archive(path);
+  EXPECT_EQ(before.meta.at("schema_version"), "2");
+  EXPECT_TRUE(before.reservations.empty());
+  const Result pareto = run_cli("pareto " + path + outputs());
+  EXPECT_EQ(pareto.status, 0) << pareto.output;
+  EXPECT_EQ(opt::read_archive(path).meta.at("schema_version"), "2");  // reading changes nothing
+  const Result resumed = zdt1(path, 10, "--resume");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  const auto after = opt::read_archive(path);
+  EXPECT_EQ(after.meta.at("schema_version"), "3");
+  EXPECT_EQ(after.meta.count("upgraded_by"), 1u);
+  ASSERT_EQ(after.evaluations.size(), 10u);
+  for (std::size_t i = 0; i < before.evaluations.size(); ++i) {
+    EXPECT_EQ(after.evaluations[i].design, before.evaluations[i].design);
+    EXPECT_EQ(after.evaluations[i].seed, before.evaluations[i].seed);
+  }
+}
+
+// An archive of a newer layout is refused saying so, and not written to.
+TEST(ArchiveCli, ArchiveOfANewerLayoutIsRefusedSayingSo) {
+  const std::string path = fresh("schema4.db");
+  ASSERT_EQ(zdt1(path, 8).status, 0);
+  sql(path, "UPDATE meta SET value = '4' WHERE key = 'schema_version'");
+  const auto size = std::filesystem::file_size(path);
+  for (const std::string& cmd : {"pareto " + path + outputs(), "optimize --problem zdt1 --budget 10 --initial 6 --resume --archive " + path + outputs()}) {
+    const Result r = run_cli(cmd);
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("has the layout of a newer liftopt (archive schema 4"), std::string::npos) << r.output;
+  }
+  EXPECT_EQ(std::filesystem::file_size(path), size);
+}
+
+// ask and tell continue an archive of another liftopt build only with --allow-version-change, as optimize does.
+TEST(ArchiveCli, AskAndTellOnAnArchiveOfAnotherBuildNeedAllowVersionChange) {
+  const std::string path = fresh("ask_other_build.db");
+  const std::string lab = std::string(LIFTOPT_SOURCE_DIR) + "/configs/tehran_lab_mill.toml";
+  ASSERT_EQ(run_cli("ask " + path + " --config " + lab).status, 0);
+  sql(path, "UPDATE meta SET value = replace(value, '" + opt::liftopt_commit() + "', 'abcdef123456') WHERE key = 'identity'");
+  const Result refused = run_cli("ask " + path);
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("ask refused: it was made by another liftopt build"), std::string::npos) << refused.output;
+  EXPECT_EQ(run_cli("ask " + path + " --allow-version-change").status, 0);
+  const auto result = std::filesystem::path(path).parent_path() / "ask_other_build.json";
+  std::ofstream(result) << R"({"error": "not run"})";
+  EXPECT_EQ(run_cli("tell " + path + " --id 1 --result " + result.string()).status, 2);
+  const Result told = run_cli("tell " + path + " --id 1 --allow-version-change --result " + result.string());
+  EXPECT_EQ(told.status, 0) << told.output;
+  EXPECT_EQ(opt::read_archive(path).evaluations.size(), 1u);
+}
