@@ -15,17 +15,13 @@
 #include "core/error.hpp"
 #include "core/text.hpp"
 #include "optimizer/ask_tell.hpp"
+#include "study/ask_tell_setup.hpp"
 #include "study/mill_search.hpp"
 
 namespace liftopt::app {
 namespace {
 
 namespace opt = liftopt::optimizer;
-
-// Meta keys of an archive made or continued by ask: what re-creates its search, so later asks and tells need
-// only the archive.
-constexpr const char* meta_config = "ask.config";
-constexpr const char* meta_overrides = "ask.set";
 
 // "2026-12-18 07:50 UTC"
 std::string utc(double unix_s) {
@@ -35,60 +31,6 @@ std::string utc(double unix_s) {
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
   return buf;
-}
-
-// The search of an archive: the config and --set texts given, or the ones it stores; the seed given, or the one
-// it stores. `given_config` empty: the stored ones (refused when the archive has none).
-struct Setup {
-  std::string config;
-  std::vector<std::string> overrides;
-  std::uint64_t seed = 1;
-  bool from_command_line = false;
-};
-
-Setup setup_of(const std::string& archive, const std::string& command, const std::string& given_config,
-               const std::vector<std::string>& given_overrides, bool seed_given, std::uint64_t seed) {
-  Setup s;
-  s.seed = seed;
-  std::error_code ec;
-  const bool exists = std::filesystem::exists(archive, ec);
-  if (!given_config.empty()) {
-    s.config = std::filesystem::absolute(given_config).lexically_normal().string();
-    s.overrides = given_overrides;
-    s.from_command_line = true;
-  } else if (!given_overrides.empty()) {
-    throw core::InputError(command + ": --set needs --config (the archive's own settings are used without it)");
-  }
-  if (!exists) {
-    if (!s.from_command_line)
-      throw core::InputError("archive " + archive + ": no such file; the first ask of a search needs --config CONFIG (and its --set texts) to create it");
-    return s;
-  }
-  const opt::ArchiveContents a = opt::read_archive(archive);
-  if (!seed_given) {
-    const auto it = a.identity.find("search.seed");
-    const std::string stored = it == a.identity.end() ? "" : it->second;
-    char* end = nullptr;
-    errno = 0;
-    const unsigned long long v = std::strtoull(stored.c_str(), &end, 10);
-    if (stored.empty() || *end != '\0' || errno == ERANGE)
-      throw core::InputError("archive " + archive + ": identity search.seed '" + stored + "' is not a seed; give --seed");
-    s.seed = v;
-  }
-  if (s.from_command_line) return s;
-  const auto c = a.meta.find(meta_config);
-  if (c == a.meta.end() || c->second.empty())
-    throw core::InputError("archive " + archive + ": it does not name its config (it was not made by liftopt ask): give --config CONFIG " +
-                           "and the --set texts it was made with; " + command + " stores them for the next time");
-  s.config = c->second;
-  const auto o = a.meta.find(meta_overrides);
-  const nlohmann::json list = nlohmann::json::parse(o == a.meta.end() ? "[]" : o->second, nullptr, false);
-  if (!list.is_array()) throw core::InputError("archive " + archive + ": meta " + meta_overrides + " is not a JSON array of --set texts");
-  for (const auto& x : list) {
-    if (!x.is_string()) throw core::InputError("archive " + archive + ": meta " + meta_overrides + " holds " + x.dump() + ", not a --set text");
-    s.overrides.push_back(x.get<std::string>());
-  }
-  return s;
 }
 
 int list_reservations(const AskOptions& o) {
@@ -116,7 +58,7 @@ int run_ask(const AskOptions& o) {
   if (o.list) return list_reservations(o);
   if (!(o.expire_after_h >= 0) || !std::isfinite(o.expire_after_h))
     throw core::InputError("ask: --expire-after " + core::format_general(o.expire_after_h, 6) + " h: allowed a positive number of hours");
-  const Setup s = setup_of(o.archive_path, "ask", o.config, o.overrides, o.seed_given, o.seed);
+  const study::AskTellSetup s = study::ask_tell_setup(o.archive_path, "ask", o.config, o.overrides, o.seed_given, o.seed);
   const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
   for (const auto& w : search.base().warnings) std::cerr << "liftopt: " << w << '\n';
   opt::SearchOptions so = search.search_options(s.seed);
@@ -124,9 +66,9 @@ int run_ask(const AskOptions& o) {
   opt::AskTellSettings at;
   at.expire_after_h = o.expire_after_h;
   at.lock_wait_s = o.lock_wait_s;
-  if (s.from_command_line) {
-    at.meta[meta_config] = s.config;
-    at.meta[meta_overrides] = nlohmann::json(s.overrides).dump();
+  if (s.from_arguments) {
+    at.meta[study::ask_meta_config] = s.config;
+    at.meta[study::ask_meta_overrides] = nlohmann::json(s.overrides).dump();
   }
   const std::vector<opt::Proposal> proposals = opt::ask(o.archive_path, search.spec(), so, static_cast<std::size_t>(o.count), at);
   std::ostringstream lines;
@@ -162,7 +104,7 @@ int run_tell(const TellOptions& o) {
   std::ostringstream text;
   text << in.rdbuf();
   if (!in && !in.eof()) throw core::InputError(o.result_path + ": cannot be read");
-  const Setup s = setup_of(o.archive_path, "tell", "", {}, false, 1);
+  const study::AskTellSetup s = study::ask_tell_setup(o.archive_path, "tell", "", {}, false, 1);
   const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
   const opt::ResultDocument doc = opt::read_result_document(text.str(), o.result_path, search.spec().objectives);
   opt::AskTellSettings at;

@@ -9,6 +9,7 @@ pybind11_add_module(liftopt_python MODULE NO_EXTRAS
   errors.cpp
   mill.cpp
   archive.cpp
+  search.cpp
 )
 set_target_properties(liftopt_python PROPERTIES OUTPUT_NAME liftopt LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(liftopt_python PRIVATE liftopt_config liftopt::study liftopt_warnings)

@@ -5,6 +5,7 @@
 #include "python/archive.hpp"
 #include "python/errors.hpp"
 #include "python/mill.hpp"
+#include "python/search.hpp"
 
 namespace py = pybind11;
 
@@ -16,6 +17,7 @@ evaluate(config_path, overrides=None, seed=None, threads=0, progress=False)
 geometry(config_path, overrides=None)                        the layout `liftopt geometry` prints, as a dict
 load_archive(path)                                           an archive's evaluations, one flat dict each
 archive_info(path)                                           an archive's objectives, variables and identity
+Search(archive, config=None, overrides=None, seed=None)      ask() for designs, tell() their results
 version()                                                    liftopt's version and git commit
 
 Errors: liftopt.InputError (a ValueError) for input the user can fix, liftopt.RunError (a RuntimeError) for a
@@ -27,6 +29,5 @@ run that went numerically wrong.)";
   liftopt::python::register_errors(m);
   liftopt::python::register_mill(m);
   liftopt::python::register_archive(m);
-  // The search (a Search class with ask() and tell(), on the optimizer's ask/tell interface) registers here, in a
-  // python/search.cpp of its own.
+  liftopt::python::register_search(m);
 }

@@ -21,6 +21,7 @@ add_library(liftopt_study STATIC
   generic_search.cpp
   search_problem.cpp
   mill_search.cpp
+  ask_tell_setup.cpp
   search_objective.cpp
   sweep.cpp
   identity.cpp

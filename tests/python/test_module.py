@@ -317,5 +317,61 @@ class Evaluate(unittest.TestCase):
             self.assertGreater(r["wall_s"], 0)
 
 
+class Search(unittest.TestCase):
+    """ask() / tell() from Python on the archive `liftopt ask` / `liftopt tell` use (no DEM time: the results are
+    written by hand, as a user's own simulator would)."""
+
+    def test_ask_and_tell_share_the_archive_with_the_cli(self):
+        with tempfile.TemporaryDirectory() as d:
+            db = os.path.join(d, "lab.search.db")
+            s = liftopt.Search(db, config=TEHRAN, overrides={"search.budget": 3}, seed=5)
+            self.assertEqual([o["name"] for o in s.objectives],
+                             ["net_power", "kinetic_energy", "milling_rate", "cataracting_fraction"])
+            self.assertIn("lifters.count", s.variables)
+            first = s.ask(count=2)
+            self.assertEqual(len(first), 2)
+            self.assertNotEqual(first[0]["design"], first[1]["design"])
+            self.assertNotEqual(first[0]["id"], first[1]["id"])
+            for r in first:
+                self.assertEqual(len(r["set"]), len(r["design"]))
+                self.assertEqual(r["resolved_config"]["run"]["seed"], r["seed"])
+            self.assertEqual(sorted(x["id"] for x in s.reservations()), sorted(r["id"] for r in first))
+            result = {"objectives": {"net_power": {"mean": 12.5, "stderr": 0.25}, "kinetic_energy": 1.5,
+                                     "milling_rate": 1e-4, "cataracting_fraction": 0.08}}
+            told = s.tell(first[0]["id"], result)
+            self.assertEqual(told["status"], "ok")
+            self.assertEqual((told["finished"], told["reserved"]), (1, 1))
+            with self.assertRaises(liftopt.InputError) as c:
+                s.tell(first[0]["id"], result)
+            self.assertIn("told already", str(c.exception))
+            with self.assertRaises(liftopt.InputError) as c:
+                s.tell(first[1]["id"], {"objectives": {"net_power": 1.0}})
+            self.assertIn("objectives.kinetic_energy: missing", str(c.exception))
+            self.assertEqual(s.tell(first[1]["id"], {"error": "my solver diverged"})["status"], "failed")
+            # the CLI continues the same search from the archive alone: the third design of the budget, another seed
+            line = cli("ask", db).stdout.strip()
+            third = json.loads(line)
+            self.assertNotIn(third["design"], [r["design"] for r in first])
+            self.assertNotIn(third["seed"], [r["seed"] for r in first])
+            # and Python, reopening the archive without its config, sees the CLI's reservation; the budget is spent
+            again = liftopt.Search(db)
+            self.assertEqual(again.seed, 5)
+            self.assertEqual([x["id"] for x in again.reservations()], [third["id"]])
+            self.assertEqual(again.ask(), [])
+            rows = liftopt.load_archive(db)
+            self.assertEqual([r["status"] for r in rows], ["ok", "failed"])
+            self.assertEqual(rows[0]["net_power_W"], 12.5)
+            self.assertEqual(rows[0]["kinetic_energy_J"], 1.5)
+            self.assertIsNone(rows[0]["kinetic_energy_stderr_J"])
+
+    def test_a_changed_config_is_refused_naming_the_difference(self):
+        with tempfile.TemporaryDirectory() as d:
+            db = os.path.join(d, "s.db")
+            liftopt.Search(db, config=TEHRAN, seed=1).ask()
+            with self.assertRaises(liftopt.InputError) as c:
+                liftopt.Search(db, config=TEHRAN, overrides={"mill.speed_rpm": 65}).ask()
+            self.assertIn("config.mill.speed_rpm", str(c.exception))
+
+
 if __name__ == "__main__":
     unittest.main()
