@@ -33,6 +33,7 @@
 #include <mpi.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -128,7 +129,10 @@ std::string result_json(const JobResult& r) {
   nlohmann::json j{{"ticket", r.ticket}, {"ok", r.ok}, {"error", r.error}, {"wall_s", r.wall_s}};
   if (r.ok) {  // a failed evaluation's figures may be non-finite, which JSON cannot hold
     j["means"] = r.evaluation.means;
-    j["stderrs"] = r.evaluation.stderrs;
+    // an unknown standard error (NaN) travels as null, as the archive stores it
+    nlohmann::json se = nlohmann::json::array();
+    for (double x : r.evaluation.stderrs) se.push_back(std::isnan(x) ? nlohmann::json(nullptr) : nlohmann::json(x));
+    j["stderrs"] = std::move(se);
     j["extra_json"] = r.evaluation.extra_json;
   }
   return j.dump();
@@ -280,7 +284,7 @@ class MpiExecutor final : public Executor {
       r.wall_s = j.at("wall_s").get<double>();
       if (r.ok) {
         r.evaluation.means = j.at("means").get<std::vector<double>>();
-        r.evaluation.stderrs = j.at("stderrs").get<std::vector<double>>();
+        for (const auto& x : j.at("stderrs")) r.evaluation.stderrs.push_back(x.is_null() ? std::nan("") : x.get<double>());
         r.evaluation.extra_json = j.at("extra_json").get<std::string>();
       }
     } catch (const std::exception&) {

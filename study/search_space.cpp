@@ -138,7 +138,9 @@ opt::Evaluation evaluate_design(const SpecSource& base, const MillSpace& space, 
     const dem::Estimate x = info->value(e.objectives);
     if (!std::isfinite(x.mean)) throw core::RunError("objective " + ob.name + " is undefined for this design (no data in the window)");
     out.means.push_back(ob.maximize ? -x.mean : x.mean);
-    out.stderrs.push_back(std::isfinite(x.stderr_) ? x.stderr_ : 0.0);
+    // unknown (NaN: a window of one batch has no scatter to measure) stays unknown: archived as null, printed
+    // without a ±, and no known noise for the GP; 0 would claim an exact figure
+    out.stderrs.push_back(x.stderr_);
   }
   out.extra_json = evaluation_json(c, e).dump();
   return out;

@@ -2,6 +2,8 @@
 // resume, damaged and foreign files refused without a crash or a write, and what is stored is what was used.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <sqlite3.h>
 #include <unistd.h>
 
@@ -273,6 +275,10 @@ TEST(ArchiveCli, StoredSeedIsTheSeedTheDemRunUsedAndTheCsvIsExact) {
   ASSERT_EQ(c.evaluations.size(), 1u);
   const auto& e = c.evaluations[0];
   ASSERT_EQ(e.status, opt::Status::ok) << e.error;
+  // a window of one revolution has no scatter to measure: its standard errors are unknown (stored null), not 0
+  ASSERT_EQ(e.stderrs.size(), c.objectives.size());
+  for (double se : e.stderrs) EXPECT_TRUE(std::isnan(se)) << se;
+  EXPECT_EQ(r.output.find("± 0 W"), std::string::npos) << r.output;
   EXPECT_EQ(nlohmann::json::parse(e.extra_json)["seed"].get<std::uint64_t>(), e.seed);
   EXPECT_GT(e.seed, 2'000'000'000ull);  // a 64-bit seed from the search (true of all but 1 in 9e9 of them)
   const auto design = nlohmann::json::parse(e.design_json);

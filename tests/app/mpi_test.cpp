@@ -2,6 +2,8 @@
 // ranks 1 and 2 evaluate). Skipped, with the reason, only where mpirun is not installed.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -58,7 +60,11 @@ std::vector<Row> contents(const std::filesystem::path& db) {
       const bool timing = it.key().find("wall") != std::string::npos || it.key().find("per_second") != std::string::npos;
       it = timing ? extra.erase(it) : std::next(it);
     }
-    rows.emplace_back(r.design.values, r.seed, static_cast<int>(r.status), r.means, r.stderrs, r.error, extra.dump());
+    // an unknown standard error (NaN, a one-revolution window) compares equal to itself here, as -1
+    std::vector<double> se = r.stderrs;
+    for (double& x : se)
+      if (std::isnan(x)) x = -1;
+    rows.emplace_back(r.design.values, r.seed, static_cast<int>(r.status), r.means, se, r.error, extra.dump());
   }
   std::sort(rows.begin(), rows.end());
   return rows;
@@ -134,8 +140,12 @@ TEST(Mpi, WorkersStopWhenRankZeroDies) {
   const Result r = liftopt("optimize --problem zdt1 --initial 8 --budget 8 --overwrite --archive " + db.string() + " --executor mpi",
                            mpirun("LIFTOPT_MPI_KILL_RANK_AT_FIRST_JOB=0 LIFTOPT_MPI_TIMEOUT_S=0.5"));
   EXPECT_NE(r.status, 124) << r.output;
-  EXPECT_NE(r.output.find("liftopt: rank 1: nothing from rank 0 for 10 s: it died or hangs; this rank stops"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("liftopt: rank 2: nothing from rank 0 for 10 s"), std::string::npos) << r.output;
+  // both workers say so; their stderr lines can interleave (one rank's text inside the other's line), so count
+  // the message's tail, which each rank writes in one piece
+  const std::string said = "nothing from rank 0 for 10 s: it died or hangs; this rank stops";
+  std::size_t count = 0;
+  for (auto at = r.output.find(said); at != std::string::npos; at = r.output.find(said, at + 1)) ++count;
+  EXPECT_EQ(count, 2u) << r.output;
 }
 
 // An evaluation that throws in a worker's child (an energy tolerance of 1e-6 fails every DEM run) is a failed
