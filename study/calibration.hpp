@@ -3,10 +3,12 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "dem/estimate.hpp"
+#include "optimizer/executor.hpp"
 #include "study/document.hpp"
 #include "study/spec.hpp"
 #include "optimizer/regression.hpp"
@@ -91,11 +93,27 @@ struct CalibrationOptions {
   bool resume = false;
   bool overwrite = false;          ///< replace an existing archive instead of refusing it
   bool allow_version_change = false;  ///< resume an archive made by another liftopt build
+  /// When set, every parameter set the fit simulates (the search's and both emulator steps') runs on the executor
+  /// this makes from calibration_evaluator(problem, options), e.g. MPI ranks; `jobs` is then ignored. It is made
+  /// once per fit, after the archive was opened (an MPI executor releases its workers when destroyed). The
+  /// direct method evaluates one set at a time, so it refuses an executor (core::InputError).
+  std::function<std::unique_ptr<optimizer::Executor>(const optimizer::Evaluator&)> make_executor;
   /// One line per finished evaluation: index, parameter values, loss, its stderr, wall seconds, and the error
   /// when a setup's DEM run failed ("" otherwise; the loss is then NaN).
   std::function<void(int index, int budget, const std::vector<double>& values, double loss, double loss_stderr,
                      double wall_s, const std::string& error)> progress;
 };
+
+/// The method a fit with these options uses (automatic resolved: the surrogate under 10 evaluations per
+/// parameter, direct otherwise).
+CalibrationOptions::Method calibration_method(const CalibrationProblem& problem, const CalibrationOptions& options);
+
+/// What simulates one parameter set for calibrate: the design is the search coordinates of every parameter (log10
+/// for a log-scale one), every setup runs one after another with options.seed (common random numbers; the job's
+/// own seed is ignored), each DEM run with threads_per_job(options.jobs) threads; the result is the loss, its
+/// standard error and the prediction as JSON. Throws core::RunError when a setup's run fails. Worker processes
+/// (MPI ranks) serve exactly this, without the archive.
+optimizer::Evaluator calibration_evaluator(const CalibrationProblem& problem, const CalibrationOptions& options);
 
 /// The result of a fit.
 struct CalibrationResult {

@@ -51,16 +51,50 @@ std::string calibration_definition(const CalibrationProblem& p, std::uint64_t se
   return os.str();
 }
 
+/// An executor used through another's: the fit's one executor serves the search (which destroys what its
+/// make_executor gives it) and then the emulator steps.
+class Borrowed final : public opt::Executor {
+ public:
+  explicit Borrowed(opt::Executor& e) : e_(e) {}
+  std::size_t capacity() const override { return e_.capacity(); }
+  std::size_t running() const override { return e_.running(); }
+  void submit(opt::Job job) override { e_.submit(std::move(job)); }
+  opt::JobResult wait() override { return e_.wait(); }
+
+ private:
+  opt::Executor& e_;
+};
+
+int budget_of(const CalibrationProblem& problem, const CalibrationOptions& options) {
+  return options.budget > 0 ? options.budget : 4 + 4 * static_cast<int>(problem.parameters.size());
+}
+
 }  // namespace
+
+CalibrationOptions::Method calibration_method(const CalibrationProblem& problem, const CalibrationOptions& options) {
+  if (options.method != CalibrationOptions::Method::automatic) return options.method;
+  return budget_of(problem, options) < 10 * static_cast<int>(problem.parameters.size()) ? CalibrationOptions::Method::surrogate
+                                                                                        : CalibrationOptions::Method::direct;
+}
+
+opt::Evaluator calibration_evaluator(const CalibrationProblem& problem, const CalibrationOptions& options) {
+  const int threads_each = threads_per_job(std::max(1, options.jobs));
+  const std::uint64_t seed = options.seed;
+  return [problem, threads_each, seed](const opt::Design& x, std::uint64_t) {
+    // the fit's own seed, not the search's per-design one: common random numbers across parameter sets
+    const SetupPrediction p = predict_setups(problem, values_of(problem.parameters, x.values), 1, threads_each, seed);
+    return opt::Evaluation{{p.loss}, {p.loss_stderr}, prediction_json(p).dump()};
+  };
+}
 
 CalibrationResult calibrate(const CalibrationProblem& problem, const CalibrationOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t d = problem.parameters.size();
   if (d == 0) throw core::InputError("calibrate: nothing to fit; give --fit materials.NAME.FIELD (or use --coefficient-only)");
-  const int budget = options.budget > 0 ? options.budget : 4 + 4 * static_cast<int>(d);
-  CalibrationOptions::Method method = options.method;
-  if (method == CalibrationOptions::Method::automatic)
-    method = budget < 10 * static_cast<int>(d) ? CalibrationOptions::Method::surrogate : CalibrationOptions::Method::direct;
+  const int budget = budget_of(problem, options);
+  const CalibrationOptions::Method method = calibration_method(problem, options);
+  if (method == CalibrationOptions::Method::direct && options.make_executor)
+    throw core::InputError("calibrate --method direct: not available on an executor such as --executor mpi (NLopt asks for one parameter set at a time, so the other workers would idle); use --method surrogate, or --executor processes");
   if (method == CalibrationOptions::Method::surrogate && budget < 4)
     throw core::InputError("calibrate: --budget " + std::to_string(budget) + " is too small for the surrogate fit (4 or more: 2 space-filling points, then 2 emulator steps)");
   const int jobs = std::max(1, options.jobs);
@@ -156,14 +190,15 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
     so.allow_version_change = options.allow_version_change;
     so.identity = {{"calibration", ao.identity["calibration"]}};
     so.executor = on_disk ? opt::ExecutorKind::processes : opt::ExecutorKind::threads;
-    const int threads_each = threads_per_job(jobs);
-    const CalibrationProblem prob = problem;
-    const std::uint64_t seed = options.seed;
-    const opt::Evaluator evaluator = [prob, threads_each, seed](const opt::Design& x, std::uint64_t) {
-      // the fit's own seed, not the search's per-design one: common random numbers across parameter sets
-      const SetupPrediction p = predict_setups(prob, values_of(prob.parameters, x.values), 1, threads_each, seed);
-      return opt::Evaluation{{p.loss}, {p.loss_stderr}, prediction_json(p).dump()};
-    };
+    const opt::Evaluator evaluator = calibration_evaluator(problem, options);
+    // One executor for the whole fit (the archive is open by now, so a refused archive never started one).
+    std::unique_ptr<opt::Executor> executor;
+    if (options.make_executor) {
+      executor = options.make_executor(evaluator);
+      if (!executor || executor->capacity() == 0) throw core::RunError("calibrate: the executor has no worker to evaluate on");
+      so.jobs = so.batch_q = static_cast<int>(executor->capacity());
+      so.make_executor = [&executor](const opt::Evaluator&, std::size_t) { return std::make_unique<Borrowed>(*executor); };
+    }
     so.progress = [&](const opt::Progress& pr) {
       if (!pr.record || !options.progress) return;
       const auto& r = *pr.record;
@@ -187,6 +222,40 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
     // included. The last of them is the answer (simulated, so its table is real DEM output).
     // Step k learns from the search's records and the steps before it only, so a resumed fit replays the same
     // steps from the archive instead of simulating new ones.
+    // With an executor (MPI ranks) a step is one job there, like the search's: the ranks are where the DEM time
+    // is meant to go, a crash there is a failed evaluation, not a dead fit, and a step is one set in any case
+    // (step 1 needs step 0's result). A failed step is stored as failed and the next step learns without it.
+    auto evaluate_remotely = [&](const std::vector<double>& coords, int emulator_step) {
+      if (stored_prediction(coords)) return;
+      const std::vector<double> values = values_of(problem.parameters, coords);
+      executor->submit(opt::Job{1, opt::Design{coords}, options.seed});
+      const opt::JobResult res = executor->wait();
+      opt::EvaluationRecord r;
+      if (res.ok) {
+        SetupPrediction p = prediction_from_json(res.evaluation.extra_json);
+        r = record_of(values, p, emulator_step);
+      } else {
+        r = record_of(values, SetupPrediction{}, emulator_step);
+        r.status = opt::Status::failed;
+        r.means.clear();
+        r.stderrs.clear();
+        r.error = res.error;
+        r.extra_json = nlohmann::json{{"emulator_step", emulator_step}}.dump();
+        r.wall_s = res.wall_s;
+      }
+      archive->append(r);
+      stored.push_back(r);
+      ++index;
+      if (options.progress)
+        options.progress(index, budget, values, res.ok ? r.means[0] : NAN, res.ok ? r.stderrs[0] : NAN, r.wall_s, res.ok ? "" : res.error);
+    };
+    // The emulators learn from the records in design order, not the order they finished in (which two workers do
+    // not fix): the same simulated sets give the same steps however they were run.
+    const auto by_design = [](std::vector<opt::EvaluationRecord> records) {
+      std::stable_sort(records.begin(), records.end(),
+                       [](const opt::EvaluationRecord& a, const opt::EvaluationRecord& b) { return a.design.values < b.design.values; });
+      return records;
+    };
     std::vector<double> coords;
     for (int step = 0; step < 2; ++step) {
       std::vector<opt::EvaluationRecord> training;
@@ -194,12 +263,16 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
         const auto j = nlohmann::json::parse(r.extra_json.empty() ? "{}" : r.extra_json, nullptr, false);
         if (!j.is_object() || j.value("emulator_step", -1) < step) training.push_back(r);
       }
-      coords = emulated_optimum(problem, variables, training, options.seed);
-      evaluate_here(coords, step);
+      coords = emulated_optimum(problem, variables, by_design(training), options.seed);
+      if (executor)
+        evaluate_remotely(coords, step);
+      else
+        evaluate_here(coords, step);
     }
+    executor.reset();  // releases the workers (MPI ranks) before the last fit, which runs on this process alone
     // The answer: of every simulated set, the one the emulators (trained on all of them) put lowest. The last step
     // usually, but a noisy last run must not hide a better set already simulated, nor a lucky one win by noise.
-    const PowerEmulators all = fit_emulators(problem, variables, stored, options.seed);
+    const PowerEmulators all = fit_emulators(problem, variables, by_design(stored), options.seed);
     std::size_t pick = 0;
     for (std::size_t i = 1; i < all.unit.size(); ++i)
       if (all.loss(all.unit[i]) < all.loss(all.unit[pick])) pick = i;
