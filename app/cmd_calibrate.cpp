@@ -15,6 +15,7 @@
 #include "core/files.hpp"
 #include "core/text.hpp"
 #include "core/error.hpp"
+#include "optimizer/mpi_executor.hpp"
 
 namespace liftopt::app {
 namespace {
@@ -191,6 +192,30 @@ int run_calibrate(const CalibrateOptions& o) {
   const bool with_reference = std::all_of(problem.setups.begin(), problem.setups.end(),
                                           [](const study::MeasuredSetup& s) { return std::isfinite(s.reference_predicted_W); });
 
+  // Under MPI every rank has read and checked the same input above; ranks 1..K-1 then only simulate the
+  // parameter sets rank 0 sends (never opening the archive), and rank 0 fits, writes and prints.
+  const bool on_mpi = o.executor == "mpi";
+  if (on_mpi && o.coefficient_only)
+    throw core::InputError("calibrate --coefficient-only --executor mpi: not available (one parameter set, its setups run in threads of one process); use --executor processes --jobs N");
+  study::CalibrationOptions co;
+  co.budget = o.budget;
+  co.jobs = o.jobs;
+  co.seed = o.seed;
+  co.method = o.method == "surrogate" ? study::CalibrationOptions::Method::surrogate
+              : o.method == "direct"  ? study::CalibrationOptions::Method::direct
+                                      : study::CalibrationOptions::Method::automatic;
+  if (on_mpi && !o.coefficient_only) {
+    if (study::calibration_method(problem, co) == study::CalibrationOptions::Method::direct)
+      throw core::InputError(
+          "calibrate --executor mpi: " +
+          (o.method == "direct" ? std::string("--method direct")
+                                : "--budget " + std::to_string(o.budget > 0 ? o.budget : 4 + 4 * static_cast<int>(problem.parameters.size())) +
+                                      " (10 or more parameter sets per fitted parameter) picks the direct method, which") +
+          " is not available on MPI ranks (NLopt asks for one parameter set at a time, so the other ranks would idle); use --method surrogate, or --executor processes");
+    if (opt::mpi::rank() > 0) return opt::mpi::serve(study::calibration_evaluator(problem, co));
+    co.make_executor = [](const opt::Evaluator&) { return opt::mpi::make_executor(); };
+  }
+
   std::cout << "liftopt calibrate " << o.config << ": " << problem.setups.size() << " measured setups from " << o.measured_path << "\n";
   nlohmann::json out = {{"config", o.config}, {"measured", o.measured_path}};
   study::SetupPrediction prediction;
@@ -200,13 +225,6 @@ int run_calibrate(const CalibrateOptions& o) {
     prediction = study::predict_setups(problem, {}, jobs, study::threads_per_job(jobs), o.seed);
     std::cout << "  " << core::format_number(prediction.wall_s, 3) << " s\n";
   } else {
-    study::CalibrationOptions co;
-    co.budget = o.budget;
-    co.jobs = o.jobs;
-    co.seed = o.seed;
-    co.method = o.method == "surrogate" ? study::CalibrationOptions::Method::surrogate
-                : o.method == "direct"  ? study::CalibrationOptions::Method::direct
-                                        : study::CalibrationOptions::Method::automatic;
     co.archive_path = archive_path;
     co.resume = o.resume;
     co.overwrite = o.overwrite;
@@ -216,7 +234,7 @@ int run_calibrate(const CalibrateOptions& o) {
       std::cout << "  fitting " << p.name() << " in [" << core::format_number(p.lower, 4) << ", " << core::format_number(p.upper, 4) << "]"
                 << (p.log_scale ? " (log scale)" : "") << "\n";
     std::cout << "  budget " << (co.budget > 0 ? co.budget : 4 + 4 * static_cast<int>(params.size())) << " parameter sets x "
-              << problem.setups.size() << " DEM runs, archive " << co.archive_path << (!std::filesystem::exists(co.archive_path) ? " (new)" : o.resume ? " (resumed)" : o.overwrite ? " (replaced)" : "") << "\n"
+              << problem.setups.size() << " DEM runs" << (on_mpi ? " (one set per MPI worker rank)" : "") << ", archive " << co.archive_path << (!std::filesystem::exists(co.archive_path) ? " (new)" : o.resume ? " (resumed)" : o.overwrite ? " (replaced)" : "") << "\n"
               << std::flush;
     co.progress = [&](int index, int budget, const std::vector<double>& v, double loss, double se, double wall_s,
                       const std::string& error) {

@@ -136,7 +136,7 @@ struct CalibrateOptions {
   int budget = 0;                     ///< parameter sets simulated; 0: 4 + 4 x parameters
   std::string method = "auto";        ///< auto | surrogate | direct
   int jobs = 1;
-  std::string executor = "processes";  ///< only processes: calibrate does not run on MPI ranks
+  std::string executor = "processes";  ///< or mpi: the fit's parameter sets on ranks 1..K-1 (surrogate method only)
   std::uint64_t seed = 1;
   std::string archive_path;           ///< default: <config stem>.calibrate.db
   bool resume = false;

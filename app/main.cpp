@@ -204,8 +204,6 @@ int main(int argc, char** argv) {
     const std::pair<CLI::App*, const std::string*> executors[] = {{optimize, &op.executor}, {sweep, &sw.executor}, {calibrate, &ca.executor}};
     for (const auto& [cmd, executor] : executors) {
       if (!*cmd || *executor != "mpi") continue;
-      if (cmd == calibrate)
-        throw core::InputError("calibrate --executor mpi: not available (the fit runs its setups in threads of one process); use --executor processes");
       if (cmd->count("--jobs") > 0)
         throw core::InputError(cmd->get_name() + " --jobs: refused with --executor mpi (the worker ranks are the jobs: `mpirun -n K` gives K-1)");
       mpi.emplace(argc, argv);

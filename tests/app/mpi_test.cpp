@@ -170,6 +170,88 @@ TEST(Mpi, JobsIsRefusedWithTheMpiExecutor) {
   EXPECT_NE(r.output.find("optimize --jobs: refused with --executor mpi"), std::string::npos) << r.output;
 }
 
+/// A tiny density fit (1 parameter, 2 setups at 60 and 80 rpm, kTinyRun) into `db`, removed first.
+std::string tiny_calibration(const std::filesystem::path& db, int budget) {
+  const auto csv = scratch() / "calibrate_measured.csv";
+  std::ofstream(csv) << "setup,mill.speed_rpm,measured_net_power_W\nslow,60,0.95\nfast,80,1.25\n";
+  std::filesystem::remove(db);
+  return "calibrate " + config("tehran_lab_mill.toml") + kTinyRun + " --measured " + csv.string() +
+         " --fit materials.glass_small.density_kg_m3 --budget " + std::to_string(budget) + " --archive " + db.string();
+}
+
+// Budget 4 for one parameter: the search is its 2 space-filling sets (fixed by the seed) and the 2 emulator steps
+// learn from the records in design order, so nothing depends on which rank finished first: the same 4 parameter
+// sets, seeds, losses and per-setup powers as --jobs 2, and the same fitted value.
+TEST(Mpi, CalibrateStoresTheSameParameterSetsAsTwoJobs) {
+  REQUIRE_MPIRUN();
+  const auto jobs_db = scratch() / "calibrate_jobs.db", mpi_db = scratch() / "calibrate_mpi.db";
+  const Result jobs = liftopt(tiny_calibration(jobs_db, 4) + " --jobs 2");
+  ASSERT_EQ(jobs.status, 0) << jobs.output;
+  const Result mpi = liftopt(tiny_calibration(mpi_db, 4) + " --executor mpi", mpirun());
+  ASSERT_EQ(mpi.status, 0) << mpi.output;
+  EXPECT_NE(mpi.output.find("--executor mpi: 2 worker ranks"), std::string::npos) << mpi.output;
+  EXPECT_NE(mpi.output.find("(one set per MPI worker rank)"), std::string::npos) << mpi.output;
+  const auto a = contents(jobs_db), b = contents(mpi_db);
+  ASSERT_EQ(a.size(), 4u);
+  EXPECT_EQ(a, b);
+  const auto fitted = [](const std::string& out) {
+    const auto at = out.find("materials.glass_small.density_kg_m3 = ");
+    return at == std::string::npos ? std::string("none") : out.substr(at, out.find('\n', at) - at);
+  };
+  EXPECT_NE(fitted(jobs.output), "none") << jobs.output;
+  EXPECT_EQ(fitted(jobs.output), fitted(mpi.output));
+}
+
+// Rank 2 dies at its first parameter set: that set is one failed evaluation naming the rank, and rank 1 runs the
+// rest of the search and both emulator steps, so the fit still ends with an answer from 4 simulated sets.
+TEST(Mpi, AKilledRankIsOneFailedParameterSetAndTheFitCompletes) {
+  REQUIRE_MPIRUN();
+  const auto db = scratch() / "calibrate_killed.db";
+  const Result r = liftopt(tiny_calibration(db, 5) + " --executor mpi", mpirun("LIFTOPT_MPI_KILL_RANK_AT_FIRST_JOB=2 LIFTOPT_MPI_TIMEOUT_S=2"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("-> failed: rank 2 stopped answering"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("5 parameter sets simulated"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\nfitted values\n"), std::string::npos) << r.output;
+  int ok = 0, failed = 0;
+  for (const auto& e : opt::read_archive(db.string()).evaluations) {
+    if (e.status == opt::Status::ok) ++ok;
+    if (e.status == opt::Status::failed) {
+      ++failed;
+      EXPECT_NE(e.error.find("rank 2 stopped answering"), std::string::npos) << e.error;
+    }
+  }
+  EXPECT_EQ(ok, 4);
+  EXPECT_EQ(failed, 1);
+}
+
+// NLopt asks for one parameter set at a time, so the direct method would leave all ranks but one idle: refused on
+// every rank before any DEM run or archive, as is --coefficient-only (exit 2; without --enable-recovery mpirun passes the ranks' status on).
+TEST(Mpi, CalibrateDirectIsRefusedOnMpiRanks) {
+  REQUIRE_MPIRUN();
+  const auto db = scratch() / "calibrate_direct.db";
+  std::string prefix = ::geteuid() == 0 ? "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " : "";
+  const Result r = liftopt(tiny_calibration(db, 4) + " --method direct --executor mpi", prefix + "timeout 120 mpirun --oversubscribe -n 3 ");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("liftopt: error: calibrate --executor mpi: --method direct is not available on MPI ranks"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(db));
+  // a budget of 10 sets per parameter picks the direct method itself: the same refusal, naming the budget
+  const Result automatic = liftopt(tiny_calibration(db, 10) + " --executor mpi", mpirun());
+  EXPECT_NE(automatic.output.find("calibrate --executor mpi: --budget 10 (10 or more parameter sets per fitted parameter) picks the direct method"),
+            std::string::npos) << automatic.output;
+  EXPECT_FALSE(std::filesystem::exists(db));
+  // --coefficient-only is one parameter set: nothing for the ranks to share
+  const Result one = liftopt("calibrate " + config("tehran_lab_mill.toml") + kTinyRun + " --measured " + (scratch() / "calibrate_measured.csv").string() +
+                                 " --coefficient-only --executor mpi",
+                             mpirun());
+  EXPECT_NE(one.output.find("liftopt: error: calibrate --coefficient-only --executor mpi: not available"), std::string::npos) << one.output;
+}
+
+TEST(Mpi, CalibrateJobsIsRefusedWithTheMpiExecutor) {
+  const Result r = liftopt(tiny_calibration(scratch() / "calibrate_jobs_refused.db", 4) + " --executor mpi --jobs 2");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("calibrate --jobs: refused with --executor mpi"), std::string::npos) << r.output;
+}
+
 /// The CSV of a sweep without its wall_seconds column (the only one that differs between two runs).
 std::string without_wall_times(const std::filesystem::path& csv) {
   std::ifstream in(csv);
