@@ -133,7 +133,31 @@ void check_measured_file(const std::string& path) {
   }
 }
 
+study::CalibrationOptions study_options(const CalibrateOptions& o) {
+  study::CalibrationOptions co;
+  co.budget = o.budget;
+  co.jobs = o.jobs;
+  co.seed = o.seed;
+  co.method = o.method == "surrogate" ? study::CalibrationOptions::Method::surrogate
+              : o.method == "direct"  ? study::CalibrationOptions::Method::direct
+                                      : study::CalibrationOptions::Method::automatic;
+  return co;
+}
+
 }  // namespace
+
+void check_calibrate_on_mpi(const CalibrateOptions& o) {
+  if (o.coefficient_only)
+    throw core::InputError("calibrate --coefficient-only --executor mpi: not available (one parameter set, its setups run in threads of one process); use --executor processes --jobs N");
+  // every --fit item is one parameter ("a+b" ties two keys to one value)
+  if (study::calibration_method(o.fit.size(), study_options(o)) != study::CalibrationOptions::Method::direct) return;
+  throw core::InputError(
+      "calibrate --executor mpi: " +
+      (o.method == "direct" ? std::string("--method direct")
+                            : "--budget " + std::to_string(o.budget > 0 ? o.budget : 4 + 4 * static_cast<int>(o.fit.size())) +
+                                  " (10 or more parameter sets per fitted parameter) picks the direct method, which") +
+      " is not available on MPI ranks (NLopt asks for one parameter set at a time, so the other ranks would idle); use --method surrogate, or --executor processes");
+}
 
 int run_calibrate(const CalibrateOptions& o) {
   study::CalibrationProblem problem;
@@ -195,23 +219,8 @@ int run_calibrate(const CalibrateOptions& o) {
   // Under MPI every rank has read and checked the same input above; ranks 1..K-1 then only simulate the
   // parameter sets rank 0 sends (never opening the archive), and rank 0 fits, writes and prints.
   const bool on_mpi = o.executor == "mpi";
-  if (on_mpi && o.coefficient_only)
-    throw core::InputError("calibrate --coefficient-only --executor mpi: not available (one parameter set, its setups run in threads of one process); use --executor processes --jobs N");
-  study::CalibrationOptions co;
-  co.budget = o.budget;
-  co.jobs = o.jobs;
-  co.seed = o.seed;
-  co.method = o.method == "surrogate" ? study::CalibrationOptions::Method::surrogate
-              : o.method == "direct"  ? study::CalibrationOptions::Method::direct
-                                      : study::CalibrationOptions::Method::automatic;
-  if (on_mpi && !o.coefficient_only) {
-    if (study::calibration_method(problem, co) == study::CalibrationOptions::Method::direct)
-      throw core::InputError(
-          "calibrate --executor mpi: " +
-          (o.method == "direct" ? std::string("--method direct")
-                                : "--budget " + std::to_string(o.budget > 0 ? o.budget : 4 + 4 * static_cast<int>(problem.parameters.size())) +
-                                      " (10 or more parameter sets per fitted parameter) picks the direct method, which") +
-          " is not available on MPI ranks (NLopt asks for one parameter set at a time, so the other ranks would idle); use --method surrogate, or --executor processes");
+  study::CalibrationOptions co = study_options(o);
+  if (on_mpi && !o.coefficient_only) {  // check_calibrate_on_mpi refused the rest before MPI started
     if (opt::mpi::rank() > 0) return opt::mpi::serve(study::calibration_evaluator(problem, co));
     co.make_executor = [](const opt::Evaluator&) { return opt::mpi::make_executor(); };
   }

@@ -145,6 +145,9 @@ struct CalibrateOptions {
   std::string json_path, csv_path;
 };
 int run_calibrate(const CalibrateOptions& o);
+/// Refuses (core::InputError) what calibrate cannot spread over MPI ranks: --coefficient-only (one parameter set)
+/// and the direct method (NLopt asks for one set at a time). Called before MPI starts, so it needs no mpirun.
+void check_calibrate_on_mpi(const CalibrateOptions& o);
 
 }  // namespace liftopt::app
 

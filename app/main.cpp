@@ -206,6 +206,7 @@ int main(int argc, char** argv) {
       if (!*cmd || *executor != "mpi") continue;
       if (cmd->count("--jobs") > 0)
         throw core::InputError(cmd->get_name() + " --jobs: refused with --executor mpi (the worker ranks are the jobs: `mpirun -n K` gives K-1)");
+      if (cmd == calibrate) app::check_calibrate_on_mpi(ca);
       mpi.emplace(argc, argv);
       rank = optimizer::mpi::rank();
     }

@@ -104,9 +104,9 @@ struct CalibrationOptions {
                      double wall_s, const std::string& error)> progress;
 };
 
-/// The method a fit with these options uses (automatic resolved: the surrogate under 10 evaluations per
-/// parameter, direct otherwise).
-CalibrationOptions::Method calibration_method(const CalibrationProblem& problem, const CalibrationOptions& options);
+/// The method a fit of `parameters` parameters with these options uses (automatic resolved: the surrogate under 10
+/// evaluations per parameter, direct otherwise).
+CalibrationOptions::Method calibration_method(std::size_t parameters, const CalibrationOptions& options);
 
 /// What simulates one parameter set for calibrate: the design is the search coordinates of every parameter (log10
 /// for a log-scale one), every setup runs one after another with options.seed (common random numbers; the job's

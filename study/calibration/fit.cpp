@@ -65,16 +65,16 @@ class Borrowed final : public opt::Executor {
   opt::Executor& e_;
 };
 
-int budget_of(const CalibrationProblem& problem, const CalibrationOptions& options) {
-  return options.budget > 0 ? options.budget : 4 + 4 * static_cast<int>(problem.parameters.size());
+int budget_of(std::size_t parameters, const CalibrationOptions& options) {
+  return options.budget > 0 ? options.budget : 4 + 4 * static_cast<int>(parameters);
 }
 
 }  // namespace
 
-CalibrationOptions::Method calibration_method(const CalibrationProblem& problem, const CalibrationOptions& options) {
+CalibrationOptions::Method calibration_method(std::size_t parameters, const CalibrationOptions& options) {
   if (options.method != CalibrationOptions::Method::automatic) return options.method;
-  return budget_of(problem, options) < 10 * static_cast<int>(problem.parameters.size()) ? CalibrationOptions::Method::surrogate
-                                                                                        : CalibrationOptions::Method::direct;
+  return budget_of(parameters, options) < 10 * static_cast<int>(parameters) ? CalibrationOptions::Method::surrogate
+                                                                            : CalibrationOptions::Method::direct;
 }
 
 opt::Evaluator calibration_evaluator(const CalibrationProblem& problem, const CalibrationOptions& options) {
@@ -91,8 +91,8 @@ CalibrationResult calibrate(const CalibrationProblem& problem, const Calibration
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t d = problem.parameters.size();
   if (d == 0) throw core::InputError("calibrate: nothing to fit; give --fit materials.NAME.FIELD (or use --coefficient-only)");
-  const int budget = budget_of(problem, options);
-  const CalibrationOptions::Method method = calibration_method(problem, options);
+  const int budget = budget_of(d, options);
+  const CalibrationOptions::Method method = calibration_method(d, options);
   if (method == CalibrationOptions::Method::direct && options.make_executor)
     throw core::InputError("calibrate --method direct: not available on an executor such as --executor mpi (NLopt asks for one parameter set at a time, so the other workers would idle); use --method surrogate, or --executor processes");
   if (method == CalibrationOptions::Method::surrogate && budget < 4)

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <tuple>
@@ -224,26 +225,41 @@ TEST(Mpi, AKilledRankIsOneFailedParameterSetAndTheFitCompletes) {
   EXPECT_EQ(failed, 1);
 }
 
-// NLopt asks for one parameter set at a time, so the direct method would leave all ranks but one idle: refused on
-// every rank before any DEM run or archive, as is --coefficient-only (exit 2; without --enable-recovery mpirun passes the ranks' status on).
-TEST(Mpi, CalibrateDirectIsRefusedOnMpiRanks) {
-  REQUIRE_MPIRUN();
+// NLopt asks for one parameter set at a time, so the direct method would leave all ranks but one idle, and
+// --coefficient-only is one parameter set: both are refused (exit 2) before MPI starts, any DEM run or archive.
+TEST(Mpi, CalibrateDirectAndCoefficientOnlyAreRefusedWithTheMpiExecutor) {
   const auto db = scratch() / "calibrate_direct.db";
-  std::string prefix = ::geteuid() == 0 ? "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " : "";
-  const Result r = liftopt(tiny_calibration(db, 4) + " --method direct --executor mpi", prefix + "timeout 120 mpirun --oversubscribe -n 3 ");
+  const Result r = liftopt(tiny_calibration(db, 4) + " --method direct --executor mpi");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("liftopt: error: calibrate --executor mpi: --method direct is not available on MPI ranks"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(db));
   // a budget of 10 sets per parameter picks the direct method itself: the same refusal, naming the budget
-  const Result automatic = liftopt(tiny_calibration(db, 10) + " --executor mpi", mpirun());
+  const Result automatic = liftopt(tiny_calibration(db, 10) + " --executor mpi");
+  EXPECT_EQ(automatic.status, 2) << automatic.output;
   EXPECT_NE(automatic.output.find("calibrate --executor mpi: --budget 10 (10 or more parameter sets per fitted parameter) picks the direct method"),
             std::string::npos) << automatic.output;
   EXPECT_FALSE(std::filesystem::exists(db));
-  // --coefficient-only is one parameter set: nothing for the ranks to share
   const Result one = liftopt("calibrate " + config("tehran_lab_mill.toml") + kTinyRun + " --measured " + (scratch() / "calibrate_measured.csv").string() +
-                                 " --coefficient-only --executor mpi",
-                             mpirun());
+                             " --coefficient-only --executor mpi");
+  EXPECT_EQ(one.status, 2) << one.output;
   EXPECT_NE(one.output.find("liftopt: error: calibrate --coefficient-only --executor mpi: not available"), std::string::npos) << one.output;
+}
+
+// Only rank 0 opens the archive: when it refuses one (here a file that is no archive), it tells the waiting
+// worker ranks to stop, so mpirun ends at once with the one error (not at `timeout`, exit 124) and the file is
+// left as it was.
+TEST(Mpi, CalibrateRefusedArchiveReleasesTheWorkerRanks) {
+  REQUIRE_MPIRUN();
+  const auto db = scratch() / "calibrate_not_an_archive.db";
+  const std::string args = tiny_calibration(db, 4) + " --resume --executor mpi";
+  std::ofstream(db) << "not a database\n";
+  const Result r = liftopt(args, mpirun());
+  EXPECT_NE(r.status, 124) << r.output;
+  EXPECT_NE(r.output.find("is not a liftopt archive"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("[1/4]"), std::string::npos) << r.output;
+  std::ifstream in(db);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "not a database\n");
 }
 
 TEST(Mpi, CalibrateJobsIsRefusedWithTheMpiExecutor) {
