@@ -136,7 +136,7 @@ struct CalibrateOptions {
   int budget = 0;                     ///< parameter sets simulated; 0: 4 + 4 x parameters
   std::string method = "auto";        ///< auto | surrogate | direct
   int jobs = 1;
-  std::string executor = "processes";  ///< only processes: calibrate does not run on MPI ranks
+  std::string executor = "processes";  ///< or mpi: the fit's parameter sets on ranks 1..K-1 (surrogate method only)
   std::uint64_t seed = 1;
   std::string archive_path;           ///< default: <config stem>.calibrate.db
   bool resume = false;
@@ -145,6 +145,9 @@ struct CalibrateOptions {
   std::string json_path, csv_path;
 };
 int run_calibrate(const CalibrateOptions& o);
+/// Refuses (core::InputError) what calibrate cannot spread over MPI ranks: --coefficient-only (one parameter set)
+/// and the direct method (NLopt asks for one set at a time). Called before MPI starts, so it needs no mpirun.
+void check_calibrate_on_mpi(const CalibrateOptions& o);
 
 }  // namespace liftopt::app
 
