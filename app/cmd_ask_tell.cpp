@@ -58,7 +58,7 @@ int run_ask(const AskOptions& o) {
   if (o.list) return list_reservations(o);
   if (!(o.expire_after_h >= 0) || !std::isfinite(o.expire_after_h))
     throw core::InputError("ask: --expire-after " + core::format_general(o.expire_after_h, 6) + " h: allowed a positive number of hours");
-  const study::AskTellSetup s = study::ask_tell_setup(o.archive_path, "ask", o.config, o.overrides, o.seed_given, o.seed);
+  const study::AskTellSetup s = study::ask_tell_setup(o.archive_path, "ask", o.config, o.overrides, o.seed_given, o.seed, o.lock_wait_s);
   const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
   for (const auto& w : search.base().warnings) std::cerr << "liftopt: " << w << '\n';
   opt::SearchOptions so = search.search_options(s.seed);
@@ -80,10 +80,21 @@ int run_ask(const AskOptions& o) {
     again += p.handed_out_again;
   }
   std::cout << lines.str() << std::flush;
-  const opt::ArchiveContents a = opt::read_archive(o.archive_path);
-  int finished = 0;
-  for (const auto& e : a.evaluations) finished += e.status != opt::Status::invalid;
-  const std::size_t waiting = opt::open_reservations(a).size();
+  // The designs are reserved and printed: the counts below are a summary, and an archive busy with the next ask
+  // must not turn this ask into a failure (a script would drop the designs it already has).
+  int finished = -1;
+  std::size_t waiting = 0;
+  try {
+    const opt::ArchiveContents a = opt::read_archive_locked(o.archive_path, o.lock_wait_s);
+    finished = 0;
+    for (const auto& e : a.evaluations) finished += e.status != opt::Status::invalid;
+    waiting = opt::open_reservations(a).size();
+  } catch (const core::InputError&) {
+  }
+  if (finished < 0) {
+    std::cerr << "liftopt ask " << o.archive_path << ": " << proposals.size() << " designs handed out (the archive was busy for the summary's counts)\n";
+    return 0;
+  }
   if (proposals.empty()) {
     std::cerr << "liftopt ask " << o.archive_path << ": nothing to hand out: " << finished << " evaluations told and " << waiting
               << " reserved of a budget of " << so.budget << " (search.budget)\n";
@@ -104,7 +115,7 @@ int run_tell(const TellOptions& o) {
   std::ostringstream text;
   text << in.rdbuf();
   if (!in && !in.eof()) throw core::InputError(o.result_path + ": cannot be read");
-  const study::AskTellSetup s = study::ask_tell_setup(o.archive_path, "tell", "", {}, false, 1);
+  const study::AskTellSetup s = study::ask_tell_setup(o.archive_path, "tell", "", {}, false, 1, o.lock_wait_s);
   const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
   const opt::ResultDocument doc = opt::read_result_document(text.str(), o.result_path, search.spec().objectives);
   opt::AskTellSettings at;

@@ -102,6 +102,9 @@ Inspection inspect(const std::string& path) {
     sqlite3_close(db);
     return {Inspection::Kind::damaged, what};
   }
+  // another process's transaction (an ask, a tell, a search committing) makes SQLite busy for a moment: wait for
+  // it, as read_archive does, rather than call a busy archive damaged
+  sqlite3_busy_timeout(db, 10000);
   auto rows = [&](const char* sql, std::vector<std::string>& out) {
     sqlite3_stmt* st = nullptr;
     if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK) return std::string(sqlite3_errmsg(db));
@@ -743,6 +746,20 @@ void Archive::begin() { impl_->exec("BEGIN IMMEDIATE"); }
 void Archive::commit() { impl_->exec("COMMIT"); }
 void Archive::rollback() noexcept {
   if (impl_->db && !sqlite3_get_autocommit(impl_->db)) sqlite3_exec(impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
+}
+
+ArchiveContents read_archive_locked(const std::string& path, double lock_wait_s) {
+  Archive::Impl holder;
+  holder.path = path;
+  holder.lock(lock_wait_s);
+  try {
+    ArchiveContents c = read_archive(path);
+    holder.unlock();
+    return c;
+  } catch (...) {
+    holder.unlock();
+    throw;
+  }
 }
 
 }  // namespace liftopt::optimizer

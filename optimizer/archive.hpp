@@ -135,6 +135,7 @@ class Archive {
 
  private:
   friend struct ArchiveContents read_archive(const std::string& path);
+  friend struct ArchiveContents read_archive_locked(const std::string& path, double lock_wait_s);
   Archive() = default;
   struct Impl;
   std::unique_ptr<Impl> impl_;
@@ -157,5 +158,10 @@ struct ArchiveContents {
 /// core::InputError when the file is missing, is not a liftopt archive or is damaged. It takes no lock: the front
 /// of a search still running can be read.
 ArchiveContents read_archive(const std::string& path);
+
+/// read_archive under the archive's lock (ARCHIVE.lock), waited for up to `lock_wait_s` seconds: for ask and tell,
+/// whose reads must not see an archive another ask is creating or writing. Throws core::InputError when the lock
+/// is not had in time.
+ArchiveContents read_archive_locked(const std::string& path, double lock_wait_s);
 
 }  // namespace liftopt::optimizer

@@ -37,7 +37,7 @@ class Search {
     }
     const bool seed_given = !seed.is_none();
     const std::uint64_t s = seed_given ? seed.cast<std::uint64_t>() : 1;
-    setup_ = study::ask_tell_setup(archive_, "Search", config.is_none() ? "" : path_text(config), texts, seed_given, s);
+    setup_ = study::ask_tell_setup(archive_, "Search", config.is_none() ? "" : path_text(config), texts, seed_given, s, wait_s_);
     search_ = std::make_unique<study::MillSearch>(std::make_shared<const study::SpecSource>(app::load_config_source(setup_.config, setup_.overrides)));
     warn(search_->base().warnings);
   }
@@ -72,7 +72,11 @@ class Search {
     const opt::ResultDocument doc = opt::read_result_document(text, "Search.tell result", search_->spec().objectives);
     opt::AskTellSettings at;
     at.lock_wait_s = wait_s_;
-    const opt::Told t = opt::tell(archive_, search_->spec(), search_->search_options(setup_.seed), id, doc, at);
+    opt::Told t;
+    {
+      py::gil_scoped_release release;  // it may wait up to wait_s for the archive's lock
+      t = opt::tell(archive_, search_->spec(), search_->search_options(setup_.seed), id, doc, at);
+    }
     py::dict d;
     d["evaluation_id"] = t.record.id;
     d["status"] = opt::status_name(t.record.status);
@@ -85,7 +89,7 @@ class Search {
   /// The reservations not yet told, oldest first.
   py::list reservations() const {
     py::list out;
-    for (const auto& s : opt::open_reservations(opt::read_archive(archive_))) {
+    for (const auto& s : opt::open_reservations(opt::read_archive_locked(archive_, wait_s_))) {
       py::dict d;
       d["id"] = s.reservation.id;
       d["submission"] = s.reservation.submission;

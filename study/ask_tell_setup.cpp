@@ -13,7 +13,8 @@ namespace liftopt::study {
 namespace opt = liftopt::optimizer;
 
 AskTellSetup ask_tell_setup(const std::string& archive, const std::string& command, const std::string& given_config,
-                            const std::vector<std::string>& given_overrides, bool seed_given, std::uint64_t seed) {
+                            const std::vector<std::string>& given_overrides, bool seed_given, std::uint64_t seed,
+                            double lock_wait_s) {
   AskTellSetup s;
   s.seed = seed;
   std::error_code ec;
@@ -30,7 +31,7 @@ AskTellSetup ask_tell_setup(const std::string& archive, const std::string& comma
       throw core::InputError("archive " + archive + ": no such file; the first ask of a search needs --config CONFIG (and its --set texts) to create it");
     return s;
   }
-  const opt::ArchiveContents a = opt::read_archive(archive);
+  const opt::ArchiveContents a = opt::read_archive_locked(archive, lock_wait_s);
   if (!seed_given) {
     const auto it = a.identity.find("search.seed");
     const std::string stored = it == a.identity.end() ? "" : it->second;

@@ -22,8 +22,10 @@ struct AskTellSetup {
 };
 
 /// `given_config` empty: the stored config and --set texts (refused when the archive has none, or is missing).
-/// `command` names the caller in messages ("ask", "tell", "Search"). Throws core::InputError.
+/// `command` names the caller in messages ("ask", "tell", "Search"). The archive is read under its lock, waited
+/// for up to `lock_wait_s` seconds (another ask may be creating or writing it). Throws core::InputError.
 AskTellSetup ask_tell_setup(const std::string& archive, const std::string& command, const std::string& given_config,
-                            const std::vector<std::string>& given_overrides, bool seed_given, std::uint64_t seed);
+                            const std::vector<std::string>& given_overrides, bool seed_given, std::uint64_t seed,
+                            double lock_wait_s);
 
 }  // namespace liftopt::study

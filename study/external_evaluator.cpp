@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -44,6 +45,26 @@ std::vector<std::string> command_words(const std::string& command, const std::st
     words.push_back(w);
   }
   return words;
+}
+
+/// The first of {request}, {result}, {work_dir}, {config_dir} that stands inside single or double quotes of the
+/// command ("" when none): each is replaced by a shell-quoted path, which quotes around it would break.
+std::string quoted_placeholder(const std::string& command) {
+  char quote = 0;
+  for (std::size_t i = 0; i < command.size(); ++i) {
+    const char ch = command[i];
+    if (quote == 0 && ch == '\\') {
+      ++i;  // an escaped character outside quotes
+    } else if (quote == 0 && (ch == '\'' || ch == '"')) {
+      quote = ch;
+    } else if (quote != 0 && ch == quote) {
+      quote = 0;
+    } else if (quote != 0 && ch == '{') {
+      for (const char* name : {"{request}", "{result}", "{work_dir}", "{config_dir}"})
+        if (command.compare(i, std::strlen(name), name) == 0) return name;
+    }
+  }
+  return "";
 }
 
 bool system_file(const std::string& path) {
@@ -100,6 +121,9 @@ std::optional<ExternalEvaluatorSpec> read_evaluator_table(const SpecSource& sour
     if (c->find_first_not_of(" \t") == std::string::npos) problem(table.get("command"), "command", "must not be empty (got \"" + *c + "\")");
     else if (c->find_first_of("\n\r") != std::string::npos)
       problem(table.get("command"), "command", "must be one line (got a line break; join the lines with ; or && , or put them in a script)");
+    else if (const std::string q = quoted_placeholder(*c); !q.empty())
+      problem(table.get("command"), "command",
+              q + " is inside quotes (got \"" + *c + "\"): liftopt replaces it by a path already quoted for the shell, so write it bare");
     else e.command = *c;
   }
   if (const Node* n = table.get("timeout_s")) {

@@ -7,9 +7,11 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "optimizer/archive.hpp"
@@ -195,4 +197,28 @@ TEST(AskTellCli, AskWaitsForABusyArchiveAndGivesUpAfterWait) {
   const Result free = run_cli(cmd + " --wait 0.5");
   ASSERT_EQ(free.status, 0) << free.output;
   EXPECT_EQ(requests(free.output).size(), 1u);
+}
+
+// Many tasks of a job array asking at once, the first of them creating the archive: every one gets its design
+// (none is told "damaged" or "not a liftopt archive" while another is creating or writing it), and no two the same.
+TEST(AskTellCli, ManyAsksAtOnceOnANewArchiveAllGetTheirOwnDesign) {
+  const std::string db = fresh("crowd.db");
+  const auto dir = scratch() / "crowd";
+  std::filesystem::create_directories(dir);
+  std::string script;
+  for (int i = 0; i < 20; ++i)
+    script += "(" + std::string(LIFTOPT_BINARY) + " ask " + db + " --config " + config("tehran_lab_mill.toml") +
+              " --set search.budget=40 --set search.initial_designs=30 --wait 60 > " + (dir / std::to_string(i)).string() +
+              ".out 2>&1; echo $? > " + (dir / std::to_string(i)).string() + ".rc) & ";
+  ASSERT_EQ(std::system(("sh -c '" + script + "wait'").c_str()), 0);
+  std::set<std::int64_t> ids;
+  for (int i = 0; i < 20; ++i) {
+    std::ifstream rc(dir / (std::to_string(i) + ".rc")), out(dir / (std::to_string(i) + ".out"));
+    int status = -1;
+    rc >> status;
+    const std::string text((std::istreambuf_iterator<char>(out)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(status, 0) << text;
+    for (const auto& r : requests(text)) ids.insert(r["id"].get<std::int64_t>());
+  }
+  EXPECT_EQ(ids.size(), 20u);
 }

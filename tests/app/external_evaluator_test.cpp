@@ -131,6 +131,24 @@ TEST(ExternalEvaluator, AScriptNextToTheConfigNamedWithoutItsFolderIsRefused) {
                           "design's work folder"), std::string::npos) << r.output;
 }
 
+// A placeholder is replaced by a path already quoted for the shell: inside quotes it would carry the quotes into
+// the path ("'/.../request.json'") and every run would fail, so it is refused before anything runs.
+TEST(ExternalEvaluator, APlaceholderInsideQuotesIsRefused) {
+  const fs::path dir = scratch("quoted");
+  for (const std::string command : {"/bin/ls \"{request}\"", "/bin/sh -c 'cat {result}'"}) {
+    const fs::path cfg = write(dir / "problem.toml", generic_config(command));
+    const Result r = run_cli("optimize " + cfg.string() + " --archive " + (dir / "a.db").string() + " --csv '' --plot ''");
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("search.evaluator.command: {re"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("is inside quotes"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir / "a.db"));
+  }
+  // bare, it is accepted (and outside quotes a quote elsewhere in the command is no matter)
+  const fs::path ok = write(dir / "ok.toml", generic_config("/bin/echo 'x' {request} > /dev/null"));
+  const Result r = run_cli("optimize " + ok.string() + " --budget 1 --initial 1 --archive " + (dir / "ok.db").string() + " --csv '' --plot ''");
+  EXPECT_EQ(r.output.find("is inside quotes"), std::string::npos) << r.output;
+}
+
 TEST(ExternalEvaluator, AResumeWithAnotherCommandOrAChangedScriptIsRefused) {
   const fs::path dir = scratch("resume");
   const std::string answer = "echo '{\"objectives\": {\"f1\": 1, \"f2\": 2}}' > \"$LIFTOPT_RESULT\"\n";
