@@ -149,7 +149,7 @@ Outcome run_command(const std::string& command, const fs::path& dir, const std::
   }
   if (pid == 0) {
     ::setpgid(0, 0);
-    // the shell dies with the worker that waits for it (a killed search leaves no simulation behind)
+    // the shell dies with the worker that waits for it; the guard below takes the rest of its group
     if (::prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || ::getppid() != parent) ::_exit(126);
     ::dup2(in, 0), ::dup2(out, 1), ::dup2(err, 2);
     // the worker's other descriptors (the result pipe, the archive) are not the command's
@@ -162,6 +162,29 @@ Outcome run_command(const std::string& command, const fs::path& dir, const std::
   }
   ::setpgid(pid, pid);  // also here, so the group exists before any kill below whichever process runs first
   ::close(out), ::close(err), ::close(in);
+  // A guard in the command's process group kills the whole group when this worker goes, however it goes: the
+  // shell alone dies with the worker (PDEATHSIG), but what the shell started (a solver, a driver's children)
+  // would live on, orphaned, after a search killed with SIGTERM or SIGKILL. The guard waits for the end of a
+  // pipe whose only writer is this worker; a worker that dies closes it.
+  int guard_pipe[2] = {-1, -1};
+  pid_t guard = -1;
+  if (::pipe2(guard_pipe, O_CLOEXEC) == 0) {
+    guard = ::fork();
+    if (guard == 0) {
+      ::setpgid(0, pid);
+      ::signal(SIGTERM, SIG_IGN);  // the time-out's SIGTERM is for the command; the guard stays to the SIGKILL
+      ::dup2(guard_pipe[0], 3);
+      ::syscall(SYS_close_range, 4u, ~0u, 0u);
+      ::close(0), ::close(1), ::close(2);
+      char byte;
+      while (::read(3, &byte, 1) < 0 && errno == EINTR) {
+      }
+      ::kill(0, SIGKILL);  // the group, the guard with it
+      ::_exit(0);
+    }
+    ::close(guard_pipe[0]);
+    if (guard > 0) ::setpgid(guard, pid);
+  }
   const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, pid, 0));
   Outcome o;
   if (!wait_for_exit(pid, pidfd, timeout_s > 0 ? timeout_s : -1)) {
@@ -170,10 +193,15 @@ Outcome run_command(const std::string& command, const fs::path& dir, const std::
     wait_for_exit(pid, pidfd, grace_s);
   }
   // the leader is a zombie or still running: its group id cannot be reused yet, so this reaches only its own
+  // (the guard included)
   ::kill(-pid, SIGKILL);
   if (pidfd >= 0) ::close(pidfd);
   while (::waitpid(pid, &o.status, 0) < 0 && errno == EINTR) {
   }
+  if (guard_pipe[1] >= 0) ::close(guard_pipe[1]);
+  if (guard > 0)
+    while (::waitpid(guard, nullptr, 0) < 0 && errno == EINTR) {
+    }
   return o;
 }
 

@@ -40,6 +40,7 @@
 #include <cstring>
 #include <deque>
 #include <future>
+#include <memory>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -455,13 +456,19 @@ int serve(const Evaluator& evaluator) {
       r.ticket = job.ticket;
     }
     // a large result is sent only once rank 0 takes it: wait for that without giving up the watch on rank 0
-    const std::string out = result_json(r);
+    auto out = std::make_unique<std::string>(result_json(r));
     MPI_Request sent = MPI_REQUEST_NULL;
-    MPI_Isend(out.data(), static_cast<int>(out.size()), MPI_CHAR, 0, kResult, MPI_COMM_WORLD, &sent);
+    MPI_Isend(out->data(), static_cast<int>(out->size()), MPI_CHAR, 0, kResult, MPI_COMM_WORLD, &sent);
     for (int complete = 0;;) {
       if (MPI_Test(&sent, &complete, MPI_STATUS_IGNORE) != MPI_SUCCESS || complete) break;
       rank0.drain_pings();
-      if (rank0.silent()) return rank0.give_up();
+      if (rank0.silent()) {
+        // the send may still read the buffer: it is left allocated to the end of the process (as rank 0 keeps a
+        // lost worker's), and the request is released
+        (void)out.release();
+        MPI_Request_free(&sent);
+        return rank0.give_up();
+      }
       std::this_thread::sleep_for(kPollSleep);
     }
   }

@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -259,4 +261,40 @@ TEST(ExternalEvaluator, Zdt1ExampleMatchesTheBuiltInProblemWithinTwoPercent) {
   const double external_ratio = read_json(dir / "external.json")["hypervolume"].get<double>() / true_hv;
   EXPECT_GT(builtin_ratio, 0.9);
   EXPECT_NEAR(external_ratio, builtin_ratio, 0.02 * builtin_ratio) << external.output;
+}
+
+// A search stopped with SIGTERM (scancel, timeout) while a command runs: the command's own children (here a
+// sleep started by the shell) go with it, not only the shell.
+TEST(ExternalEvaluator, AKilledSearchLeavesNoSimulationBehind) {
+  const fs::path dir = scratch("killed");
+  // a sleep of a length no other process uses, so that pgrep finds only this one
+  const std::string seconds = std::to_string(300 + ::getpid() % 600) + ".25";
+  const fs::path cfg = write(dir / "problem.toml", generic_config("touch {work_dir}/started; /bin/sleep " + seconds + "; echo done"));
+  const std::string log = (dir / "search.log").string();
+  const std::string start = "sh -c '" + std::string(LIFTOPT_BINARY) + " optimize " + cfg.string() + " --archive " +
+                            (dir / "k.db").string() + " --csv \"\" --plot \"\" > " + log + " 2>&1 & echo $! > " +
+                            (dir / "pid").string() + "'";
+  ASSERT_EQ(std::system(start.c_str()), 0);
+  bool started = false;
+  for (int i = 0; i < 200 && !started; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (const auto& e : fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied))
+      started = started || e.path().filename() == "started";
+  }
+  ASSERT_TRUE(started) << "the command never ran";
+  std::ifstream pid_in(dir / "pid");
+  long pid = 0;
+  pid_in >> pid;
+  ASSERT_GT(pid, 0);
+  // "[s]leep": the pattern must not match the command line of the shell that runs pgrep
+  const std::string find = "pgrep -f '[s]leep " + seconds + "' > /dev/null";
+  ASSERT_EQ(std::system(find.c_str()), 0) << "the sleep is not running";
+  ASSERT_EQ(::kill(static_cast<pid_t>(pid), SIGTERM), 0);
+  bool gone = false;
+  for (int i = 0; i < 100 && !gone; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    gone = std::system(find.c_str()) != 0;
+  }
+  EXPECT_TRUE(gone) << "the command's sleep outlived the search";
+  if (!gone) (void)std::system(("pkill -f '[s]leep " + seconds + "'").c_str());
 }
