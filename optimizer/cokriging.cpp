@@ -198,24 +198,11 @@ CoKriging CoKriging::fit(std::vector<FidelityData> levels, const GpFitOptions& o
   }
   const auto dim = static_cast<unsigned>(ck.data_[0].x.cols() + 2);
   const auto dd = static_cast<Eigen::Index>(dim - 2);
-  std::vector<double> lo(dim), hi(dim);
-  for (Eigen::Index j = 0; j < dd; ++j) {
-    lo[j] = std::log(o.min_lengthscale);
-    hi[j] = std::log(o.max_lengthscale);
-  }
   // delta's signal variance may go 100x above the GP's bound (relative to s0^2): a discrepancy that is a trend
   // (Forrester's f_e - 2 f_c is linear) is a Matern GP with a long length scale and a large variance; capped at the
   // GP's bound, Forrester's 4-point example fits rho = 0.94 instead of its likelihood maximum near 2 (measured).
-  lo[dd] = std::log(o.min_signal_variance);
-  hi[dd] = std::log(o.max_signal_variance * kDeltaSignalHeadroom);
-  lo[dd + 1] = std::log(o.min_nugget);
-  hi[dd + 1] = std::log(o.max_nugget);
-  auto clamp_start = [&](std::vector<double> t) {
-    for (unsigned i = 0; i < dim; ++i) t[i] = std::min(hi[i], std::max(lo[i], t[i]));
-    return t;
-  };
+  const HyperparameterBox box = hyperparameter_box(dd, o, kDeltaSignalHeadroom);
   std::mt19937_64 rng(o.seed ^ 0x9e3779b97f4a7c15ULL);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::size_t l = 1; l < nl; ++l) {
     const int li = static_cast<int>(l);
     const FidelityData& d = ck.data_[l];
@@ -226,14 +213,9 @@ CoKriging CoKriging::fit(std::vector<FidelityData> levels, const GpFitOptions& o
     std::vector<std::vector<double>> starts;
     if (warm && warm_start->kernels[l].log_lengthscales.size() == dd) {
       const Eigen::VectorXd t = warm_start->kernels[l].packed();
-      starts.push_back(clamp_start(std::vector<double>(t.data(), t.data() + t.size())));
+      starts.push_back(box.clamp(std::vector<double>(t.data(), t.data() + t.size())));
     }
-    {
-      std::vector<double> t(dim, std::log(0.3));
-      t[dd] = 0.0;
-      t[dd + 1] = std::log(1e-4);
-      starts.push_back(clamp_start(t));
-    }
+    starts.push_back(box.clamp(default_hyperparameter_start(dd)));
     {
       // A smooth-discrepancy start (length scale 5, variance 100 s0^2): a trend-like delta is a separate local
       // maximum of the likelihood that starts at short length scales do not reach (Forrester's 4-point example:
@@ -241,26 +223,13 @@ CoKriging CoKriging::fit(std::vector<FidelityData> levels, const GpFitOptions& o
       std::vector<double> t(dim, std::log(5.0));
       t[dd] = std::log(100.0);
       t[dd + 1] = std::log(1e-6);
-      starts.push_back(clamp_start(t));
+      starts.push_back(box.clamp(t));
     }
-    while (static_cast<int>(starts.size()) < std::max(o.starts, 1)) {
-      std::vector<double> t(dim);
-      for (Eigen::Index j = 0; j < dd; ++j) t[j] = std::log(0.05) + u(rng) * (std::log(2.0) - std::log(0.05));
-      t[dd] = std::log(0.3) + u(rng) * (std::log(3.0) - std::log(0.3));
-      t[dd + 1] = std::log(1e-6) + u(rng) * (std::log(1e-3) - std::log(1e-6));
-      starts.push_back(clamp_start(t));
-    }
+    while (static_cast<int>(starts.size()) < std::max(o.starts, 1)) starts.push_back(box.clamp(random_hyperparameter_start(dd, rng)));
     // At least the default and the smooth start, even with starts = 1 (each start costs one level-l fit, cheap).
     starts.resize(static_cast<std::size_t>(std::max(o.starts, 2)));
     LevelFitData fd{&lik, -std::numeric_limits<double>::infinity(), starts.front()};
-    NloptSettings settings;
-    settings.algorithm = NloptAlgorithm::lbfgs;
-    settings.maximise = true;
-    settings.lower = lo;
-    settings.upper = hi;
-    settings.max_evaluations = o.max_evaluations;
-    settings.ftol_rel = 1e-7;
-    settings.xtol_rel = 1e-5;
+    const NloptSettings settings = hyperparameter_fit_settings(box, o.max_evaluations);
     for (auto& start : starts) optimise_with_nlopt(std::ref(fd), settings, start);
     const Eigen::Map<const Eigen::VectorXd> best(fd.best_x.data(), dim);
     double rho = 0;

@@ -169,6 +169,53 @@ void GaussianProcess::condition() {
   alpha_ = llt_.solve(ys_);
 }
 
+std::vector<double> HyperparameterBox::clamp(std::vector<double> t) const {
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = std::min(upper[i], std::max(lower[i], t[i]));
+  return t;
+}
+
+HyperparameterBox hyperparameter_box(Eigen::Index inputs, const GpFitOptions& o, double signal_headroom) {
+  const auto d = static_cast<std::size_t>(inputs);
+  HyperparameterBox b;
+  b.lower.assign(d + 2, std::log(o.min_lengthscale));
+  b.upper.assign(d + 2, std::log(o.max_lengthscale));
+  b.lower[d] = std::log(o.min_signal_variance);
+  b.upper[d] = std::log(o.max_signal_variance * signal_headroom);
+  b.lower[d + 1] = std::log(o.min_nugget);
+  b.upper[d + 1] = std::log(o.max_nugget);
+  return b;
+}
+
+std::vector<double> default_hyperparameter_start(Eigen::Index inputs) {
+  const auto d = static_cast<std::size_t>(inputs);
+  std::vector<double> t(d + 2, std::log(0.3));
+  t[d] = 0.0;
+  t[d + 1] = std::log(1e-4);
+  return t;
+}
+
+std::vector<double> random_hyperparameter_start(Eigen::Index inputs, std::mt19937_64& rng) {
+  const auto d = static_cast<std::size_t>(inputs);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> t(d + 2);
+  for (std::size_t j = 0; j < d; ++j) t[j] = std::log(0.05) + u(rng) * (std::log(2.0) - std::log(0.05));
+  t[d] = std::log(0.3) + u(rng) * (std::log(3.0) - std::log(0.3));
+  t[d + 1] = std::log(1e-6) + u(rng) * (std::log(1e-3) - std::log(1e-6));
+  return t;
+}
+
+NloptSettings hyperparameter_fit_settings(const HyperparameterBox& box, int max_evaluations) {
+  NloptSettings settings;
+  settings.algorithm = NloptAlgorithm::lbfgs;
+  settings.maximise = true;
+  settings.lower = box.lower;
+  settings.upper = box.upper;
+  settings.max_evaluations = max_evaluations;
+  settings.ftol_rel = 1e-7;
+  settings.xtol_rel = 1e-5;
+  return settings;
+}
+
 GaussianProcess GaussianProcess::fit(Eigen::MatrixXd x, Eigen::VectorXd y, Eigen::VectorXd noise_variance,
                                      const GpFitOptions& o, const std::optional<GpHyperparameters>& warm_start) {
   GaussianProcess gp;
@@ -178,51 +225,19 @@ GaussianProcess GaussianProcess::fit(Eigen::MatrixXd x, Eigen::VectorXd y, Eigen
   gp.standardise();
   const auto d = gp.x_.rows();
   const auto dim = static_cast<unsigned>(d + 2);
-  std::vector<double> lo(dim), hi(dim);
-  for (Eigen::Index j = 0; j < d; ++j) {
-    lo[j] = std::log(o.min_lengthscale);
-    hi[j] = std::log(o.max_lengthscale);
-  }
-  lo[d] = std::log(o.min_signal_variance);
-  hi[d] = std::log(o.max_signal_variance);
-  lo[d + 1] = std::log(o.min_nugget);
-  hi[d + 1] = std::log(o.max_nugget);
-
+  const HyperparameterBox box = hyperparameter_box(d, o);
   std::vector<std::vector<double>> starts;
-  auto clamp_start = [&](std::vector<double> t) {
-    for (unsigned i = 0; i < dim; ++i) t[i] = std::min(hi[i], std::max(lo[i], t[i]));
-    return t;
-  };
   if (warm_start && warm_start->log_lengthscales.size() == d) {
     const Eigen::VectorXd t = warm_start->packed();
-    starts.push_back(clamp_start(std::vector<double>(t.data(), t.data() + t.size())));
+    starts.push_back(box.clamp(std::vector<double>(t.data(), t.data() + t.size())));
   }
-  {
-    std::vector<double> t(dim, std::log(0.3));
-    t[d] = 0.0;
-    t[d + 1] = std::log(1e-4);
-    starts.push_back(clamp_start(t));
-  }
+  starts.push_back(box.clamp(default_hyperparameter_start(d)));
   std::mt19937_64 rng(o.seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  while (static_cast<int>(starts.size()) < std::max(o.starts, 1)) {
-    std::vector<double> t(dim);
-    for (Eigen::Index j = 0; j < d; ++j) t[j] = std::log(0.05) + u(rng) * (std::log(2.0) - std::log(0.05));
-    t[d] = std::log(0.3) + u(rng) * (std::log(3.0) - std::log(0.3));
-    t[d + 1] = std::log(1e-6) + u(rng) * (std::log(1e-3) - std::log(1e-6));
-    starts.push_back(clamp_start(t));
-  }
+  while (static_cast<int>(starts.size()) < std::max(o.starts, 1)) starts.push_back(box.clamp(random_hyperparameter_start(d, rng)));
   starts.resize(static_cast<std::size_t>(std::max(o.starts, 1)));
 
   FitData data{&gp, -std::numeric_limits<double>::infinity(), starts.front()};
-  NloptSettings settings;
-  settings.algorithm = NloptAlgorithm::lbfgs;
-  settings.maximise = true;
-  settings.lower = lo;
-  settings.upper = hi;
-  settings.max_evaluations = o.max_evaluations;
-  settings.ftol_rel = 1e-7;
-  settings.xtol_rel = 1e-5;
+  const NloptSettings settings = hyperparameter_fit_settings(box, o.max_evaluations);
   for (auto& start : starts) {
     // Whatever the status (roundoff or a failed line search end some starts), data.best_x holds the best
     // hyperparameters seen.

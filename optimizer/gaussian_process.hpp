@@ -1,9 +1,13 @@
 #pragma once
 #include <cstdint>
 #include <optional>
+#include <random>
+#include <vector>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+
+#include "optimizer/nlopt_minimise.hpp"
 
 /// Gaussian-process regression for one objective: ARD Matern-5/2 kernel, standardised outputs, per-observation
 /// noise variance plus a fitted nugget, hyperparameters by maximum log marginal likelihood (Rasmussen & Williams
@@ -33,6 +37,21 @@ struct GpFitOptions {
   double max_nugget = 1e-1;
   std::uint64_t seed = 1;
 };
+
+/// The box a hyperparameter fit searches (packed order, log space) for `inputs` length scales: the bounds of
+/// `options`, the signal variance's upper bound times `signal_headroom` (co-kriging's discrepancy needs more).
+struct HyperparameterBox {
+  std::vector<double> lower, upper;
+  /// `t` moved into the box.
+  std::vector<double> clamp(std::vector<double> t) const;
+};
+HyperparameterBox hyperparameter_box(Eigen::Index inputs, const GpFitOptions& options, double signal_headroom = 1.0);
+/// The default start: length scales 0.3, signal variance 1, nugget 1e-4.
+std::vector<double> default_hyperparameter_start(Eigen::Index inputs);
+/// A random start, log-uniform: length scales in [0.05, 2], signal variance in [0.3, 3], nugget in [1e-6, 1e-3].
+std::vector<double> random_hyperparameter_start(Eigen::Index inputs, std::mt19937_64& rng);
+/// The NLopt settings of a hyperparameter fit: L-BFGS maximising the likelihood within `box`.
+NloptSettings hyperparameter_fit_settings(const HyperparameterBox& box, int max_evaluations);
 
 /// Posterior of the latent function at one input, in the original output units.
 struct GpPrediction {
