@@ -273,6 +273,7 @@ int run_optimize(const OptimizeOptions& o) {
   so.identity = search.identity;
   so.reference_point = search.reference_point;
   so.levels = search.levels;
+  so.fidelity_rule = search.fidelity_rule;
   so.cpu_budget_s = o.cpu_budget_s;
   if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
   const bool multi = so.levels.size() >= 2;
@@ -296,8 +297,11 @@ int run_optimize(const OptimizeOptions& o) {
     std::cout << "  multi-fidelity: levels";
     for (std::size_t l = 0; l < so.levels.size(); ++l) std::cout << (l ? ", " : " ") << so.levels[l];
     std::cout << " (cheapest first; only " << so.levels.back() << " rows are reported); the first "
-              << opt::initial_high_design_count(spec.space, so) << " space-filling designs also at every higher level; the cheaper "
-              << "levels take at most " << core::format_number(100 * so.cheap_cpu_share_max, 3) << " % of the CPU seconds; each level's "
+              << opt::initial_high_design_count(spec.space, so) << " space-filling designs also at every higher level; "
+              << (so.fidelity_rule == opt::FidelityRule::design_then_level
+                      ? "each design by the full level's acquisition, run at the cheapest level still uncertain there"
+                      : "design and level by augmented expected improvement")
+              << "; the cheaper levels take at most " << core::format_number(100 * so.cheap_cpu_share_max, 3) << " % of the CPU seconds; each level's "
               << "cost is its measured mean wall time per run\n";
   }
   if (so.cpu_budget_s > 0)

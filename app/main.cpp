@@ -1,6 +1,7 @@
 // liftopt: finds the best lifter design for a tumbling ball mill. This file only parses the command line.
 #include <CLI/CLI.hpp>
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -57,6 +58,24 @@ const CLI::Validator seed_check(
     },
     "UINT64");
 
+/// CLI11's own PositiveNumber / NonNegativeNumber print their range as 0 to 1.8e308 written out in full (over 300
+/// digits); these say what is allowed in words.
+CLI::Validator number_check(bool zero_allowed) {
+  return CLI::Validator(
+      [zero_allowed](std::string& s) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const double v = std::strtod(s.c_str(), &end);
+        const bool number = !s.empty() && end && *end == '\0' && errno != ERANGE && std::isfinite(v);
+        if (!number || (zero_allowed ? v < 0 : v <= 0))
+          return std::string("must be a number ") + (zero_allowed ? ">= 0" : "> 0") + " (got " + s + ")";
+        return "";
+      },
+      zero_allowed ? "NONNEGATIVE" : "POSITIVE");
+}
+const CLI::Validator positive = number_check(false);
+const CLI::Validator non_negative = number_check(true);
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -74,7 +93,7 @@ int main(int argc, char** argv) {
   geometry->add_option("--stl", geo.stl_path, "write shell + lifters + lids as a watertight STL (metres)");
   geometry->add_flag("!--binary", geo.stl_ascii, "write binary STL instead of ASCII");
   geometry->add_option("--chord-tolerance", geo.chord_tolerance_m, "largest distance of the STL facets from the true surface [m]")
-      ->check(CLI::PositiveNumber);
+      ->check(positive);
   geometry->add_option("--picture", geo.picture_path, "draw the dimensioned lifter layout, .png or .svg");
 
   app::EvaluateOptions ev;
@@ -110,7 +129,7 @@ int main(int argc, char** argv) {
   add_set_option(sweep, sw.overrides);
   sweep->add_option("--grid", sw.grids, "a swept key and its values, e.g. --grid lifters.count=4,6,8 (repeatable)")
       ->type_name("KEY=V1,V2,...")->allow_extra_args(false)->required();
-  sweep->add_option("--jobs", sw.jobs, "designs simulated at the same time")->check(CLI::PositiveNumber);
+  sweep->add_option("--jobs", sw.jobs, "designs simulated at the same time")->check(positive);
   add_executor_option(sweep, sw.executor);
   sweep->add_option("--csv", sw.csv_path, "CSV of every design (default sweep.csv; empty = none)");
   sweep->add_option("--json", sw.json_path, "JSON of every design's full evaluation");
@@ -123,8 +142,8 @@ int main(int argc, char** argv) {
   add_set_option(trajectory, tr.overrides);
   trajectory->add_option("--face-angle", tr.face_angles_deg, "leading face angles from radial [deg], e.g. 10,20,30")->delimiter(',');
   trajectory->add_option("--speed", tr.speeds, "mill speeds as fractions of critical, e.g. 0.7,0.8,0.9")->delimiter(',');
-  trajectory->add_option("--ball", tr.ball_diameter_m, "ball diameter [m] (default: the largest of the config)")->check(CLI::PositiveNumber);
-  trajectory->add_option("--friction", tr.friction, "ball-lifter friction (default: the smaller of the two materials')")->check(CLI::NonNegativeNumber);
+  trajectory->add_option("--ball", tr.ball_diameter_m, "ball diameter [m] (default: the largest of the config)")->check(positive);
+  trajectory->add_option("--friction", tr.friction, "ball-lifter friction (default: the smaller of the two materials')")->check(non_negative);
   trajectory->add_option("--charge-incline", tr.charge_incline_deg, "incline of the charge surface [deg]")->check(CLI::Range(0.0, 80.0));
   trajectory->add_option("--csv", tr.csv_path, "write the table as CSV");
 
@@ -134,11 +153,11 @@ int main(int argc, char** argv) {
   add_set_option(optimize, op.overrides);
   optimize->add_option("--problem", op.problem, "a built-in test problem instead of a mill")->check(CLI::IsMember({"zdt1", "zdt2", "zdt3", "dtlz2"}));
   optimize->add_option("--noise", op.noise_fraction, "test problems: Gaussian noise as a fraction of each objective's range")->check(CLI::Range(0.0, 1.0));
-  optimize->add_option("--budget", op.budget, "evaluations to run (default: search.budget; 100 for --problem)")->check(CLI::PositiveNumber);
-  optimize->add_option("--batch", op.batch, "proposals per round (default: search.batch)")->check(CLI::PositiveNumber);
-  optimize->add_option("--jobs", op.jobs, "evaluations at once (worker processes)")->check(CLI::PositiveNumber);
+  optimize->add_option("--budget", op.budget, "evaluations to run (default: search.budget; 100 for --problem)")->check(positive);
+  optimize->add_option("--batch", op.batch, "proposals per round (default: search.batch)")->check(positive);
+  optimize->add_option("--jobs", op.jobs, "evaluations at once (worker processes)")->check(positive);
   add_executor_option(optimize, op.executor);
-  optimize->add_option("--initial", op.initial_designs, "space-filling designs first (default: search.initial_designs)")->check(CLI::PositiveNumber);
+  optimize->add_option("--initial", op.initial_designs, "space-filling designs first (default: search.initial_designs)")->check(positive);
   optimize->add_option("--seed", op.seed, "seed of the search (and of each evaluation's DEM run), 0 .. 2^64-1")->check(seed_check);
   optimize->add_option("--archive", op.archive_path, "SQLite archive (default: CONFIG-STEM.search.db)");
   optimize->add_flag("--resume", op.resume, "continue the search stored in the archive");
@@ -147,7 +166,7 @@ int main(int argc, char** argv) {
   optimize->add_option("--cpu-budget", op.cpu_budget_s,
                        "stop starting evaluations once the archive's evaluations have taken this many CPU seconds (their wall "
                        "times added up, all fidelity levels); --budget still applies")
-      ->check(CLI::PositiveNumber);
+      ->check(positive);
   optimize->add_option("--evaluator-command", op.evaluator_command,
                        "evaluate each design with this command instead of the DEM (sets search.evaluator.command; README: external evaluator)");
   optimize->add_option("--json", op.json_path, "write the front and its hypervolume as JSON");
@@ -172,10 +191,10 @@ int main(int argc, char** argv) {
   calibrate->add_option("--fit", ca.fit, "a material parameter to fit, e.g. materials.glass.friction or materials.a.kn_N_m+materials.b.kn_N_m=1e5:1e7 (repeatable)")
       ->type_name("KEY[+KEY][=LO:HI]")->delimiter(',')->allow_extra_args(false);
   calibrate->add_flag("--coefficient-only", ca.coefficient_only, "no fit: simulate the setups as configured and regress measured on predicted power");
-  calibrate->add_option("--budget", ca.budget, "parameter sets to simulate, each = every setup (default 4 + 4 x fitted parameters)")->check(CLI::PositiveNumber);
+  calibrate->add_option("--budget", ca.budget, "parameter sets to simulate, each = every setup (default 4 + 4 x fitted parameters)")->check(positive);
   calibrate->add_option("--method", ca.method, "auto (surrogate under 10 sets per parameter), surrogate (GP + expected improvement) or direct (NLopt)")
       ->check(CLI::IsMember({"auto", "surrogate", "direct"}));
-  calibrate->add_option("--jobs", ca.jobs, "DEM runs at once")->check(CLI::PositiveNumber);
+  calibrate->add_option("--jobs", ca.jobs, "DEM runs at once")->check(positive);
   add_executor_option(calibrate, ca.executor);
   calibrate->add_option("--seed", ca.seed, "seed of every DEM run (the same for every parameter set), 0 .. 2^64-1")->check(seed_check);
   calibrate->add_option("--archive", ca.archive_path, "SQLite archive of the fit (default: CONFIG-STEM.calibrate.db)");
@@ -191,11 +210,11 @@ int main(int argc, char** argv) {
   ask->add_option("archive", ak.archive_path, "SQLite archive of the search (created from --config when missing)")->required();
   ask->add_option("--config", ak.config, "mill configuration (TOML) with a [search] table; needed to create the archive, stored in it");
   add_set_option(ask, ak.overrides);
-  ask->add_option("--count", ak.count, "designs to hand out (default 1)")->check(CLI::PositiveNumber);
+  ask->add_option("--count", ak.count, "designs to hand out (default 1)")->check(positive);
   ask->add_option("--seed", ak.seed, "seed of a new search, 0 .. 2^64-1 (default: the archive's; 1 for a new one)")->check(seed_check)
       ->each([&ak](const std::string&) { ak.seed_given = true; });
   ask->add_option("--expire-after", ak.expire_after_h, "hours after which a design never told is handed out again (default: the archive's; 24)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive);
   ask->add_option("--wait", ak.lock_wait_s, "seconds to wait while another ask, tell or optimize holds the archive (default 10)")
       ->check(CLI::Range(0.0, 86400.0));
   ask->add_flag("--allow-version-change", ak.allow_version_change, "continue an archive made by another liftopt version or commit");
@@ -203,7 +222,7 @@ int main(int argc, char** argv) {
   app::TellOptions tl;
   CLI::App* tell = app.add_subcommand("tell", "store the result of a design handed out by ask");
   tell->add_option("archive", tl.archive_path, "SQLite archive of the search")->required();
-  tell->add_option("--id", tl.id, "the reservation id ask printed")->required()->check(CLI::PositiveNumber);
+  tell->add_option("--id", tl.id, "the reservation id ask printed")->required()->check(positive);
   tell->add_option("--wait", tl.lock_wait_s, "seconds to wait while another ask, tell or optimize holds the archive (default 10)")
       ->check(CLI::Range(0.0, 86400.0));
   tell->add_flag("--allow-version-change", tl.allow_version_change, "continue an archive made by another liftopt version or commit");

@@ -77,6 +77,8 @@ struct Trace {
 };
 
 // One BO run. levels = 1: single fidelity on the full level only; levels = 2: both.
+bool g_augmented_ei = false;  // --rule augmented_ei: Huang's AEI; default: design first, then the level
+
 Trace run(const opt::MultiFidelityProblem& p, int levels, std::uint64_t seed) {
   const Settings s = settings_for(p);
   std::mt19937_64 rng(seed * 7919 + static_cast<std::uint64_t>(levels));
@@ -133,7 +135,10 @@ Trace run(const opt::MultiFidelityProblem& p, int levels, std::uint64_t seed) {
     const auto model = opt::CoKriging::fit(data, g, have_warm ? &warm : nullptr);
     warm = model.hyperparameters();
     have_warm = true;
-    const auto choice = opt::choose_design_and_level(model, opt::effective_best(model), costs, a);
+    const auto choice = g_augmented_ei || levels == 1
+                            ? opt::choose_design_and_level(model, opt::effective_best(model), costs, a)
+                            : opt::choose_design_then_level({&model}, opt::BoxDecomposition{},
+                                                            opt::effective_best(model), costs, a);
     std::vector<double> x(choice.x.data(), choice.x.data() + choice.x.size());
     for (double& v : x) v = std::clamp(v, 0.0, 1.0);
     record(choice.level, x);
@@ -173,8 +178,10 @@ int main(int argc, char** argv) {
       problems.clear();
       std::stringstream ss(argv[++i]);
       for (std::string s; std::getline(ss, s, ',');) problems.push_back(s);
+    } else if (!std::strcmp(argv[i], "--rule") && i + 1 < argc) {
+      g_augmented_ei = !std::strcmp(argv[++i], "augmented_ei");
     } else {
-      std::fprintf(stderr, "usage: multifidelity_bench [--seeds N] [--problems forrester,currin,park]\n");
+      std::fprintf(stderr, "usage: multifidelity_bench [--seeds N] [--problems forrester,currin,park] [--rule augmented_ei|design_then_level]\n");
       return 2;
     }
   }

@@ -195,4 +195,73 @@ FidelityChoice choose_design_and_level(const std::vector<const CoKriging*>& mode
   return maximise(score, models.front()->dimension(), nl, options);
 }
 
+std::vector<double> relative_uncertainty(const std::vector<const CoKriging*>& models, const Eigen::VectorXd& x,
+                                         int level) {
+  std::vector<double> out;
+  out.reserve(models.size());
+  // Far from every observation the posterior is the prior: 1e6 in the unit box is beyond any fitted length
+  // scale (the Matern-5/2 correlation there underflows to 0).
+  Eigen::MatrixXd at(2, x.size());
+  at.row(0) = x.transpose();
+  at.row(1).setConstant(1e6);
+  for (const CoKriging* m : models) {
+    Eigen::MatrixXd mean, variance;
+    m->predict_levels(at, mean, variance);
+    const double prior = variance(1, level), post = variance(0, level);
+    out.push_back(prior > 0 && std::isfinite(prior) ? std::sqrt(std::max(post, 0.0) / prior) : 0.0);
+  }
+  return out;
+}
+
+int cheapest_uncertain_level(const std::vector<const CoKriging*>& models, const Eigen::VectorXd& x,
+                             const std::vector<double>& costs) {
+  if (models.empty()) throw std::invalid_argument("multi-fidelity acquisition: no models");
+  const int nl = models.front()->levels();
+  check_costs(costs, nl);
+  for (int l = 0; l + 1 < nl; ++l) {
+    const double threshold = std::sqrt(costs[static_cast<std::size_t>(l)] / costs[static_cast<std::size_t>(l + 1)]);
+    if (!(threshold < 1)) continue;  // not cheaper than the level above (or priced out): never worth it
+    const auto u = relative_uncertainty(models, x, l);
+    if (*std::max_element(u.begin(), u.end()) >= threshold) return l;
+  }
+  return nl - 1;
+}
+
+FidelityChoice choose_design_then_level(const std::vector<const CoKriging*>& models, const BoxDecomposition& boxes,
+                                        double best, const std::vector<double>& costs,
+                                        const FidelityAcquisitionOptions& options) {
+  if (models.empty()) throw std::invalid_argument("multi-fidelity acquisition: no models");
+  const int nl = models.front()->levels();
+  check_costs(costs, nl);
+  for (const CoKriging* m : models)
+    if (m->levels() != nl || m->dimension() != models.front()->dimension())
+      throw std::invalid_argument("multi-fidelity acquisition: the objectives' models differ in levels or inputs");
+  const int top = nl - 1;
+  // The full-fidelity acquisition only: one column.
+  const Scorer score = [&](const Eigen::MatrixXd& xs) {
+    const auto n = xs.rows();
+    Eigen::MatrixXd v(n, 1);
+    if (models.size() == 1) {
+      Eigen::VectorXd mean, variance;
+      models.front()->predict(xs, mean, variance, top);
+      for (Eigen::Index i = 0; i < n; ++i) v(i, 0) = expected_improvement(best, mean[i], std::sqrt(std::max(variance[i], 0.0)));
+      return v;
+    }
+    std::vector<Eigen::VectorXd> means(models.size()), variances(models.size());
+    for (std::size_t k = 0; k < models.size(); ++k) models[k]->predict(xs, means[k], variances[k], top);
+    std::vector<double> mu(models.size()), sd(models.size());
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (std::size_t k = 0; k < models.size(); ++k) {
+        mu[k] = means[k][i];
+        sd[k] = std::sqrt(std::max(variances[k][i], 0.0));
+      }
+      v(i, 0) = expected_hypervolume_improvement(boxes, mu, sd);
+    }
+    return v;
+  };
+  FidelityChoice c = maximise(score, models.front()->dimension(), 1, options);
+  c.level = c.x.size() ? cheapest_uncertain_level(models, c.x, costs) : top;
+  return c;
+}
+
 }  // namespace liftopt::optimizer

@@ -65,6 +65,32 @@ double augmented_expected_improvement(const CoKriging& model, const Eigen::Vecto
 double cost_aware_ehvi(const std::vector<const CoKriging*>& models, const BoxDecomposition& boxes,
                        const Eigen::VectorXd& x, int level, const std::vector<double>& costs);
 
+/// The relative posterior uncertainty of level `level` at x for each model: sigma_level(x) / sigma_level,prior,
+/// the prior being the level's variance where no data are near (stationary kernels; taken at a far point).
+/// In [0, 1] up to roundoff; 1 where the level knows nothing about x, about noise / signal where it was run.
+std::vector<double> relative_uncertainty(const std::vector<const CoKriging*>& models, const Eigen::VectorXd& x,
+                                         int level);
+
+/// The level rule "design first, then the cheapest level still uncertain there", after the fidelity choice of
+/// Kandasamy, Dasarathy, Oliva, Schneider & Poczos (2016), "Gaussian process bandit optimisation with
+/// multi-fidelity evaluations" (NeurIPS; MF-GP-UCB): the design maximises the FULL-fidelity acquisition, as a
+/// single-fidelity search would choose it, and is run at the cheapest level l whose posterior at x is still
+/// uncertain by more than a threshold that grows with that level's cost, else at the next level up, the full
+/// level last. Kandasamy's threshold is on the absolute width sqrt(beta) sigma_l(x) against a bias bound
+/// zeta_l scaled by sqrt(cost_l / cost_{l+1}); liftopt's (its own choice) is scale-free: level l is run when
+/// max over the objectives of relative_uncertainty(x, l) >= sqrt(cost_l / cost_{l+1}). So a design is screened
+/// at a cheap level first, and once the cheap level knows it (its relative uncertainty down to about noise /
+/// signal) the next proposal there goes up a level; with equal costs the threshold is 1, which a posterior
+/// never exceeds, and the full level is chosen (tested). Returns the level index.
+int cheapest_uncertain_level(const std::vector<const CoKriging*>& models, const Eigen::VectorXd& x,
+                             const std::vector<double>& costs);
+
+/// That rule's whole choice: x maximises the full-fidelity EHVI against `boxes` (or, with one model, the
+/// full-fidelity EI against `best`; pass NaN for best with several models), then cheapest_uncertain_level.
+FidelityChoice choose_design_then_level(const std::vector<const CoKriging*>& models, const BoxDecomposition& boxes,
+                                        double best, const std::vector<double>& costs,
+                                        const FidelityAcquisitionOptions& options);
+
 /// Maximises AEI over x for every level and returns the best (design, level). Ties go to the higher level.
 FidelityChoice choose_design_and_level(const CoKriging& model, double best, const std::vector<double>& costs,
                                        const FidelityAcquisitionOptions& options);

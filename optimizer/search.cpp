@@ -599,11 +599,14 @@ std::vector<LevelDesign> propose_fidelity_batch(const SearchSpec& spec, const st
     fo.polish_evaluations = options.acquisition.polish_evaluations;
     fo.seed = state.rng();
     FidelityChoice choice;
-    if (m == 1) {
+    std::vector<const CoKriging*> ptrs;
+    for (const auto& model : models) ptrs.push_back(&model);
+    if (options.fidelity_rule == FidelityRule::design_then_level) {
+      const double best = m == 1 ? effective_best(models[0]) : std::nan("");
+      choice = choose_design_then_level(ptrs, m == 1 ? BoxDecomposition{} : non_dominated_boxes(values, ref), best, c, fo);
+    } else if (m == 1) {
       choice = choose_design_and_level(models[0], effective_best(models[0]), c, fo);
     } else {
-      std::vector<const CoKriging*> ptrs;
-      for (const auto& model : models) ptrs.push_back(&model);
       choice = choose_design_and_level(ptrs, non_dominated_boxes(values, ref), c, fo);
     }
     const int level = used.at(static_cast<std::size_t>(std::clamp(choice.level, 0, nu - 1)));

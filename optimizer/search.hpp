@@ -65,6 +65,15 @@ struct Progress {
 /// Which executor runs the evaluations.
 enum class ExecutorKind { processes, threads };
 
+/// How a multi-fidelity search picks the next evaluation's level (docs/multifidelity.md has the measurements).
+enum class FidelityRule {
+  /// Design first by the full-fidelity acquisition, then the cheapest level still uncertain there
+  /// (choose_design_then_level, after Kandasamy et al. 2016).
+  design_then_level,
+  /// Design and level together by Huang et al.'s augmented EI (choose_design_and_level).
+  augmented_ei,
+};
+
 /// Settings of a search (Ceres-style options; every field has a usable default).
 struct SearchOptions {
   int budget = 50;                      ///< evaluations to run (ok + failed; invalid designs are not run)
@@ -95,6 +104,7 @@ struct SearchOptions {
   /// cheap level (Currin, docs/multifidelity.md: 171 cheap and 3 full runs in 2 of 10 seeds); half keeps at
   /// least half of the budget for the points that are reported. The initial design's share is what it is.
   double cheap_cpu_share_max = 0.5;
+  FidelityRule fidelity_rule = FidelityRule::design_then_level;
   /// Stop submitting new evaluations once the archive's evaluations (all levels, earlier sessions included)
   /// have spent this many CPU seconds (the sum of their wall_s); 0: no CPU budget. `budget` still applies.
   double cpu_budget_s = 0;

@@ -16,7 +16,7 @@ std::string where(const SpecSource& source, const Node* n) {
 }  // namespace
 
 std::vector<FidelityLevelSpec> read_fidelities(const SpecSource& source, const Node& t, std::vector<std::string>& problems,
-                                               std::vector<std::string>& warnings) {
+                                               std::vector<std::string>& warnings, std::string& rule) {
   const std::string p = "search.fidelities";
   auto problem = [&](const Node* n, const std::string& key, const std::string& what) {
     problems.push_back(where(source, n) + ": " + key + ": " + what);
@@ -41,8 +41,8 @@ std::vector<FidelityLevelSpec> read_fidelities(const SpecSource& source, const N
   bool good = true;
   for (const Node& e : *arr) {
     const std::string* s = e.as_string();
-    if (!s || s->empty() || *s == "levels") {
-      problem(&e, p + ".levels", "a level name must be a non-empty string other than \"levels\" (got " + e.shown() + ")");
+    if (!s || s->empty() || *s == "levels" || *s == "rule") {
+      problem(&e, p + ".levels", "a level name must be a non-empty string other than \"levels\" and \"rule\" (got " + e.shown() + ")");
       good = false;
       continue;
     }
@@ -63,6 +63,15 @@ std::vector<FidelityLevelSpec> read_fidelities(const SpecSource& source, const N
   for (auto&& [k, v] : *t.as_table()) {
     const std::string key = k;
     if (key == "levels") continue;
+    if (key == "rule") {
+      const std::string* r = v.as_string();
+      if (!r || (*r != "design_then_level" && *r != "augmented_ei"))
+        problem(&v, p + ".rule", "how each run's level is chosen: \"design_then_level\" (the default) or \"augmented_ei\" (got " +
+                                     v.shown() + ")");
+      else
+        rule = *r;
+      continue;
+    }
     if (!named.count(key))
       problem(&v, p + "." + key, "a level table that levels does not name (levels: " + (listed.empty() ? "none" : listed) +
                                      "; add it there, or remove the table)");

@@ -12,6 +12,7 @@
 ///   one_revolution = { "run.measured_revolutions" = 1, "run.spinup_revolutions" = 0.5 }
 ///   two_revolutions = { "run.measured_revolutions" = 2 }
 ///   full = {}
+///   rule = "design_then_level"   # optional: or "augmented_ei" (optimizer::FidelityRule)
 ///
 /// The order is the `levels` array's (a TOML table keeps no order). Each level's resolved config is checked like
 /// the config itself (study::MillSearch) before any DEM time is spent.
@@ -24,12 +25,13 @@ struct FidelityLevelSpec {
 };
 
 /// Reads the [search.fidelities] table `table` of `source` (problems appended as "FILE:LINE:COLUMN: KEY: what",
-/// warnings likewise). Checks: a `levels` array of at least 2 distinct names; a table (possibly empty) of
+/// warnings likewise). Checks: a `levels` array of at least 2 distinct names (neither "levels" nor "rule"); a table (possibly empty) of
 /// "section.key" = value for each, and no table that `levels` does not name; no override of a search.* key.
 /// Whether a key exists and its value is allowed is checked when the level is applied (level_source, then
 /// read_spec), as for --set.
+/// `rule` receives the optional `rule` key ("design_then_level" or "augmented_ei"; left as it is when absent).
 std::vector<FidelityLevelSpec> read_fidelities(const SpecSource& source, const Node& table, std::vector<std::string>& problems,
-                                               std::vector<std::string>& warnings);
+                                               std::vector<std::string>& warnings, std::string& rule);
 
 /// `base` with `level`'s overrides set on top (each recorded as set by its line of the file); throws
 /// core::InputError from set_value for a path no value can be set at.

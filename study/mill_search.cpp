@@ -150,6 +150,8 @@ opt::SearchOptions MillSearch::search_options(std::uint64_t seed) const {
   so.identity = identity_;
   so.reference_point = reference_point_;
   so.levels = level_names();
+  so.fidelity_rule = base_.search.fidelity_rule == "augmented_ei" ? opt::FidelityRule::augmented_ei
+                                                                  : opt::FidelityRule::design_then_level;
   return so;
 }
 

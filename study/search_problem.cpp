@@ -42,6 +42,7 @@ SearchProblem read_search_problem(std::shared_ptr<const SpecSource> source) {
     p.evaluator = [m](int threads, const std::string&) { return m->dem_evaluator(threads); };
     p.levels = m->level_names();
     if (!p.levels.empty()) p.level_evaluator = [m](int threads) { return m->dem_level_evaluator(threads); };
+    p.fidelity_rule = m->search_options(0).fidelity_rule;
     p.work_root = [](const std::string&) { return std::string(); };
   }
   p.owner = m;

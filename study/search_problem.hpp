@@ -31,6 +31,8 @@ struct SearchProblem {
   /// level-aware DEM evaluator (`threads` DEM threads per run).
   std::vector<std::string> levels;
   std::function<optimizer::LevelEvaluator(int threads)> level_evaluator;
+  /// search.fidelities.rule: how each run's level is chosen.
+  optimizer::FidelityRule fidelity_rule = optimizer::FidelityRule::design_then_level;
   /// Where a command's work folders go for `archive_path` ("" for the DEM).
   std::function<std::string(const std::string& archive_path)> work_root;
   std::shared_ptr<const void> owner;  ///< what the space's validity check refers to (the mill search)

@@ -179,6 +179,8 @@ struct SearchSpec {
   std::map<std::string, std::string> units;  ///< search.units: objective name -> unit, for names liftopt does not know
   /// [search.fidelities]: the fidelity levels, cheapest first (empty: a single-fidelity search).
   std::vector<FidelityLevelSpec> fidelities;
+  /// search.fidelities.rule: how a multi-fidelity search chooses each run's level (optimizer::FidelityRule).
+  std::string fidelity_rule = "design_then_level";
 };
 
 /// A whole mill study, checked: the mill, its lifters and charge, the contact model, the run and the search.

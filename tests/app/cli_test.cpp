@@ -56,6 +56,21 @@ TEST(Cli, NoCommandIsAnInputError) {
   EXPECT_NE(r.output.find("A subcommand is required"), std::string::npos) << r.output;
 }
 
+// A count or size that must be positive says so in words: CLI11's own check printed its range as 0 to 1.8e308
+// written out in over 300 digits.
+TEST(Cli, ANonPositiveNumberOptionSaysWhatIsAllowed) {
+  const Result r = liftopt("optimize " + config("tehran_lab_mill.toml") + " --budget 0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--budget: must be a number > 0 (got 0)"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("179769"), std::string::npos) << r.output;
+  const Result f = liftopt("trajectory " + config("tehran_lab_mill.toml") + " --friction -0.1");
+  EXPECT_EQ(f.status, 2);
+  EXPECT_NE(f.output.find("--friction: must be a number >= 0 (got -0.1)"), std::string::npos) << f.output;
+  const Result w = liftopt("optimize " + config("tehran_lab_mill.toml") + " --jobs two");
+  EXPECT_EQ(w.status, 2);
+  EXPECT_NE(w.output.find("--jobs"), std::string::npos) << w.output;
+}
+
 TEST(Cli, MissingConfigFile) {
   const Result r = liftopt("geometry /nonexistent/mill.toml");
   EXPECT_EQ(r.status, 2);

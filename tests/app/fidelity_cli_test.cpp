@@ -125,6 +125,32 @@ TEST(FidelityCli, FewerThanTwoLevelsOrASearchKeyAreRefused) {
   EXPECT_NE(r3.output.find("is a design variable of the search"), std::string::npos) << r3.output;
 }
 
+// The level rule: either name is taken (and printed in the search's header; one tiny run), anything else is refused
+// with its line and the allowed names.
+TEST(FidelityCli, TheLevelRuleIsCheckedAndNamed) {
+  const std::string bad = mill_config("badrule.toml", two_levels + "rule = \"cheapest\"\n");
+  const std::string archive = fresh("badrule.db");
+  const Result r = cli_testing::run(tiny(bad) + " --archive " + archive);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(bad + ":" + std::to_string(line_of(bad, "rule = ")) + ":"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("search.fidelities.rule"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"design_then_level\" (the default) or \"augmented_ei\" (got \"cheapest\")"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(archive));
+  const std::string named = mill_config("levelnamedrule.toml", "[search.fidelities]\nlevels = [\"rule\", \"full\"]\nfull = {}\n");
+  const Result n = cli_testing::run(tiny(named) + " --archive " + fresh("levelnamedrule.db"));
+  EXPECT_EQ(n.status, 2) << n.output;
+  EXPECT_NE(n.output.find("other than \"levels\" and \"rule\""), std::string::npos) << n.output;
+  for (const std::string rule : {"design_then_level", "augmented_ei"}) {
+    const std::string config = mill_config(rule + ".toml", two_levels + "rule = \"" + rule + "\"\n");
+    const Result ok = cli_testing::run(tiny(config) + " --initial 1 --budget 1 --archive " + fresh(rule + ".db"));
+    ASSERT_EQ(ok.status, 0) << ok.output;
+    EXPECT_NE(ok.output.find(rule == "augmented_ei" ? "design and level by augmented expected improvement"
+                                                    : "run at the cheapest level still uncertain there"),
+              std::string::npos)
+        << ok.output;
+  }
+}
+
 // ask (and so tell) refuses a config with fidelity levels: a reservation has no level.
 TEST(FidelityCli, AskRefusesAConfigWithLevels) {
   const std::string config = mill_config("ask.toml", two_levels);

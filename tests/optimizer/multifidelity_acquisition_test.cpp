@@ -112,3 +112,63 @@ TEST(MultiFidelityAcquisition, CostsMustMatchTheLevelsAndBePositive) {
   EXPECT_THROW(opt::augmented_expected_improvement(ck, x, 0, 0.0, {1.0}), std::invalid_argument);
   EXPECT_THROW(opt::augmented_expected_improvement(ck, x, 0, 0.0, {0.0, 1.0}), std::invalid_argument);
 }
+
+TEST(MultiFidelityAcquisition, RelativeUncertaintyIsOneFarFromDataAndSmallWhereRun) {
+  const auto ck = model_of(opt::multifidelity_problem("forrester"), forrester_design(), 4);
+  const std::vector<const opt::CoKriging*> models{&ck};
+  // at a cheap level's data point (exact data) the cheap level knows the value up to its nugget
+  EXPECT_LT(opt::relative_uncertainty(models, Eigen::VectorXd::Constant(1, 0.3), 0)[0], 0.05);
+  // far outside the box nothing is known: the prior
+  EXPECT_NEAR(opt::relative_uncertainty(models, Eigen::VectorXd::Constant(1, 50.0), 0)[0], 1.0, 1e-6);
+  // between two data points, in between
+  const double mid = opt::relative_uncertainty(models, Eigen::VectorXd::Constant(1, 0.95), 0)[0];
+  EXPECT_GT(mid, 0.0);
+  EXPECT_LT(mid, 1.0);
+}
+
+TEST(MultiFidelityAcquisition, DesignThenLevelScreensCheaplyWhereTheCheapLevelIsUncertain) {
+  // All data in x < 0.5: at x = 0.95 the cheap level is uncertain, at x = 0.25 (one of its points) it is not.
+  Eigen::MatrixXd xl(6, 1);
+  xl << 0.05, 0.25, 0.45, 0.15, 0.35, 0.4;
+  const auto ck = model_of(opt::multifidelity_problem("forrester"), xl, 3);
+  const std::vector<const opt::CoKriging*> models{&ck};
+  const std::vector<double> cheap{0.1, 1.0};
+  ASSERT_GT(opt::relative_uncertainty(models, Eigen::VectorXd::Constant(1, 0.95), 0)[0], std::sqrt(0.1));
+  EXPECT_EQ(opt::cheapest_uncertain_level(models, Eigen::VectorXd::Constant(1, 0.95), cheap), 0);
+  EXPECT_EQ(opt::cheapest_uncertain_level(models, Eigen::VectorXd::Constant(1, 0.25), cheap), 1);
+  // with equal costs the threshold is 1, which no posterior exceeds: always the full level
+  EXPECT_EQ(opt::cheapest_uncertain_level(models, Eigen::VectorXd::Constant(1, 0.95), {1.0, 1.0}), 1);
+  // a cheap level priced out (the search's cap) is never chosen
+  EXPECT_EQ(opt::cheapest_uncertain_level(models, Eigen::VectorXd::Constant(1, 0.95), {1e300, 1.0}), 1);
+  // the whole choice: the design is the full-fidelity EI's maximiser, whatever the costs
+  opt::FidelityAcquisitionOptions o;
+  const double best = opt::effective_best(ck);
+  const auto a = opt::choose_design_then_level(models, opt::BoxDecomposition{}, best, cheap, o);
+  const auto b = opt::choose_design_then_level(models, opt::BoxDecomposition{}, best, {1.0, 1.0}, o);
+  ASSERT_EQ(a.x.size(), 1);
+  EXPECT_DOUBLE_EQ(a.x[0], b.x[0]);
+  EXPECT_EQ(b.level, 1);
+  EXPECT_EQ(a.level, opt::cheapest_uncertain_level(models, a.x, cheap));
+}
+
+TEST(MultiFidelityAcquisition, DesignThenLevelWithSeveralObjectivesUsesTheFullLevelsHypervolume) {
+  const auto p = opt::multifidelity_problem("zdt1_mf");
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(0, 1);
+  Eigen::MatrixXd xl(24, 6);
+  for (int i = 0; i < 24; ++i)
+    for (int j = 0; j < 6; ++j) xl(i, j) = u(rng);
+  const auto m0 = model_of(p, xl, 8, 0), m1 = model_of(p, xl, 8, 1);
+  std::vector<opt::Point> observed, front;
+  for (int i = 0; i < 8; ++i) observed.push_back({m0.data(1).y[i], m1.data(1).y[i]});
+  for (std::size_t i : opt::pareto_front(observed)) front.push_back(observed[i]);
+  const auto boxes = opt::non_dominated_boxes(front, p.reference_point);
+  const std::vector<const opt::CoKriging*> models{&m0, &m1};
+  opt::FidelityAcquisitionOptions o;
+  o.candidates = 500;
+  const auto c = opt::choose_design_then_level(models, boxes, std::nan(""), {1.0, 1.0}, o);
+  EXPECT_EQ(c.level, 1);
+  // its value is the full level's EHVI there (cost_aware_ehvi at the full level with equal costs)
+  EXPECT_NEAR(opt::cost_aware_ehvi(models, boxes, c.x, 1, {1.0, 1.0}), c.value, 1e-9 * std::max(1.0, c.value));
+  EXPECT_GT(c.value, 0.0);
+}

@@ -114,10 +114,15 @@ TEST(MultiFidelitySearch, OneLevelIsTheSingleFidelitySearch) {
 // The reported front, its hypervolume and summarise hold full-fidelity rows only, although the cheap level's
 // biased values (zdt1_mf's cheap level sits below the full one in places) would dominate some of them; the
 // initial design runs its nested subset at both levels, so the same design is stored once per level.
-TEST(MultiFidelitySearch, FrontNeverHoldsALowLevelPoint) {
+// Both level rules; the check that the filter matters needs cheap rows that would dominate, which augmented EI's
+// many cheap runs give on this problem.
+class FrontNeverHoldsALowLevelPoint : public ::testing::TestWithParam<opt::FidelityRule> {};
+
+TEST_P(FrontNeverHoldsALowLevelPoint, UnderEitherRule) {
   const auto p = opt::multifidelity_problem("zdt1_mf");
   const auto spec = problem_spec(p);
   auto o = quick(22);
+  o.fidelity_rule = GetParam();
   o.levels = {"cheap", "full"};
   o.reference_point = p.reference_point;
   o.archive_path = temp_path("front.sqlite");
@@ -149,7 +154,9 @@ TEST(MultiFidelitySearch, FrontNeverHoldsALowLevelPoint) {
   }());
   bool cheap_on_unfiltered_front = false;
   for (auto i : all_levels.pareto) cheap_on_unfiltered_front = cheap_on_unfiltered_front || r.evaluations[i].level == "cheap";
-  EXPECT_TRUE(cheap_on_unfiltered_front);
+  if (GetParam() == opt::FidelityRule::augmented_ei) {
+    EXPECT_TRUE(cheap_on_unfiltered_front);
+  }
   const auto again = opt::summarise(spec, r.evaluations, o);
   EXPECT_EQ(again.pareto, r.pareto);
   EXPECT_EQ(again.hypervolume, r.hypervolume);
@@ -160,6 +167,8 @@ TEST(MultiFidelitySearch, FrontNeverHoldsALowLevelPoint) {
   ASSERT_EQ(stored.evaluations.size(), 22u);
   for (std::size_t i = 0; i < 22; ++i) EXPECT_EQ(stored.evaluations[i].level, r.evaluations[i].level);
 }
+INSTANTIATE_TEST_SUITE_P(MultiFidelitySearch, FrontNeverHoldsALowLevelPoint,
+                         ::testing::Values(opt::FidelityRule::design_then_level, opt::FidelityRule::augmented_ei));
 
 // With equal measured costs the augmented EI never prefers the cheap level (its correlation with the full level
 // is at most 1): every proposal is at full fidelity, also with the CPU cap out of the way. With the cheap level
@@ -182,6 +191,27 @@ TEST(MultiFidelitySearch, EqualCostsChooseFullFidelity) {
   int cheap_choices = 0;
   for (const auto& c : opt::propose_fidelity_batch(spec, cheap, {}, 4, {}, o, state)) cheap_choices += c.level == 0;
   EXPECT_GE(cheap_choices, 1);
+}
+
+// The design-then-level rule screens a design at the cheap level; the same batch must not also run it at full
+// fidelity before the screening is in (the kriging believer's fantasy at the cheap level moves the next choice).
+TEST(MultiFidelitySearch, DesignThenLevelNeverRunsOneDesignAtTwoLevelsInABatch) {
+  const auto p = opt::multifidelity_problem("forrester");
+  const auto spec = problem_spec(p);
+  auto o = quick(40);
+  o.levels = {"cheap", "full"};
+  o.cheap_cpu_share_max = 1.0;
+  o.fidelity_rule = opt::FidelityRule::design_then_level;
+  opt::ProposalState state;
+  const auto records = records_of(p, spec, 8, 4, 0.1, 2.0);
+  const auto chosen = opt::propose_fidelity_batch(spec, records, {}, 4, {}, o, state);
+  ASSERT_EQ(chosen.size(), 4u);
+  int cheap = 0;
+  for (std::size_t i = 0; i < chosen.size(); ++i) {
+    cheap += chosen[i].level == 0;
+    for (std::size_t j = 0; j < i; ++j) EXPECT_FALSE(chosen[i].design == chosen[j].design) << "proposals " << j << " and " << i;
+  }
+  EXPECT_GE(cheap, 1);  // the rule did screen (the cheap level is 20 times cheaper and knows little of x > 0.5)
 }
 
 // The cap on the cheap levels' CPU share: once they have taken more than it, every proposal is at full
