@@ -94,7 +94,7 @@ std::vector<Proposal> ask(const std::string& archive_path, const SearchSpec& spe
   };
 
   // expired reservations first, in the order they were first handed out
-  DesignSet seen;
+  DesignSet seen(space);
   std::vector<Design> running;
   int untold = 0;
   for (const auto& r : reservations) {
@@ -150,7 +150,7 @@ std::vector<Proposal> ask(const std::string& archive_path, const SearchSpec& spe
     }
     Design d = space.canonical(std::move(queue.front()));
     queue.pop_front();
-    if (seen.count(d)) continue;
+    if (seen.contains(d)) continue;
     if (auto reason = space.invalid_reason(d); !reason.empty()) {
       // recorded and replaced as run_search does, from the initial design's stream
       EvaluationRecord r;

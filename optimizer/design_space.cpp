@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <numeric>
+#include <stdexcept>
 
 #include "core/error.hpp"
 
@@ -296,6 +297,60 @@ std::string DesignSpace::key(const Design& d) const {
   for (std::size_t i = 0; i < variables_.size(); ++i)
     s += (i ? ";" : "") + variables_[i].name + "=" + number(i < d.values.size() ? d.values[i] : 0.0);
   return s;
+}
+
+namespace {
+
+// `same` of two canonical designs.
+bool close(const std::vector<Variable>& variables, const Design& a, const Design& b, double tolerance) {
+  for (std::size_t i = 0; i < variables.size(); ++i) {
+    const double x = a.values[i], y = b.values[i];
+    if (const auto* c = std::get_if<Continuous>(&variables[i].domain)) {
+      if (!(std::abs(x - y) <= tolerance * (c->upper - c->lower))) return false;
+    } else if (x != y) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+bool DesignSpace::same(const Design& a, const Design& b, double tolerance) const {
+  if (a.values.size() != variables_.size() || b.values.size() != variables_.size()) return a == b;
+  return close(variables_, canonical(a), canonical(b), tolerance);
+}
+
+DesignSet::DesignSet(const DesignSpace& space) : space_(&space) {}
+
+std::size_t DesignSet::bucket(const Design& d) const {
+  Design discrete = d;
+  for (std::size_t i = 0; i < discrete.values.size() && i < space_->size(); ++i)
+    if (std::holds_alternative<Continuous>(space_->variables()[i].domain)) discrete.values[i] = 0.0;
+  return DesignHash{}(discrete);
+}
+
+bool DesignSet::contains(const Design& d) const {
+  if (!space_) return false;
+  const Design c = d.values.size() == space_->size() ? space_->canonical(d) : d;
+  const auto it = buckets_.find(bucket(c));
+  if (it == buckets_.end()) return false;
+  for (const auto& e : it->second)
+    if (e.values.size() == c.values.size() && (c.values.size() == space_->size() ? close(space_->variables(), e, c, same_design_tolerance) : e == c))
+      return true;
+  return false;
+}
+
+bool DesignSet::insert(const Design& d) {
+  if (!space_) throw std::logic_error("DesignSet::insert on a set without a design space");
+  const Design c = d.values.size() == space_->size() ? space_->canonical(d) : d;
+  auto& b = buckets_[bucket(c)];
+  for (const auto& e : b)
+    if (e.values.size() == c.values.size() && (c.values.size() == space_->size() ? close(space_->variables(), e, c, same_design_tolerance) : e == c))
+      return false;
+  b.push_back(c);
+  ++size_;
+  return true;
 }
 
 std::string DesignSpace::to_json(const Design& d) const {

@@ -4,6 +4,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <unordered_map>
 #include <variant>
 #include <vector>
 
@@ -67,6 +68,37 @@ struct DesignHash {
   std::size_t operator()(const Design& d) const noexcept;
 };
 
+/// How close two designs' continuous values may be, as a share of each variable's range, for the search to count
+/// them as one design. A relaxed acquisition maximum rounds onto the bounds only up to the optimizer's tolerance
+/// (1 - 3e-9 of the range, say), so exact equality let a batch hold two designs that print, and simulate, alike.
+/// 1e-6 of a range is far below any physical difference a mill design can make (0.000025 deg of a 25 deg
+/// face-angle range) and above the maximiser's roundoff.
+inline constexpr double same_design_tolerance = 1e-6;
+
+class DesignSpace;
+
+/// The designs a search has taken (run, running or chosen), found again up to same_design_tolerance: equal
+/// integers and categories, and every continuous value within the tolerance times its range. Designs are looked
+/// up canonical (DesignSpace::canonical), so a variable that is inactive never tells two designs apart.
+class DesignSet {
+ public:
+  DesignSet() = default;
+  /// An empty set over `space` (kept by pointer: the space must outlive the set).
+  explicit DesignSet(const DesignSpace& space);
+  /// Whether a design the same as `d` is in the set.
+  bool contains(const Design& d) const;
+  /// Adds `d` (canonical); false when a design the same as it was in the set already (then nothing is added).
+  bool insert(const Design& d);
+  std::size_t size() const { return size_; }
+
+ private:
+  const DesignSpace* space_ = nullptr;
+  // by the hash of the discrete values (continuous ones zeroed): only designs in one bucket can be the same
+  std::unordered_map<std::size_t, std::vector<Design>> buckets_;
+  std::size_t size_ = 0;
+  std::size_t bucket(const Design& d) const;
+};
+
 /// Validity of a design: an empty string when valid, otherwise the reason (e.g. the geometry layer's problems).
 using Constraint = std::function<std::string(const Design&)>;
 
@@ -117,6 +149,10 @@ class DesignSpace {
   Design decode(const Eigen::VectorXd& z) const;
   /// Indices of the continuous variables (the ones a local optimizer may move smoothly).
   std::vector<std::size_t> continuous_indices() const;
+
+  /// Whether `a` and `b` are the same design: canonical, they have equal integers and categories and every
+  /// continuous value within `tolerance` times its range (0: bitwise equal values).
+  bool same(const Design& a, const Design& b, double tolerance = same_design_tolerance) const;
 
   /// Canonical text of a design, `name=value` with 17 significant digits; the archive's unique key.
   std::string key(const Design& d) const;

@@ -58,6 +58,10 @@ FidelityChoice maximise(const Scorer& score, int dimension, int levels, const Fi
   settings.max_evaluations = std::max(o.polish_evaluations, 1);
   settings.xtol_rel = 1e-6;
 
+  std::vector<FidelityCandidate> ranked;
+  for (int i = 0; i < nc; ++i)
+    for (int l = 0; l < levels; ++l)
+      if (std::isfinite(values(i, l))) ranked.push_back({pool.row(i).transpose(), l, values(i, l)});
   std::vector<Eigen::VectorXd> best_x(static_cast<std::size_t>(levels));
   std::vector<double> best_v(static_cast<std::size_t>(levels), -std::numeric_limits<double>::infinity());
   auto polish = [&](int level, const Eigen::VectorXd& start) {
@@ -69,6 +73,7 @@ FidelityChoice maximise(const Scorer& score, int dimension, int levels, const Fi
       return std::isfinite(v) ? v : -1e300;
     };
     const double v0 = score(start.transpose())(0, level);
+    if (std::isfinite(v0)) ranked.push_back({start, level, v0});
     if (v0 > best_v[lu]) {
       best_v[lu] = v0;
       best_x[lu] = start;
@@ -77,6 +82,8 @@ FidelityChoice maximise(const Scorer& score, int dimension, int levels, const Fi
     std::vector<double> s(start.data(), start.data() + start.size());
     for (double& v : s) v = std::clamp(v, 0.0, 1.0);
     const NloptResult r = optimise_with_nlopt(f, settings, s);
+    if (!r.best_x.empty() && std::isfinite(r.best_value))
+      ranked.push_back({Eigen::Map<const Eigen::VectorXd>(r.best_x.data(), dimension), level, r.best_value});
     if (!r.best_x.empty() && r.best_value > best_v[lu]) {
       best_v[lu] = r.best_value;
       best_x[lu] = Eigen::Map<const Eigen::VectorXd>(r.best_x.data(), dimension);
@@ -106,6 +113,12 @@ FidelityChoice maximise(const Scorer& score, int dimension, int levels, const Fi
       c.x = best_x[static_cast<std::size_t>(l)];
     }
   c.level_values = best_v;
+  // best first; among equal values the higher level first, as for the choice
+  std::stable_sort(ranked.begin(), ranked.end(), [](const FidelityCandidate& a, const FidelityCandidate& b) {
+    return a.value != b.value ? a.value > b.value : a.level > b.level;
+  });
+  if (c.x.size() == dimension) ranked.insert(ranked.begin(), {c.x, c.level, c.value});
+  c.ranked = std::move(ranked);
   return c;
 }
 

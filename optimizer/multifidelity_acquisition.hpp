@@ -43,6 +43,13 @@ struct FidelityAcquisitionOptions {
   std::uint64_t seed = 1;
 };
 
+/// One scored (point, level) pair the maximiser looked at.
+struct FidelityCandidate {
+  Eigen::VectorXd x;
+  int level = 0;
+  double value = 0;
+};
+
 /// The chosen evaluation: the design, the level and the acquisition per unit of relative cost there, and the
 /// best value found for each level (for diagnostics).
 struct FidelityChoice {
@@ -50,6 +57,10 @@ struct FidelityChoice {
   int level = 0;
   double value = 0;
   std::vector<double> level_values;
+  /// Every (point, level) scored, best first (ties: the higher level first), the choice itself first: each
+  /// level's pool, polish starts and polished maxima. A search whose choice rounds onto a design it has already
+  /// run there takes the next one of these.
+  std::vector<FidelityCandidate> ranked;
 };
 
 /// Huang et al.'s effective best solution: min over the full-fidelity observations of mu_L(x) + sigma_L(x)

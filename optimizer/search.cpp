@@ -171,9 +171,9 @@ std::optional<Design> maximise(const SearchSpec& spec, const Acquisition& acq, c
                                const DesignSet& seen, const AcquisitionOptions& o, std::mt19937_64& rng) {
   const auto& space = spec.space;
   std::vector<Design> pool;
-  DesignSet in_pool;
+  DesignSet in_pool(space);
   auto add = [&](Design d) {
-    if (!seen.count(d) && in_pool.insert(d).second) pool.push_back(std::move(d));
+    if (!seen.contains(d) && in_pool.insert(d)) pool.push_back(std::move(d));
   };
   for (int i = 0; i < o.random_candidates; ++i) add(space.random(rng));
   static constexpr double scales[] = {0.01, 0.03, 0.1, 0.3};
@@ -201,7 +201,7 @@ std::optional<Design> maximise(const SearchSpec& spec, const Acquisition& acq, c
       best = c;
     }
     Design p = polish(space, acq, c, o.polish_evaluations);
-    if (seen.count(p) || !space.invalid_reason(p).empty()) continue;
+    if (seen.contains(p) || !space.invalid_reason(p).empty()) continue;
     const double v = acq.single(space.encode(p));
     if (v > best_value) {
       best_value = v;
@@ -273,14 +273,14 @@ std::vector<double> measured_level_costs(const std::vector<EvaluationRecord>& re
 InitialDesign initial_design(const DesignSpace& space, int n, std::uint64_t seed, const DesignSet& seen) {
   InitialDesign out{{}, std::mt19937_64(seed)};
   for (auto& d : space.latin_hypercube(static_cast<std::size_t>(n), out.rng))
-    if (!seen.count(d)) out.designs.push_back(std::move(d));
+    if (!seen.contains(d)) out.designs.push_back(std::move(d));
   return out;
 }
 
 std::optional<Design> random_new_design(const DesignSpace& space, const DesignSet& seen, std::mt19937_64& rng) {
   for (int attempt = 0; attempt < 2000; ++attempt) {
     Design d = space.random(rng);
-    if (!seen.count(d) && space.invalid_reason(d).empty()) return d;
+    if (!seen.contains(d) && space.invalid_reason(d).empty()) return d;
   }
   return std::nullopt;
 }
@@ -381,7 +381,7 @@ std::vector<Design> propose_batch(const SearchSpec& spec, const std::vector<Eval
                                   const SearchOptions& options, ProposalState& state) {
   const auto& space = spec.space;
   const std::size_t m = spec.objectives.size();
-  DesignSet seen;
+  DesignSet seen(space);
   for (const auto& r : finished) seen.insert(r.design);
   for (const auto& d : running) seen.insert(d);
   std::vector<Design> out;
@@ -491,7 +491,7 @@ std::vector<LevelDesign> propose_fidelity_batch(const SearchSpec& spec, const st
   if (names.size() < 2) throw std::invalid_argument("propose_fidelity_batch: needs two or more fidelity levels");
   const int nl = static_cast<int>(names.size()), top = nl - 1;
   // Designs already run (or running) at each level; an invalid design is run at none.
-  std::vector<DesignSet> seen(static_cast<std::size_t>(nl));
+  std::vector<DesignSet> seen(static_cast<std::size_t>(nl), DesignSet(space));
   std::vector<std::vector<const EvaluationRecord*>> rows(static_cast<std::size_t>(nl));
   for (const auto& r : finished) {
     const int l = level_index(names, r);
@@ -606,12 +606,26 @@ std::vector<LevelDesign> propose_fidelity_batch(const SearchSpec& spec, const st
       for (const auto& model : models) ptrs.push_back(&model);
       choice = choose_design_and_level(ptrs, non_dominated_boxes(values, ref), c, fo);
     }
-    const int level = used.at(static_cast<std::size_t>(std::clamp(choice.level, 0, nu - 1)));
+    int level = used.at(static_cast<std::size_t>(std::clamp(choice.level, 0, nu - 1)));
+    // The relaxed optimum may round onto a design already run, running or chosen at its level (a corner the
+    // kriging believer leaves attractive because the cheaper level's variance there is not reduced by a
+    // full-fidelity fantasy), or break the constraint: the best-scored candidate that is a new valid design at
+    // its level and at every level above it (a cheap run of a design whose full-fidelity value is known or
+    // coming reports nothing), among the maximiser's pool, polish starts and polished maxima, at a level the cap
+    // does not price out. Only when none is, a random new design at the chosen level (never an invalid row).
     std::optional<Design> d;
-    if (choice.x.size() == space.encoded_size()) d = space.decode(choice.x);
-    // the relaxed optimum may round onto a design already run there, or break the constraint: a random new one
-    // at the same level instead (never an invalid row for a proposal)
-    if (d && (seen[static_cast<std::size_t>(level)].count(*d) || !space.invalid_reason(*d).empty())) d.reset();
+    for (const auto& cand : choice.ranked) {
+      if (cand.x.size() != space.encoded_size() || cand.level < 0 || cand.level >= nu) continue;
+      if (c[static_cast<std::size_t>(cand.level)] >= 1e300) continue;
+      const int l = used[static_cast<std::size_t>(cand.level)];
+      Design e = space.decode(cand.x);
+      bool taken = false;
+      for (int above = l; above < nl && !taken; ++above) taken = seen[static_cast<std::size_t>(above)].contains(e);
+      if (taken || !space.invalid_reason(e).empty()) continue;
+      d = std::move(e);
+      level = l;
+      break;
+    }
     if (!d) {
       if (!random_at(level)) break;
     } else {
@@ -696,7 +710,7 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
   Archive& archive = *archive_holder;
   std::vector<EvaluationRecord> records = archive.load();
   // designs run (or invalid) at each level; an invalid design is run at none
-  std::vector<DesignSet> seen(static_cast<std::size_t>(nl));
+  std::vector<DesignSet> seen(static_cast<std::size_t>(nl), DesignSet(space));
   std::vector<double> level_cpu(static_cast<std::size_t>(nl), 0.0);
   double cpu_s = 0;
   int finished = 0;
@@ -756,17 +770,17 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
   };
   // The initial design: the Latin hypercube at level 0, and (multi-fidelity) its first n_high valid designs at
   // every higher level, each without the designs already run there.
-  InitialDesign start = initial_design(space, n_init, options.seed, multi ? DesignSet{} : seen[0]);
+  InitialDesign start = initial_design(space, n_init, options.seed, multi ? DesignSet(space) : seen[0]);
   std::deque<LevelDesign> initial;
   {
     std::vector<Design> nested;
     for (auto& d : start.designs) {
       if (multi && static_cast<int>(nested.size()) < n_high && space.invalid_reason(space.canonical(d)).empty()) nested.push_back(d);
-      if (!seen[0].count(d)) initial.push_back({std::move(d), 0});
+      if (!seen[0].contains(d)) initial.push_back({std::move(d), 0});
     }
     for (int l = 1; l < nl; ++l)
       for (const auto& d : nested)
-        if (!seen[static_cast<std::size_t>(l)].count(d)) initial.push_back({d, l});
+        if (!seen[static_cast<std::size_t>(l)].contains(d)) initial.push_back({d, l});
   }
   std::mt19937_64& rng = start.rng;
   std::deque<LevelDesign> queue;
@@ -794,7 +808,7 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
 
   auto record_invalid = [&](const Design& d, std::string reason) {
     bool fresh = false;
-    for (auto& s : seen) fresh = s.insert(d).second || fresh;
+    for (auto& s : seen) fresh = s.insert(d) || fresh;
     if (!fresh) return;
     EvaluationRecord r;
     r.design = d;
@@ -859,9 +873,9 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
       const int level = queue.front().level;
       Design d = space.canonical(std::move(queue.front().design));
       queue.pop_front();
-      if (seen[static_cast<std::size_t>(level)].count(d)) continue;
+      if (seen[static_cast<std::size_t>(level)].contains(d)) continue;
       bool in_flight = false;
-      for (const auto& [t, p] : pending) in_flight = in_flight || (p.design == d && p.level == level);
+      for (const auto& [t, p] : pending) in_flight = in_flight || (p.level == level && space.same(p.design, d));
       if (in_flight) continue;
       if (auto reason = space.invalid_reason(d); !reason.empty()) {
         record_invalid(d, std::move(reason));

@@ -192,8 +192,6 @@ int initial_design_count(const DesignSpace& space, const SearchOptions& options)
 /// n, never more than n.
 int initial_high_design_count(const DesignSpace& space, const SearchOptions& options);
 
-using DesignSet = std::unordered_set<Design, DesignHash>;
-
 /// The initial design as run_search hands it out: the Latin hypercube of `n` designs drawn from
 /// mt19937_64(seed), in order, without those in `seen`; `rng` continues that stream and draws the replacement
 /// of an invalid one (random_new_design), so a replacement too is the same whoever draws it.
@@ -203,7 +201,7 @@ struct InitialDesign {
 };
 InitialDesign initial_design(const DesignSpace& space, int n, std::uint64_t seed, const DesignSet& seen);
 
-/// A random valid design not in `seen` (std::nullopt after 2000 tries).
+/// A random valid design not in `seen` (not the same as any of it; std::nullopt after 2000 tries).
 std::optional<Design> random_new_design(const DesignSpace& space, const DesignSet& seen, std::mt19937_64& rng);
 
 /// The reference point fixed once the first `initial` evaluations (ok or failed) are in, from their ok values

@@ -80,3 +80,26 @@ TEST(DesignSpace, ConstraintAndBadDefinitions) {
                liftopt::core::InputError);
   EXPECT_THROW(s.index("c"), liftopt::core::InputError);
 }
+
+// The search's "same design": canonical first (inactive values never tell designs apart), then equal integers and
+// categories and continuous values within same_design_tolerance of their range.
+TEST(DesignSpace, SameDesignIgnoresInactiveValuesAndRoundoffOnly) {
+  const auto s = conditional_space();
+  const opt::Design bar{{2, 0, 1.5, 10, 0.6}};
+  EXPECT_TRUE(s.same(bar, opt::Design{{2, 0, 1.5, 37, 0.6}}));  // the wedge angle is inactive for a bar
+  EXPECT_TRUE(s.same(bar, opt::Design{{2, 0, 1.5 + 0.5e-6, 10, 0.6}}));  // within 1e-6 of the 1..2 range
+  EXPECT_FALSE(s.same(bar, opt::Design{{2, 0, 1.5 + 2e-6, 10, 0.6}}));
+  EXPECT_FALSE(s.same(bar, opt::Design{{3, 0, 1.5, 10, 0.6}}));
+  EXPECT_FALSE(s.same(bar, opt::Design{{2, 1, 1.5, 10, 0.6}}));
+  EXPECT_TRUE(s.same(bar, opt::Design{{2, 0, 1.5 + 0.5e-6, 10, 0.6}}, 1e-6));
+  EXPECT_FALSE(s.same(bar, opt::Design{{2, 0, 1.5 + 0.5e-6, 10, 0.6}}, 0.0));
+
+  opt::DesignSet set(s);
+  EXPECT_TRUE(set.insert(bar));
+  EXPECT_FALSE(set.insert(opt::Design{{2, 0, 1.5 + 1e-7, 22, 0.6 + 1e-8}}));
+  EXPECT_TRUE(set.contains(opt::Design{{2, 0, 1.5, 40, 0.6}}));
+  EXPECT_FALSE(set.contains(opt::Design{{2, 0, 1.6, 10, 0.6}}));
+  EXPECT_TRUE(set.insert(opt::Design{{0, 1, 1.9, 33, 0.6}}));  // no bars: stored canonical
+  EXPECT_TRUE(set.contains(opt::Design{{0, 0, 1.2, 20, 0.6}}));
+  EXPECT_EQ(set.size(), 2u);
+}

@@ -315,3 +315,51 @@ TEST(MultiFidelitySearch, TimeLeftFollowsTheCpuBudget) {
   EXPECT_GT(first_remaining_s, 0);
   EXPECT_LT(first_remaining_s, 0.6 * by_evaluations_s) << by_evaluations_s;
 }
+
+// The relaxed maximum of the acquisition rounds onto a design already run at its level only up to the
+// maximiser's roundoff: a lab-mill batch ran count 8, height 0.012 m, face angle 5 deg (a corner of the box) twice
+// at one level, two rows that print alike. Here the full level's best row sits 3e-9 inside the corner x = 1, the
+// cheap level has no data near it (so the full level's variance there stays large, and a full-fidelity fantasy
+// does not remove it) and the cheap level is priced out by the CPU-share cap: every proposal must still be a
+// design not yet run, running or chosen at its level, the same up to same_design_tolerance of the range.
+TEST(MultiFidelitySearch, ABatchNeverProposesADesignAlreadyRunAtItsLevel) {
+  const opt::SearchSpec spec{opt::DesignSpace({{"x", opt::Continuous{0, 1}, {}}}), {"f"}};
+  std::vector<opt::EvaluationRecord> finished;
+  auto add = [&](double x, int level, double wall_s) {
+    opt::EvaluationRecord r;
+    r.id = static_cast<std::int64_t>(finished.size()) + 1;
+    r.design.values = {x};
+    r.means = {-x + (level == 0 ? 0.1 : 0.0)};
+    r.stderrs = {0.0};
+    r.wall_s = wall_s;
+    r.level = level == 0 ? "cheap" : "full";
+    finished.push_back(r);
+  };
+  for (double x : {0.0, 0.1, 0.2, 0.3, 0.4}) add(x, 0, 2.0);
+  const double corner = 1.0 - 3e-9;
+  for (double x : {0.1, 0.3, corner}) add(x, 1, 1.0);
+  auto o = quick(30);
+  o.levels = {"cheap", "full"};
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    opt::ProposalState state;
+    state.rng.seed(seed);
+    const std::vector<opt::LevelDesign> running;
+    const auto batch = opt::propose_fidelity_batch(spec, finished, running, 2, {}, o, state);
+    ASSERT_EQ(batch.size(), 2u);
+    for (std::size_t j = 0; j < batch.size(); ++j) {
+      EXPECT_EQ(batch[j].level, 1) << "the cap prices the cheap level out";
+      for (const auto& r : finished)
+        if (opt::level_index(o.levels, r) == batch[j].level) {
+          EXPECT_GT(std::abs(batch[j].design.values[0] - r.design.values[0]), 1e-6)
+              << "seed " << seed << ": proposal " << j << " x = " << batch[j].design.values[0] << " is the row x = " << r.design.values[0];
+        }
+      for (std::size_t i = 0; i < j; ++i)
+        if (batch[i].level == batch[j].level) {
+          EXPECT_GT(std::abs(batch[j].design.values[0] - batch[i].design.values[0]), 1e-6)
+              << "seed " << seed << ": the batch holds x = " << batch[j].design.values[0] << " twice";
+        }
+    }
+    // not a random stand-in either: the next best new design is still at the corner the acquisition favours
+    EXPECT_GT(batch[0].design.values[0], 0.9) << "seed " << seed;
+  }
+}

@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <random>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -412,5 +414,87 @@ TEST(Search, UnknownStandardErrorsCrossTheWorkerProcessPipe) {
   for (const auto& e : r.evaluations) {
     EXPECT_TRUE(std::isnan(e.stderrs[0]));
     EXPECT_EQ(e.stderrs[1], 0.25);
+  }
+}
+
+// An archive row whose inactive variable holds another value than the canonical one (as a row written by an
+// outside driver, or by a liftopt whose space had no such condition yet, can) is the same design as its canonical
+// twin: a resumed search finds it and does not run the twin.
+TEST(Search, ResumeFindsARowWhoseInactiveVariableHoldsAnotherValue) {
+  const opt::SearchSpec spec{opt::DesignSpace({{"profile", opt::Categorical{{"bar", "wedge"}}, {}},
+                                               {"height", opt::Continuous{0, 1}, opt::WhenChoice{"profile", {"bar"}}},
+                                               {"speed", opt::Continuous{0, 1}, {}}}),
+                             {"cost", "loss"}};
+  auto f = [](const opt::Design& d) {
+    const double p = d.values[0], h = d.values[1], s = d.values[2];
+    return opt::Evaluation{{s + 0.3 * p, (1 - s) * (1 + 0.2 * p) + 0.2 * (h - 0.6) * (h - 0.6)}, {0, 0}, ""};
+  };
+  auto o = quick(8);
+  o.initial_designs = 6;
+  o.executor = opt::ExecutorKind::threads;
+  o.archive_path = temp_path("inactive_twin.sqlite");
+  // the first wedge design of the initial design this search will draw
+  const opt::InitialDesign start = opt::initial_design(spec.space, 6, o.seed, {});
+  std::optional<opt::Design> wedge;
+  for (const auto& d : start.designs)
+    if (!wedge && d.values[0] == 1) wedge = d;
+  ASSERT_TRUE(wedge.has_value());
+  {
+    std::vector<double> ref;
+    const auto archive = opt::open_search_archive(spec, o, ref);
+    opt::EvaluationRecord r;
+    r.design = *wedge;
+    r.design.values[1] = 0.75;  // inactive for a wedge: the canonical value is 0
+    r.design_json = spec.space.to_json(r.design);
+    const opt::Evaluation e = f(*wedge);
+    r.means = e.means;
+    r.stderrs = e.stderrs;
+    r.wall_s = 0.01;
+    archive->append(r);
+    ASSERT_GT(r.id, 0);
+  }
+  std::mutex mutex;
+  std::vector<opt::Design> ran;
+  const opt::Evaluator ev = [&](const opt::Design& d, std::uint64_t) {
+    std::lock_guard<std::mutex> lock(mutex);
+    ran.push_back(d);
+    return f(d);
+  };
+  o.resume = true;
+  const auto res = opt::run_search(spec, ev, o);
+  EXPECT_EQ(ran.size(), 7u);
+  for (const auto& d : ran) EXPECT_NE(d, *wedge) << "the stored row's canonical twin was run again";
+  EXPECT_EQ(res.evaluations.size(), 8u);
+  std::filesystem::remove(o.archive_path);
+}
+
+// A single-fidelity batch (kriging believer) holds no design twice, none that is running and none already run, up
+// to same_design_tolerance, also when the running design is a roundoff twin of one the acquisition likes.
+TEST(Search, SingleFidelityBatchHoldsOnlyNewDesigns) {
+  const auto spec = two_variable_spec();
+  std::vector<opt::EvaluationRecord> finished;
+  std::mt19937_64 rng(3);
+  for (const auto& d : spec.space.latin_hypercube(8, rng)) {
+    opt::EvaluationRecord r;
+    r.design = d;
+    const auto e = simple(d);
+    r.means = e.means;
+    r.stderrs = e.stderrs;
+    finished.push_back(r);
+  }
+  auto o = quick(40);
+  opt::ProposalState probe;
+  const auto first = opt::propose_batch(spec, finished, {}, 1, o.reference_point, o, probe);
+  ASSERT_EQ(first.size(), 1u);
+  opt::Design twin = first[0];
+  twin.values[0] = std::min(1.0, twin.values[0] + 1e-9);
+  const std::vector<opt::Design> running{twin};
+  opt::ProposalState state;
+  const auto batch = opt::propose_batch(spec, finished, running, 4, o.reference_point, o, state);
+  ASSERT_EQ(batch.size(), 4u);
+  for (std::size_t j = 0; j < batch.size(); ++j) {
+    EXPECT_FALSE(spec.space.same(batch[j], twin));
+    for (const auto& r : finished) EXPECT_FALSE(spec.space.same(batch[j], r.design));
+    for (std::size_t i = 0; i < j; ++i) EXPECT_FALSE(spec.space.same(batch[j], batch[i]));
   }
 }
