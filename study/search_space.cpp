@@ -80,6 +80,9 @@ MillSpace mill_space(const MillSpec& c, const std::function<std::string(const op
         const std::string fixed = spec_row ? spec_row->profile : c.lifter_rows.front().profile;
         if (std::find(users.begin(), users.end(), fixed) == users.end())
           problems.push_back(c.path + ": search.\"" + v.key + "\": not used by profile '" + fixed + "'");
+        // no bars, no profile: a design of count 0 is the same plain shell whatever this key says (with a
+        // searched profile the condition nests through the profile's own count condition)
+        if (count && count->min <= 0) ov.active_when = opt::WhenNonZero{count->key};
       }
     } else if (count && count->min <= 0 && v.key != count->key) {
       ov.active_when = opt::WhenNonZero{count->key};

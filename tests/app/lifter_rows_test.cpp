@@ -315,3 +315,27 @@ TEST(LifterRowsRun, TwoRowsSimulateAndEachRowHasItsMaterial) {
 }
 
 }  // namespace
+
+// With the profile fixed by the file and the count searched down to 0, a profile's own key is inactive at count 0:
+// a plain shell is the same design whatever face angle it would have had, so the search must not run it twice.
+TEST(LifterRowsConfig, AProfileKeyIsInactiveWhenThereAreNoBars) {
+  std::string text = read(tehran);
+  text = text.substr(0, text.find("[search]"));
+  const std::string fixed = "profile = \"rectangular\"";
+  ASSERT_NE(text.find(fixed), std::string::npos);
+  text.replace(text.find(fixed), fixed.size(), "profile = \"trapezoidal\"\nface_angle_deg = 10.0");
+  text += "[search]\nobjectives = [\"net_power:min\"]\n\"lifters.count\" = { min = 0, max = 8 }\n"
+          "\"lifters.face_angle_deg\" = { min = 5.0, max = 30.0 }\n";
+  const study::MillSpec spec = study::read_spec(liftopt::app::load_config_source(write("no_bars.toml", text)));
+  const study::MillSpace space = study::mill_space(spec, [](const opt::Design&) { return std::string(); });
+  ASSERT_EQ(space.variables.size(), 2u);
+  ASSERT_EQ(space.variables[0].key, "lifters.count");
+  const opt::Design shell_5{{0, 5}}, shell_20{{0, 20}};
+  EXPECT_FALSE(space.space.active(shell_5)[1]);
+  EXPECT_EQ(space.space.canonical(shell_5), space.space.canonical(shell_20));
+  EXPECT_EQ(space.space.key(space.space.canonical(shell_5)), space.space.key(space.space.canonical(shell_20)));
+  // with bars the angle is a real difference
+  const opt::Design bars_5{{4, 5}}, bars_20{{4, 20}};
+  EXPECT_TRUE(space.space.active(bars_5)[1]);
+  EXPECT_NE(space.space.canonical(bars_5), space.space.canonical(bars_20));
+}
