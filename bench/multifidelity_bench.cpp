@@ -1,7 +1,8 @@
-// Multi-fidelity against single-fidelity Bayesian optimisation at equal cost, on the single-objective problems of
-// optimizer/multifidelity_problems.hpp (Forrester, Currin, Park). Not a test: it takes minutes.
+// Multi-fidelity against single-fidelity Bayesian optimisation at equal cost, on the problems of
+// optimizer/multifidelity_problems.hpp: the single-objective Forrester, Currin and Park, and the two-objective
+// zdt1_mf and dtlz2_mf. Not a test: it takes minutes.
 //
-//   multifidelity_bench [--seeds N] [--problems forrester,currin,park]
+//   multifidelity_bench [--seeds N] [--problems forrester,currin,park,zdt1_mf,dtlz2_mf]
 //
 // Both loops start from a design of the same cost and stop when the budget cannot pay for one more full-fidelity
 // run (a cheap run after that could not change what is reported). Single fidelity: a GP on full-fidelity points,
@@ -11,6 +12,13 @@
 // "Cost to 95 %": per seed, the target is f_ref - 0.95 (f_ref - single-fidelity's final best), f_ref the mean of
 // the full-fidelity function over 4096 uniform points; the cost is the first cumulative cost (initial design
 // included) at which a method's best reaches it ("-" if never).
+//
+// Two-objective problems: the same loops with one model per objective and the cost-aware EHVI of
+// choose_design_and_level (the exact EHVI of the full-fidelity predictions; single fidelity is its one-level case,
+// plain EHVI), and, as run_search does, the cheap level priced out once its share of the cost spent would pass
+// one half (SearchOptions::cheap_cpu_share_max). The result is the hypervolume of the full-fidelity rows'
+// non-dominated observed values against the problem's reference point; "cost to 95 %" is the first cost at which
+// a method's hypervolume reaches 0.95 of single fidelity's final one.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,9 +30,11 @@
 #include <string>
 #include <vector>
 
+#include "optimizer/acquisition.hpp"
 #include "optimizer/cokriging.hpp"
 #include "optimizer/multifidelity_acquisition.hpp"
 #include "optimizer/multifidelity_problems.hpp"
+#include "optimizer/pareto.hpp"
 
 namespace opt = liftopt::optimizer;
 
@@ -141,6 +151,92 @@ Trace run(const opt::MultiFidelityProblem& p, int levels, std::uint64_t seed) {
   return t;
 }
 
+// One two-objective BO run (levels as for `run`); Trace::best holds (cost, -hypervolume) after each full run so
+// that cost_to works on it as on a minimised value.
+Trace run_multiobjective(const opt::MultiFidelityProblem& p, int levels, std::uint64_t seed) {
+  const Settings s = settings_for(p);
+  std::mt19937_64 rng(seed * 7919 + static_cast<std::uint64_t>(levels));
+  const int d = p.variables;
+  const int m = p.objectives;
+  const int top = p.levels() - 1;
+  std::vector<std::vector<opt::FidelityData>> data(static_cast<std::size_t>(m), std::vector<opt::FidelityData>(static_cast<std::size_t>(levels)));
+  std::vector<opt::Point> front_values;  // full-fidelity observations
+  std::vector<double> level_cost(static_cast<std::size_t>(levels), 0.0);
+  Trace t;
+  double spent = 0;
+  auto record = [&](int level, const std::vector<double>& x) {
+    const int problem_level = levels == 1 ? top : level;
+    const std::vector<double> y = p.evaluate(x, problem_level);
+    for (int k = 0; k < m; ++k) {
+      auto& dl = data[static_cast<std::size_t>(k)][static_cast<std::size_t>(level)];
+      const auto n = dl.x.rows();
+      dl.x.conservativeResize(n + 1, d);
+      for (int j = 0; j < d; ++j) dl.x(n, j) = x[static_cast<std::size_t>(j)];
+      dl.y.conservativeResize(n + 1);
+      dl.y[n] = y[static_cast<std::size_t>(k)];
+    }
+    const double c = p.costs[static_cast<std::size_t>(problem_level)];
+    spent += c;
+    level_cost[static_cast<std::size_t>(level)] += c;
+    if (problem_level == top) {
+      ++t.high_runs;
+      front_values.push_back(y);
+      const double hv = opt::hypervolume(front_values, p.reference_point);
+      t.final_best = -hv;
+      t.best.push_back({spent, -hv});
+    } else {
+      ++t.low_runs;
+    }
+  };
+  for (auto& per_objective : data)
+    for (auto& dl : per_objective) dl.x.resize(0, d);
+  t.final_best = 0;
+  std::vector<double> costs;
+  if (levels == 1) {
+    costs = {p.costs.back()};
+    const Eigen::MatrixXd x = latin(s.sf_initial, d, rng);
+    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
+  } else {
+    costs = p.costs;
+    const double left = s.sf_initial * p.costs.back() - s.mf_high * (p.costs[0] + p.costs.back());
+    const int n_low = s.mf_high + std::max(0, static_cast<int>(std::floor(left / p.costs[0] + 1e-9)));
+    const Eigen::MatrixXd x = latin(n_low, d, rng);
+    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
+    for (Eigen::Index i = 0; i < s.mf_high; ++i) record(1, row(x, i));
+  }
+  opt::GpFitOptions g;
+  g.starts = 2;
+  g.max_evaluations = 80;
+  opt::FidelityAcquisitionOptions a;
+  a.candidates = 500;
+  a.polish_starts = 2;
+  a.polish_evaluations = 40;
+  std::vector<opt::CoKrigingHyperparameters> warm(static_cast<std::size_t>(m));
+  bool have_warm = false;
+  while (spent + p.costs.back() <= s.budget + 1e-9) {
+    a.seed = rng();
+    std::vector<opt::CoKriging> models;
+    for (int k = 0; k < m; ++k) {
+      g.seed = rng();
+      models.push_back(opt::CoKriging::fit(data[static_cast<std::size_t>(k)], g, have_warm ? &warm[static_cast<std::size_t>(k)] : nullptr));
+      warm[static_cast<std::size_t>(k)] = models.back().hyperparameters();
+    }
+    have_warm = true;
+    std::vector<const opt::CoKriging*> ptrs;
+    for (const auto& model : models) ptrs.push_back(&model);
+    std::vector<double> c = costs;
+    // the cap on the cheap level's share of the cost, as in run_search
+    if (levels > 1 && level_cost[0] + c[0] > 0.5 * (spent + c[0])) c[0] = 1e300;
+    std::vector<opt::Point> front;
+    for (auto i : opt::pareto_front(front_values)) front.push_back(front_values[i]);
+    const auto choice = opt::choose_design_and_level(ptrs, opt::non_dominated_boxes(front, p.reference_point), c, a);
+    std::vector<double> x(choice.x.data(), choice.x.data() + choice.x.size());
+    for (double& v : x) v = std::clamp(v, 0.0, 1.0);
+    record(choice.level, x);
+  }
+  return t;
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const auto n = v.size();
@@ -165,7 +261,7 @@ std::string cost_text(double c) {
 
 int main(int argc, char** argv) {
   int seeds = 10;
-  std::vector<std::string> problems{"forrester", "currin", "park"};
+  std::vector<std::string> problems{"forrester", "currin", "park", "zdt1_mf", "dtlz2_mf"};
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--seeds") && i + 1 < argc) {
       seeds = std::atoi(argv[++i]);
@@ -174,15 +270,50 @@ int main(int argc, char** argv) {
       std::stringstream ss(argv[++i]);
       for (std::string s; std::getline(ss, s, ',');) problems.push_back(s);
     } else {
-      std::fprintf(stderr, "usage: multifidelity_bench [--seeds N] [--problems forrester,currin,park]\n");
+      std::fprintf(stderr, "usage: multifidelity_bench [--seeds N] [--problems forrester,currin,park,zdt1_mf,dtlz2_mf]\n");
       return 2;
     }
   }
   std::printf("%-10s %5s %7s %9s | %-28s | %-28s | %-17s | %s\n", "problem", "d", "costs", "budget",
               "simple regret SF med [IQR]", "simple regret MF med [IQR]", "cost to 95% SF/MF", "MF runs low/high, time");
+  bool multiobjective_header = false;
   for (const auto& name : problems) {
     const auto p = opt::multifidelity_problem(name);
     const auto t0 = std::chrono::steady_clock::now();
+    if (p.objectives >= 2) {
+      if (!multiobjective_header) {
+        std::printf("%-10s %5s %7s %9s | %-28s | %-28s | %-17s | %s\n", "problem", "d", "costs", "budget",
+                    "hypervolume SF med [IQR]", "hypervolume MF med [IQR]", "cost to 95% SF/MF", "MF runs low/high, time");
+        multiobjective_header = true;
+      }
+      std::vector<double> h_sf, h_mf, c_sf, c_mf, low, high;
+      for (int s = 1; s <= seeds; ++s) {
+        const Trace sf = run_multiobjective(p, 1, static_cast<std::uint64_t>(s));
+        const Trace mf = run_multiobjective(p, 2, static_cast<std::uint64_t>(s));
+        h_sf.push_back(-sf.final_best);
+        h_mf.push_back(-mf.final_best);
+        const double target = 0.95 * sf.final_best;  // best holds -hypervolume
+        c_sf.push_back(sf.cost_to(target));
+        c_mf.push_back(mf.cost_to(target));
+        low.push_back(mf.low_runs);
+        high.push_back(mf.high_runs);
+        std::fprintf(stderr, "%s seed %d: hypervolume SF %.4g MF %.4g, cost to 95%% SF %s MF %s, MF runs %d/%d\n",
+                     name.c_str(), s, h_sf.back(), h_mf.back(), cost_text(c_sf.back()).c_str(),
+                     cost_text(c_mf.back()).c_str(), mf.low_runs, mf.high_runs);
+      }
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      char cs[32], sf[64], mf[64], cc[64];
+      std::snprintf(cs, sizeof cs, "%g:%g", p.costs[0], p.costs[1]);
+      std::snprintf(sf, sizeof sf, "%.4g [%.4g, %.4g]", median(h_sf), quantile(h_sf, 0.25), quantile(h_sf, 0.75));
+      std::snprintf(mf, sizeof mf, "%.4g [%.4g, %.4g]", median(h_mf), quantile(h_mf, 0.25), quantile(h_mf, 0.75));
+      std::snprintf(cc, sizeof cc, "%s / %s", cost_text(median(c_sf)).c_str(), cost_text(median(c_mf)).c_str());
+      std::printf("%-10s %5d %7s %9.0f | %-28s | %-28s | %-17s | %.0f/%.0f, %.0f s\n", name.c_str(), p.variables, cs,
+                  settings_for(p).budget, sf, mf, cc, median(low), median(high), secs);
+      std::printf("(%s: true front's hypervolume %.4g against (%g, %g))\n", name.c_str(), p.true_hypervolume,
+                  p.reference_point[0], p.reference_point[1]);
+      std::fflush(stdout);
+      continue;
+    }
     std::mt19937_64 rng(123);
     std::uniform_real_distribution<double> u(0, 1);
     double f_ref = 0;

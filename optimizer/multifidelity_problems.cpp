@@ -1,6 +1,7 @@
 #include "optimizer/multifidelity_problems.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "core/error.hpp"
@@ -61,9 +62,19 @@ std::vector<double> zdt1(const std::vector<double>& x) {
   return {x[0], g * (1.0 - std::sqrt(x[0] / g))};
 }
 
+// DTLZ2 (Deb, Thiele, Laumanns & Zitzler 2002, "Scalable multi-objective optimization test problems", Proc. CEC
+// 2002, 825-830) with M = 2 objectives on 6 variables: g = sum_{i>=2} (x_i - 1/2)^2 (k = 5 distance variables),
+// f1 = (1 + g) cos(x1 pi/2), f2 = (1 + g) sin(x1 pi/2); the front is the quarter of the unit circle (g = 0).
+std::vector<double> dtlz2_two(const std::vector<double>& x) {
+  double g = 0;
+  for (std::size_t i = 1; i < x.size(); ++i) g += (x[i] - 0.5) * (x[i] - 0.5);
+  const double a = x[0] * std::numbers::pi / 2.0;
+  return {(1.0 + g) * std::cos(a), (1.0 + g) * std::sin(a)};
+}
+
 }  // namespace
 
-std::vector<std::string> multifidelity_problem_names() { return {"forrester", "currin", "park", "zdt1_mf"}; }
+std::vector<std::string> multifidelity_problem_names() { return {"forrester", "currin", "park", "zdt1_mf", "dtlz2_mf"}; }
 
 MultiFidelityProblem multifidelity_problem(const std::string& name) {
   MultiFidelityProblem p;
@@ -103,6 +114,14 @@ MultiFidelityProblem multifidelity_problem(const std::string& name) {
     p.reference_point = {1.1, 1.1};
     p.true_hypervolume = 0.1 + 2.0 / 3.0 + 0.11;  // front f2 = 1 - sqrt(f1) against (1.1, 1.1)
     p.source = "ZDT1 (Zitzler, Deb & Thiele 2000), 6 variables; low: (1 + sin(x1)/10) f - 0.1 x2 + 0.05";
+  } else if (name == "dtlz2_mf") {
+    // Two-objective DTLZ2 with the cheap level made as zdt1_mf's: f_low,k = (1 + sin(x1)/10) f_k - 0.1 x2 + 0.05.
+    p.variables = 6;
+    p.objectives = 2;
+    p.costs = {1.0, 5.0};
+    p.reference_point = {1.1, 1.1};
+    p.true_hypervolume = 1.1 * 1.1 - std::numbers::pi / 4.0;  // the square less the quarter disc under the front
+    p.source = "DTLZ2 (Deb, Thiele, Laumanns & Zitzler 2002), 2 objectives, 6 variables; low: (1 + sin(x1)/10) f - 0.1 x2 + 0.05";
   } else {
     std::string known;
     for (const auto& n : multifidelity_problem_names()) known += (known.empty() ? "" : ", ") + n;
@@ -124,8 +143,7 @@ std::vector<double> MultiFidelityProblem::evaluate(const std::vector<double>& x,
   if (name == "forrester") return {high ? forrester_high(x[0]) : forrester_low(x[0])};
   if (name == "currin") return {-(high ? currin_high(x[0], x[1]) : currin_low(x[0], x[1]))};
   if (name == "park") return {-(high ? park_high(x) : park_low(x))};
-  // zdt1_mf
-  std::vector<double> f = zdt1(x);
+  std::vector<double> f = name == "dtlz2_mf" ? dtlz2_two(x) : zdt1(x);
   if (!high)
     for (double& v : f) v = (1.0 + std::sin(x[0]) / 10.0) * v - 0.1 * x[1] + 0.05;
   return f;

@@ -28,7 +28,7 @@ struct MultiFidelityProblem {
   std::vector<double> evaluate(const std::vector<double>& x, int level) const;
 };
 
-/// "forrester", "currin", "park" or "zdt1_mf"; throws core::InputError naming the known problems otherwise.
+/// "forrester", "currin", "park", "zdt1_mf" or "dtlz2_mf"; throws core::InputError naming the known problems otherwise.
 MultiFidelityProblem multifidelity_problem(const std::string& name);
 
 /// Names of the built-in multi-fidelity problems.

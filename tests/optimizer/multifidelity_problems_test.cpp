@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "core/error.hpp"
@@ -83,6 +84,27 @@ TEST(MultiFidelityProblems, Zdt1FullLevelIsZdt1AndTheLowLevelIsItsBiasedCopy) {
       EXPECT_NEAR(lo[k], (1 + std::sin(x[0]) / 10) * z[k] - 0.1 * x[1] + 0.05, 1e-14);
     }
   }
+}
+
+// Deb, Thiele, Laumanns & Zitzler 2002 with M = 2: at g = 0 (x2..x6 = 1/2) the point is on the unit circle at angle
+// x1 pi/2; off it both objectives scale by 1 + g. The cheap level is zdt1_mf's bias applied to it.
+TEST(MultiFidelityProblems, Dtlz2FullLevelIsTheTwoObjectiveDtlz2AndTheLowLevelIsItsBiasedCopy) {
+  const auto p = opt::multifidelity_problem("dtlz2_mf");
+  ASSERT_EQ(p.objectives, 2);
+  ASSERT_EQ(p.variables, 6);
+  for (double x1 : {0.0, 0.3, 0.5, 1.0}) {
+    const auto f = p.evaluate({x1, 0.5, 0.5, 0.5, 0.5, 0.5}, 1);
+    EXPECT_NEAR(f[0], std::cos(x1 * std::numbers::pi / 2), 1e-15);
+    EXPECT_NEAR(f[1], std::sin(x1 * std::numbers::pi / 2), 1e-15);
+  }
+  const std::vector<double> x{0.2, 0.9, 0.1, 0.5, 0.7, 0.4};
+  const double g = 0.16 + 0.16 + 0 + 0.04 + 0.01;
+  const auto hi = p.evaluate(x, 1), lo = p.evaluate(x, 0);
+  EXPECT_NEAR(hi[0], (1 + g) * std::cos(0.1 * std::numbers::pi), 1e-14);
+  EXPECT_NEAR(hi[1], (1 + g) * std::sin(0.1 * std::numbers::pi), 1e-14);
+  for (int k = 0; k < 2; ++k) EXPECT_NEAR(lo[k], (1 + std::sin(0.2) / 10) * hi[k] - 0.1 * 0.9 + 0.05, 1e-14);
+  // the true front's hypervolume against (1.1, 1.1): the square less the quarter disc
+  EXPECT_NEAR(p.true_hypervolume, 1.21 - std::numbers::pi / 4, 1e-15);
 }
 
 TEST(MultiFidelityProblems, UnknownNameNamesTheKnownOnes) {
