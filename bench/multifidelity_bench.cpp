@@ -281,8 +281,7 @@ int main(int argc, char** argv) {
     } else if (!std::strcmp(argv[i], "--rule") && i + 1 < argc) {
       g_augmented_ei = !std::strcmp(argv[++i], "augmented_ei");
     } else {
-      std::fprintf(stderr, "usage: multifidelity_bench [--seeds N] [--problems forrester,currin,park,zdt1_mf,dtlz2_mf] [--rule augmented_ei|design_then_level]
-");
+      std::fprintf(stderr, "usage: multifidelity_bench [--seeds N] [--problems forrester,currin,park,zdt1_mf,dtlz2_mf] [--rule augmented_ei|design_then_level]\n");
       return 2;
     }
   }
