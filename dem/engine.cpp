@@ -122,7 +122,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
     mass_total += m;
   }
   material_of_input_ = material_;  // input order until the first sort
-  record_.collision_energy.material_count = n_materials_;
+  record_.collision_energy.size_joint_split(n_materials_);
   record_.collision_energy.counts_by_material_pair.resize(static_cast<std::size_t>(n_materials_ * n_materials_));
   if (n_particles_ == 0) radius_min_m_ = radius_max_m_ = 0;
   record_.charge_mass_kg = mass_total;

@@ -20,25 +20,31 @@ void Engine::finish_collision(const Collision& ended) {
   const int a = material_of_input_[c.particle];
   const int b = c.kind == PairKind::ball_ball ? material_of_input_[c.other] : wall_material(c.kind, c.wall_index);
   c.material_a = static_cast<std::int16_t>(std::min(a, b)), c.material_b = static_cast<std::int16_t>(std::max(a, b));
+  // the joint split's pair: sorted between two particles, the particle's material first against a wall
+  const std::size_t joint_pair = static_cast<std::size_t>(c.kind == PairKind::ball_ball ? c.material_a * n_materials_ + c.material_b
+                                                                                        : a * n_materials_ + b);
+  const auto add = [](std::vector<std::uint64_t>& counts, int bin) {
+    if (static_cast<int>(counts.size()) <= bin) counts.resize(bin + 1, 0);
+    ++counts[bin];
+  };
   EnergyHistogram& h = record_.collision_energy;
-  auto& counts = h.counts[static_cast<int>(c.kind)];
+  const int kind = static_cast<int>(c.kind);
   int bin = 0;
   if (c.dissipated_J > h.lo_J)
     bin = static_cast<int>(std::floor(std::log10(c.dissipated_J / h.lo_J) * h.bins_per_decade));
-  if (static_cast<int>(counts.size()) <= bin) counts.resize(bin + 1, 0);
-  ++counts[bin];
-  auto& by_pair = h.counts_by_material_pair[static_cast<std::size_t>(c.material_a * n_materials_ + c.material_b)];
-  if (static_cast<int>(by_pair.size()) <= bin) by_pair.resize(bin + 1, 0);
-  ++by_pair[bin];
+  add(h.counts[kind], bin);
+  add(h.counts_by_material_pair[static_cast<std::size_t>(c.material_a * n_materials_ + c.material_b)], bin);
+  add(h.counts_by_kind_and_material_pair[kind][joint_pair], bin);
   auto& batches = record_.collision_energy_by_batch;
   while (static_cast<int>(batches.size()) <= current_batch_) {
     EnergyHistogram e;
     e.lo_J = h.lo_J, e.bins_per_decade = h.bins_per_decade;
+    e.size_joint_split(n_materials_);
     batches.push_back(std::move(e));
   }
-  auto& in_batch = batches[static_cast<std::size_t>(current_batch_)].counts[static_cast<int>(c.kind)];
-  if (static_cast<int>(in_batch.size()) <= bin) in_batch.resize(bin + 1, 0);
-  ++in_batch[bin];
+  EnergyHistogram& in_batch = batches[static_cast<std::size_t>(current_batch_)];
+  add(in_batch.counts[kind], bin);
+  add(in_batch.counts_by_kind_and_material_pair[kind][joint_pair], bin);
   if (!settings_.record_collisions) return;
   if (record_.collisions.size() < settings_.max_collision_records) {
     record_.collisions.push_back(c);

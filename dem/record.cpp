@@ -72,6 +72,11 @@ std::string_view stop_reason_name(StopReason r) {
 
 double EnergyHistogram::bin_lower_J(int k) const { return lo_J * std::pow(10.0, static_cast<double>(k) / bins_per_decade); }
 
+void EnergyHistogram::size_joint_split(int materials) {
+  material_count = materials;
+  for (auto& by_pair : counts_by_kind_and_material_pair) by_pair.assign(static_cast<std::size_t>(materials > 0 ? materials * materials : 0), {});
+}
+
 namespace {
 double mean_of(const std::vector<float>& v) {
   if (v.empty()) return NAN;

@@ -52,6 +52,16 @@ struct EnergyHistogram {
   /// contact's pair is the particle's material and the wall's), the same bins; over all pairs it sums to counts.
   int material_count = 0;
   std::vector<std::vector<std::uint64_t>> counts_by_material_pair;
+  /// Both splits at once, [kind][pair][bin], for the grinding model (objectives/grinding/breakage_rates.hpp), which
+  /// must tell a ball-ball nip from a ball hitting an ore particle. The pair index is a * material_count + b as
+  /// above for ball_ball (a <= b), but for a wall contact a is the particle's material and b the wall's, unsorted:
+  /// a wall of the ore's material would otherwise make "ore particle on a steel liner" and "steel ball on an ore
+  /// liner" one entry. Summed over kinds it gives counts_by_material_pair once a wall's (a, b) and (b, a) are
+  /// folded together; summed over pairs, counts. Each kind's list of pairs is empty when material_count is 0.
+  std::array<std::vector<std::vector<std::uint64_t>>, pair_kind_count> counts_by_kind_and_material_pair;
+  /// Sets material_count and sizes the joint split for it (not counts_by_material_pair, which only the window's
+  /// histogram has); the lists of bins stay empty until a collision lands in them.
+  void size_joint_split(int materials);
   double bin_lower_J(int k) const;
 };
 
@@ -168,8 +178,8 @@ struct RunRecord {
   std::vector<Collision> collisions;                 ///< capped at Settings::max_collision_records
   bool collisions_truncated = false;
   EnergyHistogram collision_energy;
-  /// The same spectra per batch of the window (counts per pair kind only; a collision belongs to the batch in which
-  /// it ends), for the standard errors of what is derived from them (objectives/grinding). An entry beyond the
+  /// The same spectra per batch of the window (counts per pair kind and the joint split by kind and material pair,
+  /// not counts_by_material_pair; a collision belongs to the batch in which it ends), for the standard errors of what is derived from them (objectives/grinding). An entry beyond the
   /// batches holds the collisions of the window's fractional remainder.
   std::vector<EnergyHistogram> collision_energy_by_batch;
   std::vector<Snapshot> snapshots;

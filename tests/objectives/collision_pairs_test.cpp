@@ -91,5 +91,87 @@ TEST(CollisionPairs, TheMaterialPairSplitSumsToThePairKindsAndDoesNotDependOnThr
   }
 }
 
+// The split by kind and material pair at once (what the grinding model reads for ore media): over the pairs it
+// sums to the split by kind, over the kinds (a wall contact's particle-first pair folded onto the sorted one) to
+// the split by material pair, bin by bin; a wall contact's pair has the particle's material first (the liner is
+// never first); the batches' splits sum to the window's; and it is the same bit for bit on 1 and 2 threads.
+TEST(CollisionPairs, TheSplitByKindAndMaterialPairSumsToBothSplitsAndDoesNotDependOnThreads) {
+  const dem::Scene s = two_material_mill();
+  const dem::RunRecord run = dem::simulate(s, short_window(1), 3);
+  const dem::EnergyHistogram& h = run.collision_energy;
+  const int nm = 3, liner = 1;
+  ASSERT_EQ(h.material_count, nm);
+  const auto at = [](const std::vector<std::uint64_t>& c, std::size_t k) { return k < c.size() ? c[k] : std::uint64_t{0}; };
+  std::size_t bins = 0;
+  for (const auto& c : h.counts) bins = std::max(bins, c.size());
+  ASSERT_GT(bins, 0u);
+  std::uint64_t wall_contacts = 0;
+  for (int q = 0; q < dem::pair_kind_count; ++q) {
+    const auto& pairs = h.counts_by_kind_and_material_pair[static_cast<std::size_t>(q)];
+    ASSERT_EQ(pairs.size(), static_cast<std::size_t>(nm * nm));
+    for (std::size_t k = 0; k < bins; ++k) {
+      std::uint64_t sum = 0;
+      for (const auto& c : pairs) sum += at(c, k);
+      EXPECT_EQ(sum, at(h.counts[static_cast<std::size_t>(q)], k)) << "kind " << q << ", bin " << k;
+    }
+    for (int a = 0; a < nm; ++a)
+      for (int b = 0; b < nm; ++b) {
+        std::uint64_t n = 0;
+        for (const auto x : pairs[static_cast<std::size_t>(a * nm + b)]) n += x;
+        if (q == static_cast<int>(dem::PairKind::ball_ball)) {
+          if (a > b) {
+            EXPECT_EQ(n, 0u) << "two particles' pair is sorted";
+          }
+        } else {
+          if (a == liner || b != liner) {
+            EXPECT_EQ(n, 0u) << "kind " << q << ": a wall contact is (particle, liner), got (" << a << ", " << b << ")";
+          }
+          wall_contacts += n;
+        }
+      }
+  }
+  EXPECT_GT(wall_contacts, 0u);
+  EXPECT_GT(h.counts_by_kind_and_material_pair[1][2 * nm + liner].size() + h.counts_by_kind_and_material_pair[2][2 * nm + liner].size(), 0u)
+      << "an ore particle on the liner is (ore, liner), not sorted to (liner, ore)";
+  for (int a = 0; a < nm; ++a)
+    for (int b = a; b < nm; ++b)
+      for (std::size_t k = 0; k < bins; ++k) {
+        std::uint64_t sum = 0;
+        for (int q = 0; q < dem::pair_kind_count; ++q) {
+          const auto& pairs = h.counts_by_kind_and_material_pair[static_cast<std::size_t>(q)];
+          sum += at(pairs[static_cast<std::size_t>(a * nm + b)], k);
+          if (q != static_cast<int>(dem::PairKind::ball_ball) && a != b) sum += at(pairs[static_cast<std::size_t>(b * nm + a)], k);
+        }
+        EXPECT_EQ(sum, at(h.counts_by_material_pair[static_cast<std::size_t>(a * nm + b)], k)) << a << "/" << b << ", bin " << k;
+      }
+  // the batches: each split by kind and material pair too, summing to its split by kind and, over the batches, to
+  // the window's joint split
+  ASSERT_FALSE(run.collision_energy_by_batch.empty());
+  for (int q = 0; q < dem::pair_kind_count; ++q)
+    for (std::size_t p = 0; p < static_cast<std::size_t>(nm * nm); ++p)
+      for (std::size_t k = 0; k < bins; ++k) {
+        std::uint64_t sum = 0;
+        for (const dem::EnergyHistogram& b : run.collision_energy_by_batch) {
+          ASSERT_EQ(b.material_count, nm);
+          sum += at(b.counts_by_kind_and_material_pair[static_cast<std::size_t>(q)][p], k);
+        }
+        EXPECT_EQ(sum, at(h.counts_by_kind_and_material_pair[static_cast<std::size_t>(q)][p], k)) << "kind " << q << ", pair " << p << ", bin " << k;
+      }
+  for (const dem::EnergyHistogram& b : run.collision_energy_by_batch)
+    for (int q = 0; q < dem::pair_kind_count; ++q)
+      for (std::size_t k = 0; k < bins; ++k) {
+        std::uint64_t sum = 0;
+        for (const auto& c : b.counts_by_kind_and_material_pair[static_cast<std::size_t>(q)]) sum += at(c, k);
+        EXPECT_EQ(sum, at(b.counts[static_cast<std::size_t>(q)], k));
+      }
+
+  const dem::RunRecord two = dem::simulate(s, short_window(2), 3);
+  EXPECT_EQ(two.collision_energy.counts_by_kind_and_material_pair, h.counts_by_kind_and_material_pair);
+  ASSERT_EQ(two.collision_energy_by_batch.size(), run.collision_energy_by_batch.size());
+  for (std::size_t b = 0; b < run.collision_energy_by_batch.size(); ++b)
+    EXPECT_EQ(two.collision_energy_by_batch[b].counts_by_kind_and_material_pair, run.collision_energy_by_batch[b].counts_by_kind_and_material_pair)
+        << "batch " << b;
+}
+
 }  // namespace
 }  // namespace liftopt
