@@ -1,5 +1,6 @@
 // liftopt grind: the grinding model (population balance with breakage rates from the collision spectra) for the
 // ore of a config, from a stored evaluation's spectra (--from) or from a fresh DEM run.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -62,6 +63,29 @@ int run_grind(const GrindOptions& o) {
     throw core::InputError(o.from_json + ": not JSON (" + e.what() + ")");
   }
   const dem::RunRecord run = study::spectra_from_json(doc, o.from_json);
+  // the spectra's material pairs are the stored run's materials: those, whatever the config says now
+  const int stored_materials = run.collision_energy.material_count;
+  if (const auto stored = study::stored_capture_materials(doc, o.from_json)) {
+    if (stored_materials > 0 && static_cast<int>(stored->size()) != stored_materials)
+      throw core::InputError(o.from_json + ": grinding.capture_materials: " + std::to_string(stored->size()) + " materials for spectra of " +
+                             std::to_string(stored_materials) + " (grinding.spectra.material_count): not one run's (write the file with "
+                             "`liftopt evaluate CONFIG --json " + o.from_json + "`)");
+    const auto same = [](const objectives::grinding::CaptureMaterial& a, const objectives::grinding::CaptureMaterial& b) {
+      return a.name == b.name && a.role == b.role && std::abs(a.radius_m - b.radius_m) <= 1e-9 * std::max(a.radius_m, b.radius_m);
+    };
+    if (!std::equal(stored->begin(), stored->end(), setup.materials.begin(), setup.materials.end(), same))
+      std::cerr << "liftopt: warning: " << o.from_json << ": its materials (their names, ball or ore media, and media sizes) differ from "
+                << config.path << "'s: the stored run's are used for the capture\n";
+    setup.materials = *stored;
+  } else if (stored_materials > 0 && static_cast<int>(setup.materials.size()) != stored_materials) {
+    throw core::InputError(o.from_json + ": grinding.capture_materials: missing, and " + config.path + " has " +
+                           std::to_string(setup.materials.size()) + " materials for spectra of " + std::to_string(stored_materials) +
+                           " (write the file with `liftopt evaluate CONFIG --json " + o.from_json + "`)");
+  }
+  if (stored_materials == 0 && setup.has_ore_media())
+    std::cerr << "liftopt: warning: " << o.from_json << ": its spectra are split by pair kind only (a file written before the split by "
+              << "material pair): every collision is taken for a ball nip, ball-ore and ore-ore ones too, as that run's own "
+              << "evaluation did; evaluate " << config.path << " again for the ore media's own capture\n";
   // the spectra were made by the stored run's balls: their size, whatever the config's charge says now
   const double stored_radius = doc["grinding"].value("ball_radius_m", 0.0);
   if (stored_radius > 0) {

@@ -1,6 +1,7 @@
 #include "study/ore.hpp"
 
 #include <cmath>
+#include <map>
 
 #include "core/units.hpp"
 #include "study/charge.hpp"
@@ -22,6 +23,26 @@ objectives::grinding::CaptureSetup capture_setup(const MillSpec& config) {
   }
   s.ball_radius_m = balls > 0 ? radius_sum / balls : 0;
   s.ore_mass_kg = ore_mass > 0 ? ore_mass : 0.4 * config.ore.interstitial_filling * ball_volume * config.ore.density_kg_m3;
+  // the scene's materials in its order (study/mill_case.cpp numbers them as the map iterates), each with the role
+  // and number-mean radius of the media made of it; a material of both balls and ore is refused by read_spec
+  // when there is an [ore] table
+  using Role = objectives::grinding::CaptureMaterial::Role;
+  std::map<std::string, std::pair<double, double>> count_and_radius_sum;
+  std::map<std::string, bool> ore_material;
+  for (const ChargeSize& z : resolve_charge(config)) {
+    auto& [n, sum] = count_and_radius_sum[z.material];
+    n += z.count, sum += z.count * z.diameter_m / 2;
+    ore_material[z.material] = ore_material[z.material] || z.ore;
+  }
+  for (const auto& [name, m] : config.materials) {
+    objectives::grinding::CaptureMaterial cm;
+    cm.name = name;
+    if (const auto it = count_and_radius_sum.find(name); it != count_and_radius_sum.end()) {
+      cm.role = ore_material[name] ? Role::ore : Role::balls;
+      cm.radius_m = it->second.first > 0 ? it->second.second / it->second.first : 0;
+    }
+    s.materials.push_back(cm);
+  }
   return s;
 }
 
@@ -55,6 +76,29 @@ nlohmann::json histogram_json(const dem::EnergyHistogram& h) {
   for (int q = 0; q < dem::pair_kind_count; ++q)
     if (!h.counts[static_cast<std::size_t>(q)].empty()) j[std::string(dem::pair_kind_names[static_cast<std::size_t>(q)])] = h.counts[static_cast<std::size_t>(q)];
   return j;
+}
+
+/// The joint split by kind and material pair: per kind the pairs with collisions, {"a", "b", "counts"} (the
+/// indices of grinding.capture_materials; a wall contact's a is the particle's material).
+nlohmann::json joint_split_json(const dem::EnergyHistogram& h) {
+  nlohmann::json j = nlohmann::json::object();
+  const int nm = h.material_count;
+  for (int q = 0; q < dem::pair_kind_count; ++q) {
+    const auto& pairs = h.counts_by_kind_and_material_pair[static_cast<std::size_t>(q)];
+    nlohmann::json list = nlohmann::json::array();
+    for (int a = 0; a < nm; ++a)
+      for (int b = 0; b < nm; ++b) {
+        const std::size_t p = static_cast<std::size_t>(a * nm + b);
+        if (p < pairs.size() && !pairs[p].empty()) list.push_back({{"a", a}, {"b", b}, {"counts", pairs[p]}});
+      }
+    if (!list.empty()) j[std::string(dem::pair_kind_names[static_cast<std::size_t>(q)])] = list;
+  }
+  return j;
+}
+
+const char* role_name(objectives::grinding::CaptureMaterial::Role r) {
+  using Role = objectives::grinding::CaptureMaterial::Role;
+  return r == Role::ore ? "ore" : r == Role::balls ? "balls" : "wall";
 }
 
 }  // namespace
@@ -116,6 +160,11 @@ std::string grinding_report(const objectives::grinding::GrindingFigures& g, cons
        << " x e50, t10 = A (1 - exp(-" << num(o.fracture.b_prime) << " e / e50)); no damage accumulation\n";
   os << "  ore hold-up                  " << num(g.setup.ore_mass_kg) << " kg (balls' mean diameter " << num(g.setup.ball_radius_m * 2e3)
      << " mm)\n";
+  // with ore media the collisions are told apart by material pair (objectives/grinding/breakage_rates.hpp)
+  if (g.collisions.by_material_pair)
+    os << "  collisions nipping ore       " << num(g.collisions.ball_nips_per_s, 4) << " /s ball-ball and ball-wall, "
+       << num(g.collisions.ball_ore_per_s, 4) << " /s ball on ore (R_eff = R_b R_o / (R_b + R_o)); " << num(g.collisions.skipped_per_s, 4)
+       << " /s ore-ore and ore-wall nip none\n";
   // labels padded to the column of the lines above, whatever the sizes' digits
   const auto label = [](std::string text) { return "  " + text.append(text.size() < 29 ? 29 - text.size() : 1, ' '); };
   os << label(time_name + " to P80 = " + num(o.target_P80_m * 1e6) + " um") << est({g.time_to_target_s.mean / 60, g.time_to_target_s.stderr_ / 60, 0})
@@ -158,6 +207,10 @@ nlohmann::json grinding_json(const objectives::grinding::GrindingFigures& g, con
   nlohmann::json j;
   j["ore_hold_up_kg"] = g.setup.ore_mass_kg;
   j["ball_radius_m"] = g.setup.ball_radius_m;
+  // the run's materials as the capture model took them: the spectra's material pairs are their indices
+  nlohmann::json materials = nlohmann::json::array();
+  for (const auto& m : g.setup.materials) materials.push_back({{"name", m.name}, {"role", role_name(m.role)}, {"radius_m", m.radius_m}});
+  j["capture_materials"] = materials;
   auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
   j["grind"] = w.continuous ? "continuous" : "batch";
   // continuous: the mean residence time
@@ -191,6 +244,15 @@ nlohmann::json grinding_json(const objectives::grinding::GrindingFigures& g, con
   nlohmann::json batches = nlohmann::json::array();
   for (const auto& h : run.collision_energy_by_batch) batches.push_back(histogram_json(h));
   sp["batches"] = batches;
+  // the same collisions split by kind and material pair, for ore media (objectives/grinding/breakage_rates.hpp);
+  // in their own keys, so that a reader of the split by kind alone reads the file as before
+  if (run.collision_energy.material_count > 0) {
+    sp["material_count"] = run.collision_energy.material_count;
+    sp["window_by_kind_and_material_pair"] = joint_split_json(run.collision_energy);
+    nlohmann::json joint_batches = nlohmann::json::array();
+    for (const auto& h : run.collision_energy_by_batch) joint_batches.push_back(joint_split_json(h));
+    sp["batches_by_kind_and_material_pair"] = joint_batches;
+  }
   j["spectra"] = sp;
   return j;
 }
@@ -214,32 +276,108 @@ dem::RunRecord spectra_from_json(const nlohmann::json& doc, const std::string& p
   r.mill_speed_rad_s = number("mill_speed_rad_s");
   r.net_power_W.mean = number("net_power_W");
   r.net_power_W.stderr_ = sp.contains("net_power_stderr_W") && sp["net_power_stderr_W"].is_number() ? sp["net_power_stderr_W"].get<double>() : NAN;
+  const auto pair_kind = [&](const std::string& name, const std::string& key) {
+    for (int k = 0; k < dem::pair_kind_count; ++k)
+      if (dem::pair_kind_names[static_cast<std::size_t>(k)] == name) return k;
+    fail(key, "unknown pair kind");
+    return -1;
+  };
+  const auto counts_of = [&](const nlohmann::json& list, const std::string& key) {
+    if (!list.is_array()) fail(key, "not a list of counts");
+    std::vector<std::uint64_t> counts;
+    for (const auto& c : list) {
+      if (!c.is_number_unsigned() && !(c.is_number_integer() && c.get<long long>() >= 0)) fail(key, "a count that is not a whole number >= 0");
+      counts.push_back(c.get<std::uint64_t>());
+    }
+    return counts;
+  };
   auto histogram = [&](const nlohmann::json& h, const std::string& key) {
     dem::EnergyHistogram e;
     e.lo_J = r.collision_energy.lo_J, e.bins_per_decade = r.collision_energy.bins_per_decade;
     if (!h.is_object()) fail(key, "not an object of pair kinds");
-    for (auto it = h.begin(); it != h.end(); ++it) {
-      int q = -1;
-      for (int k = 0; k < dem::pair_kind_count; ++k)
-        if (dem::pair_kind_names[static_cast<std::size_t>(k)] == it.key()) q = k;
-      if (q < 0) fail(key + "." + it.key(), "unknown pair kind");
-      if (!it.value().is_array()) fail(key + "." + it.key(), "not a list of counts");
-      for (const auto& c : it.value()) {
-        if (!c.is_number_unsigned() && !(c.is_number_integer() && c.get<long long>() >= 0)) fail(key + "." + it.key(), "a count that is not a whole number >= 0");
-        e.counts[static_cast<std::size_t>(q)].push_back(c.get<std::uint64_t>());
+    for (auto it = h.begin(); it != h.end(); ++it)
+      e.counts[static_cast<std::size_t>(pair_kind(it.key(), key + "." + it.key()))] = counts_of(it.value(), key + "." + it.key());
+    return e;
+  };
+  // the joint split (a file written before it has none: material_count stays 0, and the grind takes every
+  // collision for a ball nip, as the run's own evaluation then did)
+  int materials = 0;
+  if (sp.contains("material_count")) {
+    const double n = number("material_count");
+    if (!(n >= 1 && n <= 32767 && n == std::floor(n))) fail("grinding.spectra.material_count", "not a whole number from 1 to 32767");
+    materials = static_cast<int>(n);
+  }
+  auto joint_split = [&](const nlohmann::json& j, const std::string& key, dem::EnergyHistogram& e) {
+    e.size_joint_split(materials);
+    if (!j.is_object()) fail(key, "not an object of pair kinds");
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::string at = key + "." + it.key();
+      const int q = pair_kind(it.key(), at);
+      if (!it.value().is_array()) fail(at, "not a list of material pairs");
+      for (std::size_t i = 0; i < it.value().size(); ++i) {
+        const nlohmann::json& p = it.value()[i];
+        const std::string pk = at + "[" + std::to_string(i) + "]";
+        if (!p.is_object() || !p.contains("a") || !p.contains("b") || !p.contains("counts")) fail(pk, "not a material pair {a, b, counts}");
+        const auto index = [&](const char* side) {
+          const nlohmann::json& x = p[side];
+          if (!x.is_number_integer() || x.get<long long>() < 0 || x.get<long long>() >= materials)
+            fail(pk + "." + side, "not a material index from 0 to " + std::to_string(materials - 1));
+          return static_cast<int>(x.get<long long>());
+        };
+        const int a = index("a"), b = index("b");
+        e.counts_by_kind_and_material_pair[static_cast<std::size_t>(q)][static_cast<std::size_t>(a * materials + b)] = counts_of(p["counts"], pk + ".counts");
       }
     }
-    return e;
   };
   if (!sp.contains("window")) fail("grinding.spectra.window", "missing");
   const dem::EnergyHistogram whole = histogram(sp["window"], "grinding.spectra.window");
   r.collision_energy.counts = whole.counts;
+  if (materials > 0) {
+    if (!sp.contains("window_by_kind_and_material_pair")) fail("grinding.spectra.window_by_kind_and_material_pair", "missing (the file gives material_count)");
+    joint_split(sp["window_by_kind_and_material_pair"], "grinding.spectra.window_by_kind_and_material_pair", r.collision_energy);
+  }
   if (sp.contains("batches")) {
     if (!sp["batches"].is_array()) fail("grinding.spectra.batches", "not a list");
-    for (std::size_t b = 0; b < sp["batches"].size(); ++b)
-      r.collision_energy_by_batch.push_back(histogram(sp["batches"][b], "grinding.spectra.batches[" + std::to_string(b) + "]"));
+    const nlohmann::json* joint = materials > 0 && sp.contains("batches_by_kind_and_material_pair") ? &sp["batches_by_kind_and_material_pair"] : nullptr;
+    if (materials > 0 && (!joint || !joint->is_array() || joint->size() != sp["batches"].size()))
+      fail("grinding.spectra.batches_by_kind_and_material_pair", "missing or not one entry per batch (" + std::to_string(sp["batches"].size()) + ")");
+    for (std::size_t b = 0; b < sp["batches"].size(); ++b) {
+      const std::string at = "[" + std::to_string(b) + "]";
+      r.collision_energy_by_batch.push_back(histogram(sp["batches"][b], "grinding.spectra.batches" + at));
+      if (joint) joint_split((*joint)[b], "grinding.spectra.batches_by_kind_and_material_pair" + at, r.collision_energy_by_batch.back());
+    }
   }
   return r;
+}
+
+std::optional<std::vector<objectives::grinding::CaptureMaterial>> stored_capture_materials(const nlohmann::json& doc, const std::string& path) {
+  using Role = objectives::grinding::CaptureMaterial::Role;
+  if (!doc.is_object() || !doc.contains("grinding") || !doc["grinding"].is_object() || !doc["grinding"].contains("capture_materials"))
+    return std::nullopt;
+  const nlohmann::json& list = doc["grinding"]["capture_materials"];
+  const std::string key = "grinding.capture_materials";
+  const auto fail = [&](const std::string& at, const std::string& what) {
+    throw core::InputError(path + ": " + at + ": " + what + " (write the file with `liftopt evaluate CONFIG --json " + path + "`)");
+  };
+  if (!list.is_array()) fail(key, "not a list of materials");
+  std::vector<objectives::grinding::CaptureMaterial> out;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const nlohmann::json& m = list[i];
+    const std::string at = key + "[" + std::to_string(i) + "]";
+    if (!m.is_object() || !m.contains("name") || !m["name"].is_string() || !m.contains("role") || !m["role"].is_string() ||
+        !m.contains("radius_m") || !m["radius_m"].is_number() || !(m["radius_m"].get<double>() >= 0))
+      fail(at, "not a material {name, role, radius_m >= 0}");
+    objectives::grinding::CaptureMaterial c;
+    c.name = m["name"].get<std::string>();
+    c.radius_m = m["radius_m"].get<double>();
+    const std::string role = m["role"].get<std::string>();
+    if (role == "ore") c.role = Role::ore;
+    else if (role == "balls") c.role = Role::balls;
+    else if (role == "wall") c.role = Role::wall;
+    else fail(at + ".role", "unknown value (got \"" + role + "\"; allowed: balls, ore, wall)");
+    out.push_back(c);
+  }
+  return out;
 }
 
 }  // namespace liftopt::study

@@ -19,7 +19,9 @@ void add_grinding(objectives::MillObjectives& o, const MillSpec& config, const d
 }  // namespace liftopt::study
 
 #include <nlohmann/json_fwd.hpp>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace liftopt::study {
 
@@ -36,6 +38,13 @@ nlohmann::json grinding_json(const objectives::grinding::GrindingFigures& g, con
 
 /// The part of a run that grinding_figures reads, from an evaluation JSON written with grinding_json under
 /// "grinding" (`path` for messages). Throws core::InputError naming the file and the key.
+/// A file written before the split by kind and material pair gives a record whose collision_energy.material_count
+/// is 0 (objectives/grinding then takes every collision for a ball nip).
 dem::RunRecord spectra_from_json(const nlohmann::json& evaluation, const std::string& path);
+
+/// The stored run's materials as its capture model took them (grinding.capture_materials; the indices of the
+/// spectra's material pairs), or nothing for a file written before them.
+std::optional<std::vector<objectives::grinding::CaptureMaterial>> stored_capture_materials(const nlohmann::json& evaluation,
+                                                                                          const std::string& path);
 
 }  // namespace liftopt::study

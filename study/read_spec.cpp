@@ -990,6 +990,18 @@ void cross_check(Reader& r, MillSpec& c) {
     if (c.media[i].interstitial_filling && !(ball_bed_filling(c) > 0))
       r.problems.push_back(r.file() + ": media[" + std::to_string(i) + "].interstitial_filling: there is no ball bed for the ore to fill "
                            "(give a class of balls, or the ore's mass_kg)");
+  // The collision spectra tell ore from balls by material alone (objectives/grinding/breakage_rates.hpp): a material
+  // of both would make every collision of it a ball nip and an ore hit at once. Only a grind reads them.
+  if (c.ore_given)
+    for (std::size_t i = 0; i < c.media.size(); ++i)
+      for (std::size_t k = 0; k < i; ++k)
+        if (c.media[i].material == c.media[k].material && c.media[i].is_ore() != c.media[k].is_ore()) {
+          const std::size_t ore = c.media[i].is_ore() ? i : k, balls = c.media[i].is_ore() ? k : i;
+          r.problems.push_back(r.file() + ": media[" + std::to_string(ore) + "].material: \"" + c.media[ore].material +
+                               "\" is also the material of the balls of media[" + std::to_string(balls) +
+                               "] (allowed: ore media of a material no balls are made of; the grinding model of [ore] "
+                               "tells ore from balls by material: give the ore its own [materials.NAME])");
+        }
   for (const ChargeSize& s : resolve_charge(c)) {
     const std::string size = "media[" + std::to_string(s.media_index) + "]: " + fmt_double(s.diameter_m * 1e3) + " mm";
     if (s.count_asked > 0)

@@ -75,6 +75,7 @@ GrindingFigures grinding_figures(const Ore& ore, const CaptureSetup& setup, cons
   const SizeClasses classes = size_classes(ore);
   const double P = run.net_power_W.mean;
   f.window = grind(ore, breakage_kinetics(ore, classes, setup, run.collision_energy, run.measured_time_s), setup.ore_mass_kg, P);
+  f.collisions = collision_use(setup, run.collision_energy, run.measured_time_s);
   const WindowBatches wb = window_batches(run);
   std::vector<double> rate, energy, time, capacity;
   for (int b = 0; b < wb.count && b < static_cast<int>(run.collision_energy_by_batch.size()); ++b) {

@@ -48,6 +48,7 @@ struct GrindingFigures {
   GrindResult window;
   dem::Estimate grinding_rate_t_h, specific_energy_kWh_t, time_to_target_s, capacity_t_h;
   std::vector<std::vector<double>> S_per_s_by_batch;
+  CollisionUse collisions;                  ///< how the window's collisions went into the rates
   double pbm_wall_s = 0;                    ///< wall time of every grind above (the PBM's cost)
 };
 GrindingFigures grinding_figures(const Ore& ore, const CaptureSetup& setup, const dem::RunRecord& run);

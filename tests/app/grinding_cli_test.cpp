@@ -263,3 +263,92 @@ TEST(GrindCli, FromAStoredRunKeepsTheRunsOreHoldUp) {
   ASSERT_EQ(same.status, 0) << same.output;
   EXPECT_FALSE(has(same.output, "warning")) << same.output;
 }
+
+namespace {
+
+// The small mill of config() with 40 ore particles of 6 mm among its balls, as DEM media.
+std::string ore_media_config(const std::string& ore) {
+  std::string c = config(ore);
+  const std::string media = "[[media]]\nname = \"ore\"\nkind = \"ore\"\ndiameter_m = 0.006\ncount = 40\nmaterial = \"ore\"\n\n"
+                            "[materials.ore]\ndensity_kg_m3 = 2700\nyoungs_modulus_Pa = 1e8\npoisson_ratio = 0.25\n\n";
+  return c.insert(c.find("[run]"), media);
+}
+
+std::size_t occurrences(const std::string& text, const std::string& part) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(part); at != std::string::npos; at = text.find(part, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+// With ore media the stored evaluation keeps the collisions split by kind and material pair and the run's
+// materials, so grind --from gives the evaluation's own S_i; a file from before the split (its keys removed) still
+// loads, says once that it takes every collision for a ball nip, and gives other rates.
+TEST(GrindCli, FromAStoredRunWithOreMediaKeepsTheSplitByMaterialPair) {
+  const std::string cfg = write("ore_media.toml", ore_media_config("[ore]\nA = 60\n"));
+  const std::string json = (dir() / "ore_media_run.json").string(), again = (dir() / "ore_media_again.json").string();
+  const cli_testing::Result ev = cli_testing::run("evaluate " + cfg + " --set run.measured_revolutions=0.1 --quiet --json " + json);
+  ASSERT_EQ(ev.status, 0) << ev.output;
+  EXPECT_TRUE(has(ev.output, " /s ball on ore (R_eff = R_b R_o / (R_b + R_o)); ")) << ev.output;
+  nlohmann::json stored;
+  {
+    std::ifstream in(json);
+    stored = nlohmann::json::parse(in);
+  }
+  const nlohmann::json& sp = stored["grinding"]["spectra"];
+  ASSERT_TRUE(sp.contains("window_by_kind_and_material_pair")) << sp.dump();
+  ASSERT_TRUE(sp["window_by_kind_and_material_pair"].contains("ball_ball"));
+  EXPECT_EQ(sp["batches_by_kind_and_material_pair"].size(), sp["batches"].size());
+  ASSERT_EQ(stored["grinding"]["capture_materials"].size(), 2u);
+  EXPECT_EQ(stored["grinding"]["capture_materials"][0]["role"], "ore");
+  EXPECT_EQ(stored["grinding"]["capture_materials"][1]["role"], "balls");
+
+  const cli_testing::Result g = cli_testing::run("grind " + cfg + " --set run.measured_revolutions=0.1 --from " + json + " --json " + again);
+  ASSERT_EQ(g.status, 0) << g.output;
+  EXPECT_FALSE(has(g.output, "warning")) << g.output;
+  nlohmann::json redone;
+  {
+    std::ifstream in(again);
+    redone = nlohmann::json::parse(in);
+  }
+  EXPECT_EQ(redone["classes"].dump(), stored["grinding"]["classes"].dump());
+  EXPECT_EQ(redone["S_per_s_by_batch"].dump(), stored["grinding"]["S_per_s_by_batch"].dump());
+  EXPECT_EQ(redone["spectra"].dump(), sp.dump());
+
+  // a file written before the split
+  nlohmann::json old = stored;
+  for (const char* key : {"material_count", "window_by_kind_and_material_pair", "batches_by_kind_and_material_pair"}) old["grinding"]["spectra"].erase(key);
+  old["grinding"].erase("capture_materials");
+  const std::string old_json = write("ore_media_old.json", old.dump(2));
+  const std::string old_again = (dir() / "ore_media_old_again.json").string();
+  const cli_testing::Result o = cli_testing::run("grind " + cfg + " --set run.measured_revolutions=0.1 --from " + old_json + " --json " + old_again);
+  ASSERT_EQ(o.status, 0) << o.output;
+  EXPECT_EQ(occurrences(o.output, "its spectra are split by pair kind only"), 1u) << o.output;
+  EXPECT_TRUE(has(o.output, "every collision is taken for a ball nip")) << o.output;
+  nlohmann::json fallback;
+  {
+    std::ifstream in(old_again);
+    fallback = nlohmann::json::parse(in);
+  }
+  EXPECT_NE(fallback["classes"][0]["S_per_s"].get<double>(), stored["grinding"]["classes"][0]["S_per_s"].get<double>());
+  EXPECT_GT(fallback["classes"][0]["S_per_s"].get<double>(), stored["grinding"]["classes"][0]["S_per_s"].get<double>())
+      << "ore-ore and ore-wall collisions counted as ball nips again";
+  // a pair index beyond the materials is refused, naming the key
+  nlohmann::json bad = stored;
+  bad["grinding"]["spectra"]["window_by_kind_and_material_pair"]["ball_ball"][0]["a"] = 7;
+  const cli_testing::Result b = cli_testing::run("grind " + cfg + " --from " + write("ore_media_bad.json", bad.dump()));
+  EXPECT_EQ(b.status, 2) << b.output;
+  EXPECT_TRUE(has(b.output, "grinding.spectra.window_by_kind_and_material_pair.ball_ball[0].a: not a material index from 0 to 1")) << b.output;
+}
+
+// The grinding model tells ore from balls by material, so with an [ore] table ore media of a ball material are
+// refused before any DEM time, naming the class and the material.
+TEST(GrindingConfig, OreMediaOfTheBallsMaterialAreRefused) {
+  std::string c = config("[ore]\nA = 60\n");
+  c.insert(c.find("[run]"), "[[media]]\nname = \"ore\"\nkind = \"ore\"\ndiameter_m = 0.006\ncount = 40\nmaterial = \"steel\"\n\n");
+  const cli_testing::Result r = cli_testing::run("evaluate " + write("shared.toml", c) + " --quiet");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(has(r.output, "shared.toml: media[1].material: \"steel\" is also the material of the balls of media[0]")) << r.output;
+  EXPECT_FALSE(has(r.output, "net power")) << r.output;
+}

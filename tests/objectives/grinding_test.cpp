@@ -427,3 +427,123 @@ TEST(GrindingFractureEnergy, RatesCountOnlyTheParticlesWeakerThanTheCollision) {
     EXPECT_LT(k_weak.S_per_s[static_cast<std::size_t>(j)], 1e-15 * k_jk.S_per_s[static_cast<std::size_t>(j)]) << "class " << j;
   }
 }
+
+namespace {
+
+using Role = gr::CaptureMaterial::Role;
+
+/// Balls (material 0, 20 mm radius), ore media (material 1, 5 mm radius) and a liner (material 2), as capture_setup
+/// gives a charge with ore media.
+gr::CaptureSetup ore_media_setup() {
+  gr::CaptureSetup s;
+  s.ball_radius_m = 0.02;
+  s.ore_mass_kg = 5;
+  s.materials = {{"steel", Role::balls, 0.02}, {"ore", Role::ore, 0.005}, {"liner", Role::wall, 0}};
+  return s;
+}
+
+/// A spectrum of `n` collisions in `bin` of kind q between materials a and b, in both splits.
+void add_collisions(liftopt::dem::EnergyHistogram& h, liftopt::dem::PairKind q, int a, int b, int bin, std::uint64_t n) {
+  const int nm = 3;
+  if (h.material_count == 0) h.size_joint_split(nm);
+  auto& kind = h.counts[static_cast<std::size_t>(q)];
+  if (static_cast<int>(kind.size()) <= bin) kind.resize(static_cast<std::size_t>(bin + 1), 0);
+  kind[static_cast<std::size_t>(bin)] += n;
+  auto& joint = h.counts_by_kind_and_material_pair[static_cast<std::size_t>(q)][static_cast<std::size_t>(a * nm + b)];
+  if (static_cast<int>(joint.size()) <= bin) joint.resize(static_cast<std::size_t>(bin + 1), 0);
+  joint[static_cast<std::size_t>(bin)] += n;
+}
+
+}  // namespace
+
+// Ore media: collisions of an ore particle with another, or with the liner, are no grinding-media nip and break
+// nothing, however energetic (taken for ball nips, as before the split, they gave every class a rate).
+TEST(GrindingRates, OnlyOreOreAndOreWallCollisionsBreakNothing) {
+  gr::Ore ore;
+  const gr::SizeClasses c = gr::size_classes(ore);
+  const gr::CaptureSetup s = ore_media_setup();
+  liftopt::dem::EnergyHistogram h;
+  add_collisions(h, liftopt::dem::PairKind::ball_ball, 1, 1, 55, 2000);
+  add_collisions(h, liftopt::dem::PairKind::ball_shell, 1, 2, 55, 2000);  // an ore particle (a) on the liner (b)
+  add_collisions(h, liftopt::dem::PairKind::ball_lifter, 1, 2, 50, 500);
+  const gr::BreakageKinetics k = gr::breakage_kinetics(ore, c, s, h, 4.0);
+  for (int j = 0; j < c.size(); ++j) EXPECT_EQ(k.S_per_s[static_cast<std::size_t>(j)], 0.0) << "class " << j;
+  const gr::CollisionUse use = gr::collision_use(s, h, 4.0);
+  EXPECT_TRUE(use.by_material_pair);
+  EXPECT_EQ(use.ball_nips_per_s, 0.0);
+  EXPECT_EQ(use.ball_ore_per_s, 0.0);
+  EXPECT_DOUBLE_EQ(use.skipped_per_s, 4500 / 4.0);
+  // the same spectrum without the joint split (a stored run from before it): every collision a ball nip
+  liftopt::dem::EnergyHistogram by_kind;
+  by_kind.counts = h.counts;
+  EXPECT_GT(gr::breakage_kinetics(ore, c, s, by_kind, 4.0).S_per_s[0], 0.0);
+  // a steel ball on the liner still nips the bed with the charge's mean ball
+  liftopt::dem::EnergyHistogram ball_wall = h;
+  add_collisions(ball_wall, liftopt::dem::PairKind::ball_shell, 0, 2, 55, 2000);
+  liftopt::dem::EnergyHistogram only_ball_wall;
+  only_ball_wall.counts[1] = std::vector<std::uint64_t>(56, 0);
+  only_ball_wall.counts[1][55] = 2000;
+  gr::CaptureSetup no_materials = s;
+  no_materials.materials.clear();
+  EXPECT_EQ(gr::breakage_kinetics(ore, c, s, ball_wall, 4.0).S_per_s, gr::breakage_kinetics(ore, c, no_materials, only_ball_wall, 4.0).S_per_s);
+}
+
+// A ball (R_b = 20 mm) on an ore particle (R_o = 5 mm) nips the bed between two unequal spheres: R_eff = R_b R_o /
+// (R_b + R_o) = 4 mm, so a 1 mm monolayer over r_c^2 = 2 R_eff d = 8e-6 m^2 holds 0.6 x 8e-6 / (1e-6 / 4) = 19.2
+// particles of 2700 pi 1e-9 / 6 kg; for a coarse particle the disc is capped at the smaller sphere, r_c = R_o.
+// The rate from ball-ore collisions alone is N m_c f / M with that m_c, not the mean ball's ball-ball m_c.
+TEST(GrindingRates, ABallOnAnOreParticleNipsWithTheReducedRadiusOfTheTwo) {
+  gr::Ore ore;
+  const double particle = 2700 * liftopt::core::pi * 1e-9 / 6;
+  EXPECT_NEAR(gr::captured_mass_ball_ore_kg(ore, 0.02, 0.005, 1e-3), 19.2 * particle, 1e-15);
+  // d = 8 mm: 2 R_eff d = 6.4e-5 m^2 > R_o^2 = 2.5e-5 m^2: r_c = R_o
+  EXPECT_NEAR(gr::captured_mass_ball_ore_kg(ore, 0.02, 0.005, 8e-3), 2.0 / 3 * liftopt::core::pi * 0.6 * 2700 * 8e-3 * 2.5e-5, 1e-15);
+  // symmetric in the two radii, and a 40 mm ball on a 40 mm ball is the ball-ball nip
+  EXPECT_DOUBLE_EQ(gr::captured_mass_ball_ore_kg(ore, 0.005, 0.02, 1e-3), gr::captured_mass_ball_ore_kg(ore, 0.02, 0.005, 1e-3));
+  gr::CaptureSetup same;
+  same.ball_radius_m = 0.02;
+  EXPECT_NEAR(gr::captured_mass_ball_ore_kg(ore, 0.02, 0.02, 1e-3), gr::captured_mass_kg(ore, same, liftopt::dem::PairKind::ball_ball, 1e-3), 1e-15);
+
+  const gr::SizeClasses c = gr::size_classes(ore);
+  const gr::CaptureSetup s = ore_media_setup();
+  liftopt::dem::EnergyHistogram h;
+  add_collisions(h, liftopt::dem::PairKind::ball_ball, 0, 1, 55, 2000);  // steel (0) on ore (1)
+  const double window = 4.0, E = 1e-12 * std::pow(10.0, 55.5 / 5);
+  const gr::BreakageKinetics k = gr::breakage_kinetics(ore, c, s, h, window);
+  for (int j : {0, 5, 12}) {
+    const double d = c.representative_m(j);
+    const double R_eff = 0.02 * 0.005 / 0.025;
+    const double mc = 2.0 / 3 * liftopt::core::pi * ore.monolayer_packing * ore.density_kg_m3 * d * std::min(2 * R_eff * d, 0.005 * 0.005);
+    const double f = gr::class_breakage(ore.appearance, c, j, gr::t10_of(ore, E / mc / 3600)).broken;
+    EXPECT_NEAR(k.S_per_s[static_cast<std::size_t>(j)], 2000 / window * mc * f / 5, 1e-9 * k.S_per_s[static_cast<std::size_t>(j)]) << "class " << j;
+    const double mc_mean_ball = gr::captured_mass_kg(ore, s, liftopt::dem::PairKind::ball_ball, d);
+    EXPECT_GT(std::abs(mc - mc_mean_ball), 0.1 * mc) << "the test tells the two captures apart, class " << j;
+  }
+  EXPECT_DOUBLE_EQ(gr::collision_use(s, h, window).ball_ore_per_s, 2000 / window);
+}
+
+// Without ore media the joint split changes nothing, bit for bit: a spectrum split by material pair between two
+// ball materials and a liner gives the S_i and b_ij of the same collisions split by kind alone.
+TEST(GrindingRates, WithoutOreMediaTheMaterialPairSplitGivesTheSameRatesBitForBit) {
+  gr::Ore ore;
+  const gr::SizeClasses c = gr::size_classes(ore);
+  gr::CaptureSetup s = ore_media_setup();
+  s.materials[1].role = Role::balls;  // two ball materials
+  liftopt::dem::EnergyHistogram h;
+  add_collisions(h, liftopt::dem::PairKind::ball_ball, 0, 1, 40, 700);
+  add_collisions(h, liftopt::dem::PairKind::ball_ball, 1, 1, 45, 300);
+  add_collisions(h, liftopt::dem::PairKind::ball_ball, 0, 0, 52, 90);
+  add_collisions(h, liftopt::dem::PairKind::ball_shell, 1, 2, 48, 400);
+  add_collisions(h, liftopt::dem::PairKind::ball_lifter, 0, 2, 55, 50);
+  liftopt::dem::EnergyHistogram by_kind;
+  by_kind.counts = h.counts;
+  gr::CaptureSetup plain = s;
+  plain.materials.clear();
+  const gr::BreakageKinetics split = gr::breakage_kinetics(ore, c, s, h, 3.0), old = gr::breakage_kinetics(ore, c, plain, by_kind, 3.0);
+  EXPECT_EQ(split.S_per_s, old.S_per_s);
+  EXPECT_EQ(split.b, old.b);
+  EXPECT_FALSE(gr::collision_use(s, h, 3.0).by_material_pair);
+  // with the second material ore the same spectrum gives other rates: the test can tell
+  s.materials[1].role = Role::ore;
+  EXPECT_NE(gr::breakage_kinetics(ore, c, s, h, 3.0).S_per_s, old.S_per_s);
+}
