@@ -38,21 +38,21 @@
 /// captured particle), so there is no threshold and S_i tends to (A b / 100) f'(0) x (collision power) / M in the
 /// weak limit, a Herbst-Fuerstenau energy-specific rate. With fracture_energy the threshold is there, but not the
 /// damage accumulation. The spectrum carries no ball size: every ball-ball and ball-wall collision's ball is the
-/// charge's number-mean ball. The energy is all the contact dissipated (normal damping and friction).
-/// Rodriguez et al. (2018) correct for collisions that capture nothing; this does not.
-///
-/// Ore media (a [[media]] class of kind "ore", placed as DEM particles): the spectrum is then split by pair kind and
-/// material pair (dem::EnergyHistogram::counts_by_kind_and_material_pair) and each collision is taken for what it
-/// was between. Two balls, or a ball and a wall, nip the ore bed as above. A ball and an ore particle nip the bed
-/// between a sphere of radius R_b (the number-mean radius of that ball material's media) and a sphere of radius
-/// R_o (that ore material's): the gap is still r^2 / (2 R_eff), now with R_eff = R_b R_o / (R_b + R_o) (the
-/// parabolic gap of two unequal spheres, the same capture geometry as the monolayer model above), and the disc is
-/// capped at the smaller sphere, r_c = min(sqrt(2 R_eff d), R_b, R_o); the ore particle itself counts as part of
-/// the bed, not as one more captured particle. An ore particle against another ore particle or against a wall is
+/// charge's number-mean ball. The energy is all the contact dissipated (normal damping and friction), of a DEM
+/// without ore between the balls unless the charge has ore media. Rodriguez et al. (2018) correct for collisions
+/// that capture nothing; this does not.
+/// Ore media (a [[media]] class of kind "ore", placed as DEM particles) are this code's rule, not the cited
+/// models': the spectrum is split by pair kind and material pair (dem::EnergyHistogram::
+/// counts_by_kind_and_material_pair) and each collision is taken for what it was between. Two balls, or a ball and
+/// a wall, nip the ore bed as above. A ball and an ore particle nip the bed between a sphere of radius R_b (the
+/// number-mean radius of that ball material's media) and one of radius R_o (that ore material's): step 1's gap
+/// r^2 / (2 R_eff) of two spheres, now unequal, R_eff = R_b R_o / (R_b + R_o), the same monolayer capture, with the
+/// disc capped at the smaller sphere, r_c = min(sqrt(2 R_eff d), R_b, R_o); the ore particle itself counts as part
+/// of the bed, not as one more captured particle. An ore particle against another ore particle or against a wall is
 /// no grinding-media nip and is skipped: without a ball in it the monolayer model has no medium whose energy the
-/// bed shares, so those collisions break nothing here (a lower bound: the self-breakage of ore on ore, which UFRJ
-/// can model, is left out). Without ore media, or with a spectrum that has no joint
-/// split (an older stored run), every collision of a grinding kind is a ball nip, as before.
+/// bed shares, so those collisions break nothing here (a lower bound: the self-breakage of ore on ore is left out).
+/// Without ore media, or with a spectrum that has no joint split (an older stored run), every collision of a
+/// grinding kind is a ball nip, as before.
 namespace liftopt::objectives::grinding {
 
 /// One material of the run's scene as the capture model sees it.
