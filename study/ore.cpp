@@ -244,9 +244,10 @@ nlohmann::json grinding_json(const objectives::grinding::GrindingFigures& g, con
   nlohmann::json batches = nlohmann::json::array();
   for (const auto& h : run.collision_energy_by_batch) batches.push_back(histogram_json(h));
   sp["batches"] = batches;
-  // the same collisions split by kind and material pair, for ore media (objectives/grinding/breakage_rates.hpp);
-  // in their own keys, so that a reader of the split by kind alone reads the file as before
-  if (run.collision_energy.material_count > 0) {
+  // the same collisions split by kind and material pair, which only a charge with ore media reads
+  // (objectives/grinding/breakage_rates.hpp); in their own keys, so that a reader of the split by kind alone reads
+  // the file as before, and only then, so that another run's file keeps its size
+  if (run.collision_energy.material_count > 0 && g.setup.has_ore_media()) {
     sp["material_count"] = run.collision_energy.material_count;
     sp["window_by_kind_and_material_pair"] = joint_split_json(run.collision_energy);
     nlohmann::json joint_batches = nlohmann::json::array();

@@ -137,6 +137,8 @@ TEST(GrindCli, FromAStoredRunRedoesTheGrindForAChangedOre) {
   const nlohmann::json stored = nlohmann::json::parse(in);
   ASSERT_TRUE(stored.contains("grinding"));
   ASSERT_TRUE(stored.contains("grinding_rate_t_h"));
+  // a charge without ore media stores no split by material pair: nothing would read it
+  EXPECT_FALSE(stored["grinding"]["spectra"].contains("window_by_kind_and_material_pair"));
   const std::string same_json = (dir() / "same.json").string(), soft_json = (dir() / "soft.json").string();
   const cli_testing::Result same = cli_testing::run("grind " + cfg + " --from " + json + " --json " + same_json);
   ASSERT_EQ(same.status, 0) << same.output;
