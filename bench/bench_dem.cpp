@@ -9,9 +9,11 @@
 // CPU seconds (std::clock, this process) are printed beside wall seconds: the machine is shared, and on one
 // thread particle-steps per CPU second is the figure that does not depend on what else runs.
 //   bench_dem dtcheck [REVS]  net power at the default time step against half of it (REVS measured revolutions, 3)
-//   bench_dem industrial [THREADS] [REVS]
+//   bench_dem industrial [THREADS] [REVS] [SPINUP]
 //                        configs/industrial_ball_mill.toml as `liftopt evaluate` runs it, through the config
-//                        reader; REVS measured revolutions (default: the config's), spin-up as the config says
+//                        reader; REVS measured revolutions (default: the config's), spin-up as the config says;
+//                        SPINUP revolutions of spin-up instead of the config's (a short cost measurement of the
+//                        settled charge: a thread profile in minutes on a shared machine, not a figure)
 //   bench_dem scale [THREADS]  the same mill with about 10^3 (a 0.19 m slice at 4 % filling), 10^4 (as shipped)
 //                        and 10^5 balls (a 2.56 m slice), settling only settle_min_s, 0.05 revolution of spin-up and 0.05 measured:
 //                        cost per particle-step against the particle count
@@ -271,7 +273,8 @@ int main(int argc, char** argv) {
     const study::MillCase c = industrial_case(1);
     const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
     const double revs = argc > 3 ? std::atof(argv[3]) : c.settings.measured_revolutions;
-    run("ind", c.scene, threads, c.settings.spinup_revolutions, revs, c.settings);
+    const double spinup = argc > 4 ? std::atof(argv[4]) : c.settings.spinup_revolutions;
+    run("ind", c.scene, threads, spinup, revs, c.settings);
     return 0;
   }
   if (which == "scale") {
