@@ -299,6 +299,7 @@ class Engine {
     std::vector<std::pair<std::uint64_t, PairState>> old;
     std::vector<int> ob, oj, fill, cstart, cidx, cell_of, new_start, inv;
     std::vector<const PairState*> os;
+    std::vector<std::int64_t> search_work;  // the pair search's work, running sums per thread's count share (build_pairs)
     std::vector<unsigned char> permute;  // sort_particles' buffer
     struct Part {  // one thread's share of the pair search (build_pairs)
       std::vector<int> j, cand;

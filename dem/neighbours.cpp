@@ -63,7 +63,11 @@ void Engine::rebuild() {
     {
       const int t = omp_get_thread_num();
       const double c0 = profile_ ? thread_cpu_s() : 0;
-      const int i0 = static_cast<int>(static_cast<std::int64_t>(n_old) * t / T), i1 = static_cast<int>(static_cast<std::int64_t>(n_old) * (t + 1) / T);
+      // the old list's slots, by their pairs and themselves (the loops below run over both), or by count
+      auto running = [&](int i) { return static_cast<std::int64_t>(pair_begin_[i + 1]) + i + 1; };
+      const bool by_work = settings_.balance_threads_by_work;
+      const int i0 = by_work ? split_by_running_sum(n_old, T, t, running) : static_cast<int>(static_cast<std::int64_t>(n_old) * t / T);
+      const int i1 = by_work ? split_by_running_sum(n_old, T, t + 1, running) : static_cast<int>(static_cast<std::int64_t>(n_old) * (t + 1) / T);
       int c = 0;
       for (int k = pair_begin_[i0]; k < pair_begin_[i1]; ++k) c += pair_touching_[k];
       count[t + 1] = c;
@@ -204,6 +208,12 @@ void Engine::sort_particles(const std::vector<int>& order, std::vector<std::pair
   }
 }
 
+namespace {
+// The pair search's own cost per particle besides its candidates (its rows, its count, its share of the gather),
+// in candidates' worth: for the split of the search between threads (build_pairs: search_work).
+constexpr int search_work_per_particle = 16;
+}  // namespace
+
 void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, bool sort) {
   const double cut = 2 * radius_max_m_ + skin_m_;
   const cells::Grid g = make_grid(pos_m_, cut, periodic_, period_z0_m_, period_length_m_);
@@ -230,8 +240,12 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
     // is one contiguous range of slots
     sort_particles(cidx, old);
     for (int s = 0; s < n_particles_; ++s) cidx[s] = s;
-    for (int s = 0; s < n_particles_; ++s) cell_of[s] = g.index(g.cell(pos_m_[s].x, pos_m_[s].y, pos_m_[s].z));
   }
+  // the sorted slots' cells (on several threads, at the start of the search's region)
+  auto sorted_cells = [&](int s0, int s1) {
+    for (int s = s0; s < s1; ++s) cell_of[s] = g.index(g.cell(pos_m_[s].x, pos_m_[s].y, pos_m_[s].z));
+  };
+  if (sort && threads_ == 1) sorted_cells(0, n_particles_);
   // old histories bucketed by i
   std::vector<int>& ob = scratch_.ob;
   ob.assign(n_particles_ + 1, 0);
@@ -268,6 +282,53 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
   if (static_cast<int>(scratch_.part.size()) < T) scratch_.part.resize(T);
   // the pairs of slots [i0, i1) into part (their count per i into new_start[i + 1]); a particle's pairs do
   // not depend on how the slots are shared out, so neither does the list
+  // The slot ranges [lo, hi) a slot i's search visits over sorted slots, and the z image wrap of each: f(lo, hi, wrap)
+  auto for_rows = [&](int i, auto&& f) {
+    const int c = cell_of[i];
+    const int cx = c % g.nx, cy = (c / g.nx) % g.ny, cz = c / (g.nx * g.ny);
+    const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, g.nx - 1);
+    const int own = cz * g.ny + cy;
+    for (int dz = -1; dz <= 1; ++dz) {
+      int zz = cz + dz, wrap = 0;
+      if (zz < 0 || zz >= g.nz) {
+        if (!periodic_) continue;
+        wrap = zz < 0 ? -1 : 1;  // z_j + wrap L is the image nearest i
+        zz -= wrap * g.nz;
+      }
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int yy = cy + dy;
+        if (yy < 0 || yy >= g.ny) continue;
+        const int row = zz * g.ny + yy;
+        if (row < own) continue;
+        f(row == own ? i + 1 : cstart[row * g.nx + x_lo], cstart[row * g.nx + x_hi + 1], wrap);
+      }
+    }
+  };
+  // the cells (3 x 3 x 3 around p's, fewer at the grid's edges) the cell-by-cell search visits, as ranges
+  // [cstart[cc], cstart[cc + 1]) of cidx: f(lo, hi)
+  auto for_cells = [&](const Pos& p, auto&& f) {
+    const auto c = g.cell(p.x, p.y, p.z);
+    for (int dz = dz_lo; dz <= dz_hi; ++dz) {
+      int cz = c[2] + dz;
+      if (periodic_) {
+        cz = (cz + g.nz) % g.nz;
+      } else if (cz < 0 || cz >= g.nz) {
+        continue;
+      }
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int cy = c[1] + dy;
+        if (cy < 0 || cy >= g.ny) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int cx = c[0] + dx;
+          if (cx < 0 || cx >= g.nx) continue;
+          const int cc = (cz * g.ny + cy) * g.nx + cx;
+          f(cstart[cc], cstart[cc + 1]);
+        }
+      }
+    }
+  };
+  // the pairs of slots [i0, i1) into part (their count per i into new_start[i + 1]); a particle's pairs do
+  // not depend on how the slots are shared out, so neither does the list
   auto search = [&](int i0, int i1, Scratch::Part& part) {
     part.j.clear(), part.st.clear(), part.w.clear();
     part.cand.resize(n_particles_), part.candw.resize(n_particles_);
@@ -288,69 +349,46 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
       const std::size_t before = part.j.size();
       const Pos p = P[i];
       if (rows) {
-        const int c = cell_of[i];
-        const int cx = c % g.nx, cy = (c / g.nx) % g.ny, cz = c / (g.nx * g.ny);
-        const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, g.nx - 1);
-        const int own = cz * g.ny + cy;
         int m = 0;
-        for (int dz = -1; dz <= 1; ++dz) {
-          int zz = cz + dz, wrap = 0;
-          if (zz < 0 || zz >= g.nz) {
-            if (!periodic_) continue;
-            wrap = zz < 0 ? -1 : 1;  // z_j + wrap L is the image nearest i
-            zz -= wrap * g.nz;
-          }
+        for_rows(i, [&](int lo, int hi, int wrap) {
           const double shift = L * wrap;
-          for (int dy = -1; dy <= 1; ++dy) {
-            const int yy = cy + dy;
-            if (yy < 0 || yy >= g.ny) continue;
-            const int row = zz * g.ny + yy;
-            if (row < own) continue;
-            const int lo = row == own ? i + 1 : cstart[row * g.nx + x_lo], hi = cstart[row * g.nx + x_hi + 1];
-            for (int j = lo; j < hi; ++j) {  // branch-free: most candidates are out of range
-              const Pos& o = P[j];
-              double dzz = p.z - o.z;
-              if (periodic_) dzz -= shift;
-              const double dx = p.x - o.x, dy2 = p.y - o.y, rc = p.r + o.r + skin;
-              cand[m] = j;
-              candw[m] = static_cast<std::int8_t>(wrap);
-              m += dx * dx + dy2 * dy2 + dzz * dzz < rc * rc;
-            }
+          for (int j = lo; j < hi; ++j) {  // branch-free: most candidates are out of range
+            const Pos& o = P[j];
+            double dzz = p.z - o.z;
+            if (periodic_) dzz -= shift;
+            const double dx = p.x - o.x, dy2 = p.y - o.y, rc = p.r + o.r + skin;
+            cand[m] = j;
+            candw[m] = static_cast<std::int8_t>(wrap);
+            m += dx * dx + dy2 * dy2 + dzz * dzz < rc * rc;
           }
-        }
+        });
         for (int a = 0; a < m; ++a) add(i, cand[a], candw[a]);
       } else {
-        const auto c = g.cell(p.x, p.y, p.z);
-        for (int dz = dz_lo; dz <= dz_hi; ++dz) {
-          int cz = c[2] + dz;
-          if (periodic_) {
-            cz = (cz + g.nz) % g.nz;
-          } else if (cz < 0 || cz >= g.nz) {
-            continue;
+        for_cells(p, [&](int lo, int hi) {
+          for (int k = lo; k < hi; ++k) {
+            const int j = cidx[k];
+            if (j <= i) continue;
+            const Pos& q = P[j];
+            double ddz = p.z - q.z, n = 0;
+            if (periodic_) n = std::nearbyint(ddz / L), ddz -= L * n;
+            const double ddx = p.x - q.x, ddy = p.y - q.y, rc = p.r + q.r + skin;
+            if (ddx * ddx + ddy * ddy + ddz * ddz >= rc * rc) continue;
+            add(i, j, static_cast<int>(n));
           }
-          for (int dy = -1; dy <= 1; ++dy) {
-            const int cy = c[1] + dy;
-            if (cy < 0 || cy >= g.ny) continue;
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int cx = c[0] + dx;
-              if (cx < 0 || cx >= g.nx) continue;
-              const int cc = (cz * g.ny + cy) * g.nx + cx;
-              for (int k = cstart[cc]; k < cstart[cc + 1]; ++k) {
-                const int j = cidx[k];
-                if (j <= i) continue;
-                const Pos& q = P[j];
-                double ddz = p.z - q.z, n = 0;
-                if (periodic_) n = std::nearbyint(ddz / L), ddz -= L * n;
-                const double ddx = p.x - q.x, ddy = p.y - q.y, rc = p.r + q.r + skin;
-                if (ddx * ddx + ddy * ddy + ddz * ddz >= rc * rc) continue;
-                add(i, j, static_cast<int>(n));
-              }
-            }
-          }
-        }
+        });
       }
       new_start[i + 1] = static_cast<int>(part.j.size() - before);
     }
+  };
+  // The search's work for slot i, to split the slots between threads: the candidates its loops above examine
+  // (a periodic slice's first z layer of cells also searches the last one's rows, through the wrap, and the last
+  // searches none beyond its own layer, so split by particle count the thread of the lower slots searched 1.8x
+  // as long as the other), plus a particle's own cost (its rows, its count, its gather) in candidates' worth.
+  auto search_work = [&](int i) {
+    int n = search_work_per_particle;
+    if (rows) for_rows(i, [&](int lo, int hi, int) { n += hi - lo; });
+    else for_cells(P[i], [&](int lo, int hi) { n += hi - lo; });
+    return n;
   };
   auto gather = [&](int i0, int i1, const Scratch::Part& part) {
     const int k0 = new_start[i0];
@@ -383,11 +421,39 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
     gather(0, n_particles_, scratch_.part[0]);
     if (profile_) c_single = c2 - c1, prof_.search_cpu_s[0] += thread_cpu_s() - c_region - c_single;
   } else {
+    // By work (Settings::balance_threads_by_work): each thread first takes its count share of the slots, finds
+    // their cells (after a sort) and the running sum of their search_work; after a barrier each thread finds its
+    // own slots of the search from those sums (split_by_running_sum), the same split on every thread.
+    const bool by_work = settings_.balance_threads_by_work;
+    std::vector<std::int64_t>& run = scratch_.search_work;
+    if (by_work) run.resize(n_particles_);
+    std::int64_t range_work[max_blocks] = {};  // per count share: its work
 #pragma omp parallel num_threads(T)
     {
       const int t = omp_get_thread_num();
-      const auto [i0, i1] = range(t);
       const double c0 = profile_ ? thread_cpu_s() : 0;
+      auto [i0, i1] = range(t);
+      if (sort) sorted_cells(i0, i1);
+      double c_wait = 0;
+      if (by_work) {
+        std::int64_t sum = 0;
+        for (int i = i0; i < i1; ++i) run[i] = sum += search_work(i);
+        range_work[t] = sum;
+        c_wait = profile_ ? thread_cpu_s() : 0;
+#pragma omp barrier
+        c_wait = profile_ ? thread_cpu_s() - c_wait : 0;
+        std::int64_t before[max_blocks + 1] = {};  // per count share: the work of the shares before it
+        for (int u = 0; u < T; ++u) before[u + 1] = before[u] + range_work[u];
+        auto running = [&](int i) {
+          const int u = static_cast<int>((static_cast<std::int64_t>(i) + 1) * T / n_particles_);  // a guess at i's share,
+          int v = std::min(u, T - 1);                                                        // corrected to the share
+          while (range(v).first > i) --v;                                                    // that holds i
+          while (range(v).second <= i) ++v;
+          return before[v] + run[i];
+        };
+        i0 = split_by_running_sum(n_particles_, T, t, running);
+        i1 = split_by_running_sum(n_particles_, T, t + 1, running);
+      }
       search(i0, i1, scratch_.part[t]);
       const double c1 = profile_ ? thread_cpu_s() : 0;
 #pragma omp barrier
@@ -399,9 +465,9 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
       }
       const double c2 = profile_ ? thread_cpu_s() : 0;
       gather(i0, i1, scratch_.part[t]);
-      if (profile_) prof_.search_cpu_s[t] += (c1 - c0) + (thread_cpu_s() - c2);
+      if (profile_) prof_.search_cpu_s[t] += (c1 - c0 - c_wait) + (thread_cpu_s() - c2);
     }
-    synchronisations_ += 4;  // the region's start, the barrier, the single's, its end
+    synchronisations_ += by_work ? 5 : 4;  // the region's start, the barrier(s), the single's, its end
   }
   if (profile_) prof_region_cpu_s_ += thread_cpu_s() - c_region - c_single;
   // a touching pair always stays within the cutoff, so every history has found its place

@@ -147,6 +147,29 @@ TEST(Run, ThreadCountChangesNoFigure) {
   expect_same_record(single, clamped);
 }
 
+// A periodic slice (no lids; 10 mm balls in 50 mm make 4 layers of cells along z) on 1, 2 and 3 threads: the same
+// figures. Its pair search's work per particle differs by layer (the first also searches the last one's rows
+// through the wrap), so the threads' shares of the search follow that work rather than the particle count, and
+// the sorting and unsorted rebuilds (every third one sorts) both run on several threads.
+TEST(Run, ThreadCountChangesNoFigureOnAPeriodicSlice) {
+  Scene s = testing::small_mill(150, 4, 0.75);
+  s.mill->geometry.periodic_axial = true;
+  Settings st = short_run(1);
+  st.spinup_revolutions = 0.02;
+  st.measured_revolutions = 0.05;
+  st.particles_per_block = 20;
+  const RunRecord one = simulate(s, st, 5);
+  ASSERT_GT(one.measured_steps, 300);
+  ASSERT_GT(one.contacts_ball_ball.mean, 30);
+  for (int threads : {2, 3}) {
+    SCOPED_TRACE(threads);
+    st.threads = threads;
+    const RunRecord r = simulate(s, st, 5);
+    EXPECT_EQ(r.threads, threads);
+    expect_same_record(one, r);
+  }
+}
+
 // The thread profile (Settings::profile_threads) changes no figure, and it accounts for each thread: every
 // step and rebuild counted, every thread with force and update work, thread 0's serial parts, each thread's
 // total at least its own work, and per step the three synchronisations of the step's region (its start, the
