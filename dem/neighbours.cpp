@@ -280,8 +280,6 @@ void Engine::build_pairs(std::vector<std::pair<std::uint64_t, PairState>>& old, 
   const Pos* P = pos_m_.data();
   const int T = threads_;
   if (static_cast<int>(scratch_.part.size()) < T) scratch_.part.resize(T);
-  // the pairs of slots [i0, i1) into part (their count per i into new_start[i + 1]); a particle's pairs do
-  // not depend on how the slots are shared out, so neither does the list
   // The slot ranges [lo, hi) a slot i's search visits over sorted slots, and the z image wrap of each: f(lo, hi, wrap)
   auto for_rows = [&](int i, auto&& f) {
     const int c = cell_of[i];
