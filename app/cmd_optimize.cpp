@@ -274,6 +274,7 @@ int run_optimize(const OptimizeOptions& o) {
   so.reference_point = search.reference_point;
   so.levels = search.levels;
   so.fidelity_rule = search.fidelity_rule;
+  so.cheap_cpu_share_max = search.cheap_cpu_share_max;
   so.cpu_budget_s = o.cpu_budget_s;
   if (auto p = so.problems(); !p.empty()) throw core::InputError(p);
   const bool multi = so.levels.size() >= 2;

@@ -1,6 +1,7 @@
 #include "study/fidelities.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <set>
 
 namespace liftopt::study {
@@ -16,7 +17,7 @@ std::string where(const SpecSource& source, const Node* n) {
 }  // namespace
 
 std::vector<FidelityLevelSpec> read_fidelities(const SpecSource& source, const Node& t, std::vector<std::string>& problems,
-                                               std::vector<std::string>& warnings, std::string& rule) {
+                                               std::vector<std::string>& warnings, std::string& rule, double& cheap_share) {
   const std::string p = "search.fidelities";
   auto problem = [&](const Node* n, const std::string& key, const std::string& what) {
     problems.push_back(where(source, n) + ": " + key + ": " + what);
@@ -41,8 +42,9 @@ std::vector<FidelityLevelSpec> read_fidelities(const SpecSource& source, const N
   bool good = true;
   for (const Node& e : *arr) {
     const std::string* s = e.as_string();
-    if (!s || s->empty() || *s == "levels" || *s == "rule") {
-      problem(&e, p + ".levels", "a level name must be a non-empty string other than \"levels\" and \"rule\" (got " + e.shown() + ")");
+    if (!s || s->empty() || *s == "levels" || *s == "rule" || *s == "cheap_cpu_share_max") {
+      problem(&e, p + ".levels", "a level name must be a non-empty string other than \"levels\", \"rule\" and \"cheap_cpu_share_max\" (got " +
+                                     e.shown() + ")");
       good = false;
       continue;
     }
@@ -70,6 +72,15 @@ std::vector<FidelityLevelSpec> read_fidelities(const SpecSource& source, const N
                                      v.shown() + ")");
       else
         rule = *r;
+      continue;
+    }
+    if (key == "cheap_cpu_share_max") {
+      const std::optional<double> x = v.as_double();
+      if (!x || !(*x > 0 && *x <= 1))
+        problem(&v, p + ".cheap_cpu_share_max", "the cheaper levels' most share of the CPU seconds: a number in (0, 1], default 0.5 (got " +
+                                                    v.shown() + ")");
+      else
+        cheap_share = *x;
       continue;
     }
     if (!named.count(key))

@@ -152,6 +152,7 @@ opt::SearchOptions MillSearch::search_options(std::uint64_t seed) const {
   so.levels = level_names();
   so.fidelity_rule = base_.search.fidelity_rule == "augmented_ei" ? opt::FidelityRule::augmented_ei
                                                                   : opt::FidelityRule::design_then_level;
+  so.cheap_cpu_share_max = base_.search.cheap_cpu_share_max;
   return so;
 }
 

@@ -801,7 +801,7 @@ void read_search(Reader& r, const SpecSource& source, const Node& doc, MillSpec&
     }
     if (key == "fidelities") {
       if (external) r.problem(&v, p + key, "an outside command ([search.evaluator]) is given no fidelity level: remove one of the two");
-      else S.fidelities = read_fidelities(source, v, r.problems, r.warnings, S.fidelity_rule);
+      else S.fidelities = read_fidelities(source, v, r.problems, r.warnings, S.fidelity_rule, S.cheap_cpu_share_max);
       continue;
     }
     if (key == "units") {

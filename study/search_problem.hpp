@@ -33,6 +33,7 @@ struct SearchProblem {
   std::function<optimizer::LevelEvaluator(int threads)> level_evaluator;
   /// search.fidelities.rule: how each run's level is chosen.
   optimizer::FidelityRule fidelity_rule = optimizer::FidelityRule::design_then_level;
+  double cheap_cpu_share_max = 0.5;  ///< search.fidelities.cheap_cpu_share_max
   /// Where a command's work folders go for `archive_path` ("" for the DEM).
   std::function<std::string(const std::string& archive_path)> work_root;
   std::shared_ptr<const void> owner;  ///< what the space's validity check refers to (the mill search)

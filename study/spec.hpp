@@ -181,6 +181,8 @@ struct SearchSpec {
   std::vector<FidelityLevelSpec> fidelities;
   /// search.fidelities.rule: how a multi-fidelity search chooses each run's level (optimizer::FidelityRule).
   std::string fidelity_rule = "design_then_level";
+  /// search.fidelities.cheap_cpu_share_max: the cheaper levels' most share of the CPU seconds.
+  double cheap_cpu_share_max = 0.5;
 };
 
 /// A whole mill study, checked: the mill, its lifters and charge, the contact model, the run and the search.

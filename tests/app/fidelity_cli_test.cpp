@@ -125,8 +125,8 @@ TEST(FidelityCli, FewerThanTwoLevelsOrASearchKeyAreRefused) {
   EXPECT_NE(r3.output.find("is a design variable of the search"), std::string::npos) << r3.output;
 }
 
-// The level rule: either name is taken (and printed in the search's header; one tiny run), anything else is refused
-// with its line and the allowed names.
+// The level rule and the cheap levels' CPU share: either rule name and a share in (0, 1] are taken (and printed in
+// the search's header; one tiny run), anything else is refused with its line and what is allowed.
 TEST(FidelityCli, TheLevelRuleIsCheckedAndNamed) {
   const std::string bad = mill_config("badrule.toml", two_levels + "rule = \"cheapest\"\n");
   const std::string archive = fresh("badrule.db");
@@ -139,15 +139,21 @@ TEST(FidelityCli, TheLevelRuleIsCheckedAndNamed) {
   const std::string named = mill_config("levelnamedrule.toml", "[search.fidelities]\nlevels = [\"rule\", \"full\"]\nfull = {}\n");
   const Result n = cli_testing::run(tiny(named) + " --archive " + fresh("levelnamedrule.db"));
   EXPECT_EQ(n.status, 2) << n.output;
-  EXPECT_NE(n.output.find("other than \"levels\" and \"rule\""), std::string::npos) << n.output;
+  EXPECT_NE(n.output.find("other than \"levels\", \"rule\" and \"cheap_cpu_share_max\""), std::string::npos) << n.output;
+  const std::string share = mill_config("badshare.toml", two_levels + "cheap_cpu_share_max = 0\n");
+  const Result sh = cli_testing::run(tiny(share) + " --archive " + fresh("badshare.db"));
+  EXPECT_EQ(sh.status, 2) << sh.output;
+  EXPECT_NE(sh.output.find(share + ":" + std::to_string(line_of(share, "cheap_cpu_share_max")) + ":"), std::string::npos) << sh.output;
+  EXPECT_NE(sh.output.find("a number in (0, 1], default 0.5 (got 0)"), std::string::npos) << sh.output;
   for (const std::string rule : {"design_then_level", "augmented_ei"}) {
-    const std::string config = mill_config(rule + ".toml", two_levels + "rule = \"" + rule + "\"\n");
+    const std::string config = mill_config(rule + ".toml", two_levels + "rule = \"" + rule + "\"\ncheap_cpu_share_max = 0.25\n");
     const Result ok = cli_testing::run(tiny(config) + " --initial 1 --budget 1 --archive " + fresh(rule + ".db"));
     ASSERT_EQ(ok.status, 0) << ok.output;
     EXPECT_NE(ok.output.find(rule == "augmented_ei" ? "design and level by augmented expected improvement"
                                                     : "run at the cheapest level still uncertain there"),
               std::string::npos)
         << ok.output;
+    EXPECT_NE(ok.output.find("the cheaper levels take at most 25 % of the CPU seconds"), std::string::npos) << ok.output;
   }
 }
 
