@@ -89,6 +89,48 @@ struct Trace {
 };
 
 // One BO run. levels = 1: single fidelity on the full level only; levels = 2: both.
+// Appends the point x with value y to a level's data.
+void append(opt::FidelityData& dl, const std::vector<double>& x, double y) {
+  const auto n = dl.x.rows();
+  dl.x.conservativeResize(n + 1, static_cast<Eigen::Index>(x.size()));
+  for (std::size_t j = 0; j < x.size(); ++j) dl.x(n, static_cast<Eigen::Index>(j)) = x[j];
+  dl.y.conservativeResize(n + 1);
+  dl.y[n] = y;
+}
+
+// The initial design, record(level, x) for each run: single fidelity's Latin hypercube at the full level, or (two
+// levels) one of the same cost, mf_high full runs nested in the cheap design and the rest cheap.
+template <class Record>
+void run_initial_design(const opt::MultiFidelityProblem& p, const Settings& s, int levels, std::mt19937_64& rng,
+                        Record&& record) {
+  const int d = p.variables;
+  if (levels == 1) {
+    const Eigen::MatrixXd x = latin(s.sf_initial, d, rng);
+    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
+    return;
+  }
+  const double left = s.sf_initial * p.costs.back() - s.mf_high * (p.costs[0] + p.costs.back());
+  const int n_low = s.mf_high + std::max(0, static_cast<int>(std::floor(left / p.costs[0] + 1e-9)));
+  const Eigen::MatrixXd x = latin(n_low, d, rng);
+  for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
+  for (Eigen::Index i = 0; i < s.mf_high; ++i) record(1, row(x, i));
+}
+
+// The fits and the acquisition's maximisation, lighter than run_search's (the benchmark runs thousands of rounds).
+opt::GpFitOptions fit_options() {
+  opt::GpFitOptions g;
+  g.starts = 2;
+  g.max_evaluations = 80;
+  return g;
+}
+opt::FidelityAcquisitionOptions acquisition_options() {
+  opt::FidelityAcquisitionOptions a;
+  a.candidates = 500;
+  a.polish_starts = 2;
+  a.polish_evaluations = 40;
+  return a;
+}
+
 bool g_augmented_ei = false;  // --rule augmented_ei: Huang's AEI; default: design first, then the level
 
 Trace run(const opt::MultiFidelityProblem& p, int levels, std::uint64_t seed) {
@@ -103,12 +145,7 @@ Trace run(const opt::MultiFidelityProblem& p, int levels, std::uint64_t seed) {
   auto record = [&](int level, const std::vector<double>& x) {
     const int problem_level = levels == 1 ? top : level;
     const double y = p.evaluate(x, problem_level)[0];
-    auto& dl = data[static_cast<std::size_t>(level)];
-    const auto n = dl.x.rows();
-    dl.x.conservativeResize(n + 1, d);
-    for (int j = 0; j < d; ++j) dl.x(n, j) = x[static_cast<std::size_t>(j)];
-    dl.y.conservativeResize(n + 1);
-    dl.y[n] = y;
+    append(data[static_cast<std::size_t>(level)], x, y);
     spent += p.costs[static_cast<std::size_t>(problem_level)];
     if (problem_level == top) {
       ++t.high_runs;
@@ -119,26 +156,10 @@ Trace run(const opt::MultiFidelityProblem& p, int levels, std::uint64_t seed) {
     }
   };
   for (auto& dl : data) dl.x.resize(0, d);
-  if (levels == 1) {
-    costs = {p.costs.back()};
-    const Eigen::MatrixXd x = latin(s.sf_initial, d, rng);
-    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
-  } else {
-    costs = p.costs;
-    // The same cost as single fidelity's start: mf_high full runs nested in the cheap design, the rest cheap.
-    const double left = s.sf_initial * p.costs.back() - s.mf_high * (p.costs[0] + p.costs.back());
-    const int n_low = s.mf_high + std::max(0, static_cast<int>(std::floor(left / p.costs[0] + 1e-9)));
-    const Eigen::MatrixXd x = latin(n_low, d, rng);
-    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
-    for (Eigen::Index i = 0; i < s.mf_high; ++i) record(1, row(x, i));
-  }
-  opt::GpFitOptions g;
-  g.starts = 2;
-  g.max_evaluations = 80;
-  opt::FidelityAcquisitionOptions a;
-  a.candidates = 500;
-  a.polish_starts = 2;
-  a.polish_evaluations = 40;
+  costs = levels == 1 ? std::vector<double>{p.costs.back()} : p.costs;
+  run_initial_design(p, s, levels, rng, record);
+  opt::GpFitOptions g = fit_options();
+  opt::FidelityAcquisitionOptions a = acquisition_options();
   opt::CoKrigingHyperparameters warm;
   bool have_warm = false;
   while (spent + p.costs.back() <= s.budget + 1e-9) {
@@ -174,14 +195,7 @@ Trace run_multiobjective(const opt::MultiFidelityProblem& p, int levels, std::ui
   auto record = [&](int level, const std::vector<double>& x) {
     const int problem_level = levels == 1 ? top : level;
     const std::vector<double> y = p.evaluate(x, problem_level);
-    for (int k = 0; k < m; ++k) {
-      auto& dl = data[static_cast<std::size_t>(k)][static_cast<std::size_t>(level)];
-      const auto n = dl.x.rows();
-      dl.x.conservativeResize(n + 1, d);
-      for (int j = 0; j < d; ++j) dl.x(n, j) = x[static_cast<std::size_t>(j)];
-      dl.y.conservativeResize(n + 1);
-      dl.y[n] = y[static_cast<std::size_t>(k)];
-    }
+    for (int k = 0; k < m; ++k) append(data[static_cast<std::size_t>(k)][static_cast<std::size_t>(level)], x, y[static_cast<std::size_t>(k)]);
     const double c = p.costs[static_cast<std::size_t>(problem_level)];
     spent += c;
     level_cost[static_cast<std::size_t>(level)] += c;
@@ -198,26 +212,10 @@ Trace run_multiobjective(const opt::MultiFidelityProblem& p, int levels, std::ui
   for (auto& per_objective : data)
     for (auto& dl : per_objective) dl.x.resize(0, d);
   t.final_best = 0;
-  std::vector<double> costs;
-  if (levels == 1) {
-    costs = {p.costs.back()};
-    const Eigen::MatrixXd x = latin(s.sf_initial, d, rng);
-    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
-  } else {
-    costs = p.costs;
-    const double left = s.sf_initial * p.costs.back() - s.mf_high * (p.costs[0] + p.costs.back());
-    const int n_low = s.mf_high + std::max(0, static_cast<int>(std::floor(left / p.costs[0] + 1e-9)));
-    const Eigen::MatrixXd x = latin(n_low, d, rng);
-    for (Eigen::Index i = 0; i < x.rows(); ++i) record(0, row(x, i));
-    for (Eigen::Index i = 0; i < s.mf_high; ++i) record(1, row(x, i));
-  }
-  opt::GpFitOptions g;
-  g.starts = 2;
-  g.max_evaluations = 80;
-  opt::FidelityAcquisitionOptions a;
-  a.candidates = 500;
-  a.polish_starts = 2;
-  a.polish_evaluations = 40;
+  const std::vector<double> costs = levels == 1 ? std::vector<double>{p.costs.back()} : p.costs;
+  run_initial_design(p, s, levels, rng, record);
+  opt::GpFitOptions g = fit_options();
+  opt::FidelityAcquisitionOptions a = acquisition_options();
   std::vector<opt::CoKrigingHyperparameters> warm(static_cast<std::size_t>(m));
   bool have_warm = false;
   while (spent + p.costs.back() <= s.budget + 1e-9) {

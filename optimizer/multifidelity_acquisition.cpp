@@ -24,6 +24,18 @@ void check_costs(const std::vector<double>& costs, int levels) {
     if (!(c > 0) || !std::isfinite(c)) throw std::invalid_argument("multi-fidelity acquisition: a cost is not positive");
 }
 
+// The number of levels of the objectives' models, after checking that they share levels and inputs and that
+// there is one positive cost per level.
+int check_models(const std::vector<const CoKriging*>& models, const std::vector<double>& costs) {
+  if (models.empty()) throw std::invalid_argument("multi-fidelity acquisition: no models");
+  const int nl = models.front()->levels();
+  check_costs(costs, nl);
+  for (const CoKriging* m : models)
+    if (m->levels() != nl || m->dimension() != models.front()->dimension())
+      throw std::invalid_argument("multi-fidelity acquisition: the objectives' models differ in levels or inputs");
+  return nl;
+}
+
 // alpha1 of every level from the per-level posterior variances (one row per point): |prod rho| sigma_l / sigma_L.
 Eigen::MatrixXd correlations(const CoKriging& model, const Eigen::MatrixXd& variance) {
   const int nl = model.levels();
@@ -177,12 +189,7 @@ FidelityChoice choose_design_and_level(const CoKriging& model, double best, cons
 
 FidelityChoice choose_design_and_level(const std::vector<const CoKriging*>& models, const BoxDecomposition& boxes,
                                        const std::vector<double>& costs, const FidelityAcquisitionOptions& options) {
-  if (models.empty()) throw std::invalid_argument("multi-fidelity acquisition: no models");
-  const int nl = models.front()->levels();
-  check_costs(costs, nl);
-  for (const CoKriging* m : models)
-    if (m->levels() != nl || m->dimension() != models.front()->dimension())
-      throw std::invalid_argument("multi-fidelity acquisition: the objectives' models differ in levels or inputs");
+  const int nl = check_models(models, costs);
   const Scorer score = [&](const Eigen::MatrixXd& xs) {
     const auto n = xs.rows();
     Eigen::MatrixXd corr = Eigen::MatrixXd::Ones(n, nl);
@@ -228,9 +235,7 @@ std::vector<double> relative_uncertainty(const std::vector<const CoKriging*>& mo
 
 int cheapest_uncertain_level(const std::vector<const CoKriging*>& models, const Eigen::VectorXd& x,
                              const std::vector<double>& costs) {
-  if (models.empty()) throw std::invalid_argument("multi-fidelity acquisition: no models");
-  const int nl = models.front()->levels();
-  check_costs(costs, nl);
+  const int nl = check_models(models, costs);
   for (int l = 0; l + 1 < nl; ++l) {
     const double threshold = std::sqrt(costs[static_cast<std::size_t>(l)] / costs[static_cast<std::size_t>(l + 1)]);
     if (!(threshold < 1)) continue;  // not cheaper than the level above (or priced out): never worth it
@@ -243,12 +248,7 @@ int cheapest_uncertain_level(const std::vector<const CoKriging*>& models, const 
 FidelityChoice choose_design_then_level(const std::vector<const CoKriging*>& models, const BoxDecomposition& boxes,
                                         double best, const std::vector<double>& costs,
                                         const FidelityAcquisitionOptions& options) {
-  if (models.empty()) throw std::invalid_argument("multi-fidelity acquisition: no models");
-  const int nl = models.front()->levels();
-  check_costs(costs, nl);
-  for (const CoKriging* m : models)
-    if (m->levels() != nl || m->dimension() != models.front()->dimension())
-      throw std::invalid_argument("multi-fidelity acquisition: the objectives' models differ in levels or inputs");
+  const int nl = check_models(models, costs);
   const int top = nl - 1;
   // The full-fidelity acquisition only: one column.
   const Scorer score = [&](const Eigen::MatrixXd& xs) {

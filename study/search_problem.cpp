@@ -42,8 +42,9 @@ SearchProblem read_search_problem(std::shared_ptr<const SpecSource> source) {
     p.evaluator = [m](int threads, const std::string&) { return m->dem_evaluator(threads); };
     p.levels = m->level_names();
     if (!p.levels.empty()) p.level_evaluator = [m](int threads) { return m->dem_level_evaluator(threads); };
-    p.fidelity_rule = m->search_options(0).fidelity_rule;
-    p.cheap_cpu_share_max = m->search_options(0).cheap_cpu_share_max;
+    const optimizer::SearchOptions so = m->search_options(0);
+    p.fidelity_rule = so.fidelity_rule;
+    p.cheap_cpu_share_max = so.cheap_cpu_share_max;
     p.work_root = [](const std::string&) { return std::string(); };
   }
   p.owner = m;

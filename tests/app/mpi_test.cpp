@@ -74,6 +74,22 @@ std::vector<Row> contents(const std::filesystem::path& db) {
 }
 
 #if LIFTOPT_WITH_MPI
+
+/// The archive's ok and failed rows, checking that each failed row's error holds every one of `phrases`.
+struct RowCounts {
+  int ok = 0, failed = 0;
+};
+RowCounts count_rows(const std::filesystem::path& db, const std::vector<std::string>& phrases) {
+  RowCounts n;
+  for (const auto& e : opt::read_archive(db.string()).evaluations) {
+    if (e.status == opt::Status::ok) ++n.ok;
+    if (e.status != opt::Status::failed) continue;
+    ++n.failed;
+    for (const auto& phrase : phrases) EXPECT_NE(e.error.find(phrase), std::string::npos) << e.error;
+  }
+  return n;
+}
+
 #define REQUIRE_MPIRUN() \
   if (!have_mpirun()) GTEST_SKIP() << "mpirun not found (install openmpi-bin): the MPI executor cannot be run here"
 
@@ -121,15 +137,7 @@ TEST(Mpi, AKilledRankIsOneFailedEvaluationAndTheSearchGoesOn) {
                            mpirun("LIFTOPT_MPI_KILL_RANK_AT_FIRST_JOB=2 LIFTOPT_MPI_TIMEOUT_S=2"));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("8 evaluations"), std::string::npos) << r.output;
-  int ok = 0, failed = 0;
-  for (const auto& e : opt::read_archive(db.string()).evaluations) {
-    if (e.status == opt::Status::ok) ++ok;
-    if (e.status == opt::Status::failed) {
-      ++failed;
-      EXPECT_NE(e.error.find("rank 2 stopped answering"), std::string::npos) << e.error;
-      EXPECT_NE(e.error.find("the search goes on with 1 worker ranks"), std::string::npos) << e.error;
-    }
-  }
+  const auto [ok, failed] = count_rows(db, {"rank 2 stopped answering", "the search goes on with 1 worker ranks"});
   EXPECT_EQ(ok, 7);
   EXPECT_EQ(failed, 1);
 }
@@ -195,14 +203,7 @@ TEST(Mpi, ARankThatDiesMidResultIsGivenUp) {
                            mpirun("LIFTOPT_MPI_KILL_RANK_MID_RESULT=2 LIFTOPT_MPI_TIMEOUT_S=2"));
   EXPECT_NE(r.status, 124) << r.output;
   ASSERT_EQ(r.status, 0) << r.output;
-  int ok = 0, failed = 0;
-  for (const auto& e : opt::read_archive(db.string()).evaluations) {
-    if (e.status == opt::Status::ok) ++ok;
-    if (e.status == opt::Status::failed) {
-      ++failed;
-      EXPECT_NE(e.error.find("rank 2 stopped answering"), std::string::npos) << e.error;
-    }
-  }
+  const auto [ok, failed] = count_rows(db, {"rank 2 stopped answering"});
   EXPECT_EQ(ok, 2) << r.output;
   EXPECT_EQ(failed, 1) << r.output;
 }
@@ -302,14 +303,7 @@ TEST(Mpi, AKilledRankIsOneFailedParameterSetAndTheFitCompletes) {
   EXPECT_NE(r.output.find("-> failed: rank 2 stopped answering"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("5 parameter sets simulated"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("\nfitted values\n"), std::string::npos) << r.output;
-  int ok = 0, failed = 0;
-  for (const auto& e : opt::read_archive(db.string()).evaluations) {
-    if (e.status == opt::Status::ok) ++ok;
-    if (e.status == opt::Status::failed) {
-      ++failed;
-      EXPECT_NE(e.error.find("rank 2 stopped answering"), std::string::npos) << e.error;
-    }
-  }
+  const auto [ok, failed] = count_rows(db, {"rank 2 stopped answering"});
   EXPECT_EQ(ok, 4);
   EXPECT_EQ(failed, 1);
 }

@@ -115,6 +115,22 @@ void expect_same_record(const RunRecord& a, const RunRecord& b) {
   }
 }
 
+// The run of `s` on 1 thread (a window with steps and ball-ball contacts in it), and the same record on 2 and 3.
+RunRecord expect_same_on_2_and_3_threads(const Scene& s, Settings st) {
+  st.threads = 1;
+  const RunRecord one = simulate(s, st, 5);
+  EXPECT_GT(one.measured_steps, 300);
+  EXPECT_GT(one.contacts_ball_ball.mean, 30);
+  for (int threads : {2, 3}) {
+    SCOPED_TRACE(threads);
+    st.threads = threads;
+    const RunRecord r = simulate(s, st, 5);
+    EXPECT_EQ(r.threads, threads);
+    expect_same_record(one, r);
+  }
+  return one;
+}
+
 // The thread count changes nothing: the force, torque and energy sums run over fixed blocks of particles in a
 // fixed order, whichever thread computes a block. A small mill with lifters (so pairs, shell, lifter and lid
 // contacts all count) from the fill through settling, spin-up and a short window, on 1, 2 and 3 threads; 20
@@ -126,18 +142,9 @@ TEST(Run, ThreadCountChangesNoFigure) {
   st.spinup_revolutions = 0.02;
   st.measured_revolutions = 0.05;
   st.particles_per_block = 20;
-  const RunRecord one = simulate(s, st, 5);
-  ASSERT_GT(one.measured_steps, 300);
-  ASSERT_GT(one.contacts_ball_ball.mean, 30);
+  const RunRecord one = expect_same_on_2_and_3_threads(s, st);
   ASSERT_GT(one.collisions.size(), 10u);
   ASSERT_GT(std::abs(one.torque_by_wall_N_m[1].mean), 0);  // the lifters carry load
-  for (int threads : {2, 3}) {
-    SCOPED_TRACE(threads);
-    st.threads = threads;
-    const RunRecord r = simulate(s, st, 5);
-    EXPECT_EQ(r.threads, threads);
-    expect_same_record(one, r);
-  }
   st.particles_per_block = 1000;
   st.threads = 1;
   const RunRecord single = simulate(s, st, 5);
@@ -158,16 +165,7 @@ TEST(Run, ThreadCountChangesNoFigureOnAPeriodicSlice) {
   st.spinup_revolutions = 0.02;
   st.measured_revolutions = 0.05;
   st.particles_per_block = 20;
-  const RunRecord one = simulate(s, st, 5);
-  ASSERT_GT(one.measured_steps, 300);
-  ASSERT_GT(one.contacts_ball_ball.mean, 30);
-  for (int threads : {2, 3}) {
-    SCOPED_TRACE(threads);
-    st.threads = threads;
-    const RunRecord r = simulate(s, st, 5);
-    EXPECT_EQ(r.threads, threads);
-    expect_same_record(one, r);
-  }
+  expect_same_on_2_and_3_threads(s, st);
 }
 
 // The thread profile (Settings::profile_threads) changes no figure, and it accounts for each thread: every

@@ -35,6 +35,27 @@ Eigen::MatrixXd forrester_design() {
   return xl;
 }
 
+// Two-level models of zdt1_mf's two objectives on 24 random designs, 8 of them also at the full level, and the
+// boxes of their full-level front.
+struct Zdt1Models {
+  opt::CoKriging m0, m1;
+  opt::BoxDecomposition boxes;
+  Zdt1Models() {
+    const auto p = opt::multifidelity_problem("zdt1_mf");
+    std::mt19937_64 rng(12);
+    std::uniform_real_distribution<double> u(0, 1);
+    Eigen::MatrixXd xl(24, 6);
+    for (int i = 0; i < 24; ++i)
+      for (int j = 0; j < 6; ++j) xl(i, j) = u(rng);
+    m0 = model_of(p, xl, 8, 0);
+    m1 = model_of(p, xl, 8, 1);
+    std::vector<opt::Point> observed, front;
+    for (int i = 0; i < 8; ++i) observed.push_back({m0.data(1).y[i], m1.data(1).y[i]});
+    for (std::size_t i : opt::pareto_front(observed)) front.push_back(observed[i]);
+    boxes = opt::non_dominated_boxes(front, p.reference_point);
+  }
+};
+
 }  // namespace
 
 TEST(MultiFidelityAcquisition, AtTheFullLevelItIsPlainExpectedImprovement) {
@@ -83,18 +104,9 @@ TEST(MultiFidelityAcquisition, AVeryCheapLowLevelFarFromDataIsChosen) {
 }
 
 TEST(MultiFidelityAcquisition, MultiObjectiveEqualCostsChooseFullAndCheapLowIsChosen) {
-  const auto p = opt::multifidelity_problem("zdt1_mf");
-  std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> u(0, 1);
-  Eigen::MatrixXd xl(24, 6);
-  for (int i = 0; i < 24; ++i)
-    for (int j = 0; j < 6; ++j) xl(i, j) = u(rng);
-  const auto m0 = model_of(p, xl, 8, 0), m1 = model_of(p, xl, 8, 1);
-  std::vector<opt::Point> observed, front;
-  for (int i = 0; i < 8; ++i) observed.push_back({m0.data(1).y[i], m1.data(1).y[i]});
-  for (std::size_t i : opt::pareto_front(observed)) front.push_back(observed[i]);
-  const auto boxes = opt::non_dominated_boxes(front, p.reference_point);
-  const std::vector<const opt::CoKriging*> models{&m0, &m1};
+  const Zdt1Models z;
+  const auto& boxes = z.boxes;
+  const std::vector<const opt::CoKriging*> models{&z.m0, &z.m1};
   opt::FidelityAcquisitionOptions o;
   o.candidates = 500;
   const auto equal = opt::choose_design_and_level(models, boxes, {1.0, 1.0}, o);
@@ -152,18 +164,9 @@ TEST(MultiFidelityAcquisition, DesignThenLevelScreensCheaplyWhereTheCheapLevelIs
 }
 
 TEST(MultiFidelityAcquisition, DesignThenLevelWithSeveralObjectivesUsesTheFullLevelsHypervolume) {
-  const auto p = opt::multifidelity_problem("zdt1_mf");
-  std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> u(0, 1);
-  Eigen::MatrixXd xl(24, 6);
-  for (int i = 0; i < 24; ++i)
-    for (int j = 0; j < 6; ++j) xl(i, j) = u(rng);
-  const auto m0 = model_of(p, xl, 8, 0), m1 = model_of(p, xl, 8, 1);
-  std::vector<opt::Point> observed, front;
-  for (int i = 0; i < 8; ++i) observed.push_back({m0.data(1).y[i], m1.data(1).y[i]});
-  for (std::size_t i : opt::pareto_front(observed)) front.push_back(observed[i]);
-  const auto boxes = opt::non_dominated_boxes(front, p.reference_point);
-  const std::vector<const opt::CoKriging*> models{&m0, &m1};
+  const Zdt1Models z;
+  const auto& boxes = z.boxes;
+  const std::vector<const opt::CoKriging*> models{&z.m0, &z.m1};
   opt::FidelityAcquisitionOptions o;
   o.candidates = 500;
   const auto c = opt::choose_design_then_level(models, boxes, std::nan(""), {1.0, 1.0}, o);
