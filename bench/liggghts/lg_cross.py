@@ -710,14 +710,21 @@ def cmd_compare(a):
               f"particle-steps/s): {g(lo, 'measured_particle_steps_per_second') / g(lg, 'particle_steps_per_second_best_chunk'):.2f}x")
     if not cpw_lo and cpw_lg and cpw_lg < 0.9:
         print(f"  note: LIGGGHTS got only {cpw_lg:.2f} CPU-s per wall-s (machine busy)")
+    # The limit is on the window's moment balance T_walls = M g x_cm + dL_z/dt where the charge's angular
+    # momentum was sampled: M g x_cm alone holds only in a steady state, and a window of a few revolutions of
+    # a lifted charge can change L_z by a few per cent of the torque (4 x 8 mm: +2.08 % without, +0.15 % with).
     gt = g(lg, "gravity_torque_Nm")
     dg = rel(g(lg, "torque_Nm"), gt)
-    print(f"LIGGGHTS torque vs M g x_cm: {g(lg, 'torque_Nm'):.4f} vs {gt:.4f} N m ({dg:+.2f} %, limit 2 %)")
-    if not abs(dg) <= 2:
-        bad.append("LIGGGHTS torque vs gravity torque")
-    if lg.get("balance_torque_Nm"):
+    balanced = bool(lg.get("balance_torque_Nm"))
+    print(f"LIGGGHTS torque vs M g x_cm: {g(lg, 'torque_Nm'):.4f} vs {gt:.4f} N m ({dg:+.2f} %"
+          + (")" if balanced else ", limit 2 %)"))
+    if balanced:
+        db = rel(g(lg, "torque_Nm"), g(lg, "balance_torque_Nm"))
         print(f"  with the charge's dL/dt over the window ({g(lg, 'angular_momentum_rate_Nm'):+.4f} N m): "
-              f"{rel(g(lg, 'torque_Nm'), g(lg, 'balance_torque_Nm')):+.2f} %")
+              f"{db:+.2f} %, limit 2 %")
+        dg = db
+    if not abs(dg) <= 2:
+        bad.append("LIGGGHTS torque vs " + ("M g x_cm + dL/dt" if balanced else "gravity torque"))
     if "gravity_torque_Nm" in lo:
         dl = rel(g(lo, "torque_Nm"), g(lo, "gravity_torque_Nm"))
         print(f"liftopt torque vs its M g x_cm: {g(lo, 'torque_Nm'):.4f} vs {g(lo, 'gravity_torque_Nm'):.4f} N m "
