@@ -21,7 +21,6 @@
 #include "app/plot.hpp"
 #include "core/error.hpp"
 #include "objectives/objective_table.hpp"
-#include "optimizer/ask_tell.hpp"
 #include "optimizer/search.hpp"
 #include "optimizer/mpi_executor.hpp"
 #include "optimizer/test_problems.hpp"
@@ -312,21 +311,8 @@ int run_optimize(const OptimizeOptions& o) {
   if (so.cpu_budget_s > 0)
     std::cout << "  CPU budget " << core::format_number(so.cpu_budget_s, 6) << " s (the evaluations' wall times added up, earlier "
               << "sessions included)\n";
-  if (o.resume && std::filesystem::exists(so.archive_path)) {
-    std::vector<opt::ReservationState> held;
-    try {
-      held = opt::open_reservations(opt::read_archive(so.archive_path));
-    } catch (const core::InputError&) {
-      // the search itself refuses such an archive below, with the message of a resume
-    }
-    std::size_t expired = 0;
-    for (const auto& h : held) expired += h.expired;
-    if (!held.empty())
-      std::cout << "  " << core::counted(static_cast<long long>(held.size()), "design", "designs") << " handed out by liftopt ask "
-                << (held.size() == 1 ? "waits for its" : "wait for their") << " result: " << expired
-                << " expired (run first, each with its seed), " << held.size() - expired
-                << " live (counted as running and in the budget, not run here; tell their results after this search)\n";
-  }
+  // a resume's reservations of ask (how many run first, how many are live) are one note of the search itself,
+  // which alone knows which of them it ends without running
   so.progress = [&](const opt::Progress& p) {
     if (!p.record) {
       if (!p.note.empty()) std::cout << "  " << p.note << std::endl;

@@ -11,6 +11,7 @@
 #include <unordered_set>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "optimizer/acquisition.hpp"
 #include "optimizer/multifidelity_acquisition.hpp"
 #include "optimizer/nlopt_minimise.hpp"
@@ -771,6 +772,7 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
   std::map<std::int64_t, std::vector<Reservation>> twins_of;  // reservation run here -> its twins, ended with it
   std::vector<Design> live;  // one per design: what is fantasised as running elsewhere
   int live_reservations = 0;
+  int ended_with_a_run = 0;  // twins of an expired reservation run here
   {
     const double expiry = archive.reservation_expiry_s();
     const double now = unix_now();
@@ -803,9 +805,20 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
       auto& twins = twins_of[run->id];
       for (auto& r : g)
         if (r.id != run->id) twins.push_back(r);
+      ended_with_a_run += static_cast<int>(twins.size());
       expired.push_back(std::move(*run));
     }
   }
+  // What the reservations come to, after the notes of those ended above: counted as they run or wait (and as
+  // the budget counts them), not as they stand in the archive.
+  if (const int waiting = static_cast<int>(expired.size()) + live_reservations; waiting > 0)
+    note(core::counted(waiting, "design", "designs") + " handed out by liftopt ask " + (waiting == 1 ? "waits for its" : "wait for their") +
+         " result: " + std::to_string(expired.size()) + " expired (run first, each with its seed" +
+         (ended_with_a_run > 0 ? "; " + std::to_string(ended_with_a_run) + " more the same design as " + (expired.size() == 1 ? "it" : "one of them") +
+                                     ", ended with its result"
+                               : std::string()) +
+         "), " + std::to_string(live_reservations) +
+         " live (counted as running and in the budget, not run here; tell their results after this search)");
 
   const int n_init = initial_design_count(space, options);
   const int n_high = multi ? initial_high_design_count(space, options) : 0;

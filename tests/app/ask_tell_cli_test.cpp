@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <ctime>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -212,4 +213,65 @@ TEST(AskTellCli, ManyAsksAtOnceOnANewArchiveAllGetTheirOwnDesign) {
     for (const auto& r : requests(text)) ids.insert(r["id"].get<std::int64_t>());
   }
   EXPECT_EQ(ids.size(), 20u);
+}
+
+namespace {
+
+// A problem that is not a mill (one variable x1 on [0, 1], objectives f1 = x1 and f2 = 1 - x1, a shell model), so
+// that a resume runs in milliseconds; its config path.
+std::string generic_problem(const std::string& name) {
+  const auto dir = scratch() / name;
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "model.sh") << "x=$(sed -n 's/^ *\"x1\": \\([-0-9.e]*\\),*$/\\1/p' \"$LIFTOPT_REQUEST\")\n"
+                                     "awk -v x=\"$x\" 'BEGIN { printf \"{\\\"objectives\\\": {\\\"f1\\\": %.17g, \\\"f2\\\": %.17g}}\", x, 1 - x }' > \"$LIFTOPT_RESULT\"\n";
+  std::ofstream(dir / "problem.toml") << "[search]\nobjectives = [\"f1:min\", \"f2:min\"]\nbudget = 2\nbatch = 1\ninitial_designs = 2\n"
+                                         "x1 = { min = 0.0, max = 1.0 }\n\n[search.evaluator]\ncommand = \"/bin/sh {config_dir}/model.sh\"\n";
+  return (dir / "problem.toml").string();
+}
+
+// Stores reservations of `values` (x1 each) in the archive at `db` as an outside driver (or an older liftopt)
+// would, handed out at `reserved_at_s`, from submission `first` on; returns their ids.
+std::vector<std::int64_t> reserve(const std::string& db, const std::vector<std::vector<double>>& values, double reserved_at_s,
+                                  std::int64_t first) {
+  namespace opt = liftopt::optimizer;
+  opt::Archive archive(db, opt::read_archive(db).definition, true);
+  std::vector<std::int64_t> ids;
+  for (const auto& v : values) {
+    opt::Reservation r;
+    r.design.values = v;
+    r.design_json = nlohmann::json{{"x1", v[0]}}.dump();
+    r.submission = first++;
+    r.seed = 1000 + static_cast<std::uint64_t>(r.submission);
+    r.reserved_at_s = reserved_at_s;
+    archive.reserve(r);
+    ids.push_back(r.id);
+  }
+  return ids;
+}
+
+}  // namespace
+
+// optimize --resume's count of the designs handed out by ask counts what runs or waits: of four open
+// reservations, one is the same design as an evaluation (ended as told by it), two are twins (run once), one is
+// live. The line said "4 designs ... 3 expired (run first ...)" while one design ran.
+TEST(AskTellCli, ResumeCountsOnlyTheReservationsThatRunOrWait) {
+  const std::string cfg = generic_problem("resume_count");
+  const std::string db = fresh("resume_count.search.db");
+  const std::string common = "optimize " + cfg + " --archive " + db + " --csv '' --plot '' ";
+  ASSERT_EQ(run_cli(common).status, 0);
+  const double evaluated = liftopt::optimizer::read_archive(db).evaluations.at(0).design.values.at(0);
+  const double now = static_cast<double>(std::time(nullptr));
+  const auto expired = reserve(db, {{evaluated}, {0.3}, {0.3 + 1e-7}}, now - 48 * 3600.0, 2);
+  reserve(db, {{0.7}}, now, 5);
+  const Result r = run_cli(common + "--resume --budget 4");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("reservation " + std::to_string(expired[0]) + " "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("2 designs handed out by liftopt ask wait for their result: 1 expired (run first, each with its seed; "
+                          "1 more the same design as it, ended with its result), 1 live"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("4 designs handed out"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("[3/4]"), std::string::npos) << r.output;  // the twins' one run; the live one counts
+  EXPECT_EQ(r.output.find("[4/4]"), std::string::npos) << r.output;
+  EXPECT_EQ(liftopt::optimizer::read_archive(db).evaluations.size(), 3u);
 }

@@ -571,11 +571,15 @@ TEST(AskTell, RunSearchRunsTwinReservationsOnceAndEndsBothWithItsResult) {
   int stored = 0;
   for (const auto& e : a.evaluations) stored += s.space.same(e.design, wedge);
   EXPECT_EQ(stored, 1);
-  ASSERT_EQ(r.notes.size(), 1u);
-  EXPECT_EQ(r.notes[0].rfind("reservation " + std::to_string(ids[1]) + " ", 0), 0u) << r.notes[0];
-  EXPECT_NE(r.notes[0].find("is the same design as reservation " + std::to_string(ids[0]) + ", run here: ended as told by its evaluation " +
+  // what waits is counted as it runs: one design, its twin ended with its result
+  ASSERT_EQ(r.notes.size(), 2u);
+  EXPECT_EQ(r.notes[0], "1 design handed out by liftopt ask waits for its result: 1 expired (run first, each with its seed; 1 more the "
+                        "same design as it, ended with its result), 0 live (counted as running and in the budget, not run here; tell "
+                        "their results after this search)");
+  EXPECT_EQ(r.notes[1].rfind("reservation " + std::to_string(ids[1]) + " ", 0), 0u) << r.notes[1];
+  EXPECT_NE(r.notes[1].find("is the same design as reservation " + std::to_string(ids[0]) + ", run here: ended as told by its evaluation " +
                             std::to_string(a.reservations[0].evaluation_id)),
             std::string::npos)
-      << r.notes[0];
+      << r.notes[1];
   EXPECT_EQ(r.result.ok, 8);
 }
