@@ -170,11 +170,45 @@ Design DesignSpace::canonical(Design d) const {
   return d;
 }
 
+Design DesignSpace::canonical_inactive(Design d) const {
+  const Design c = canonical(d);
+  d.values.resize(variables_.size(), 0.0);
+  const auto on = active(c);
+  for (std::size_t i = 0; i < variables_.size(); ++i) {
+    if (!on[i]) d.values[i] = c.values[i];
+    if (d.values[i] == 0.0) d.values[i] = 0.0;  // no negative zero in keys
+  }
+  return d;
+}
+
 std::string DesignSpace::invalid_reason(const Design& d) const {
   if (d.values.size() != variables_.size())
     return "design has " + std::to_string(d.values.size()) + " values, the space has " +
            std::to_string(variables_.size()) + " variables";
-  if (!(canonical(d) == d)) return "design is not canonical (outside its domain or not rounded)";
+  const Design c = canonical(d);
+  const auto on = active(c);
+  for (std::size_t i = 0; i < variables_.size(); ++i) {
+    const double x = d.values[i];
+    if (x == c.values[i]) continue;
+    const std::string what = "design variable '" + variables_[i].name + "' ";
+    if (!on[i]) return what + "is inactive in this design and holds another value than its canonical one (got " + number(x) +
+                       "; allowed " + number(c.values[i]) + ")";
+    return std::visit(
+        Overload{[&](const Continuous& v) {
+                   return what + "is outside its domain (got " + number(x) + "; allowed " + number(v.lower) + " to " + number(v.upper) + ")";
+                 },
+                 [&](const Integer& v) {
+                   return what + (std::isfinite(x) && x == std::round(x) ? "is outside its domain" : "is not a whole number") + " (got " +
+                          number(x) + "; allowed " + std::to_string(v.lower) + " to " + std::to_string(v.upper) + ")";
+                 },
+                 [&](const Categorical& v) {
+                   std::string labels;
+                   for (const auto& choice : v.choices) labels += (labels.empty() ? "" : ", ") + choice;
+                   return what + "holds no choice (got index " + number(x) + "; allowed 0 to " + std::to_string(v.choices.size() - 1) +
+                          ": " + labels + ")";
+                 }},
+        variables_[i].domain);
+  }
   if (constraint_) return constraint_(d);
   return {};
 }
@@ -318,7 +352,7 @@ bool close(const std::vector<Variable>& variables, const Design& a, const Design
 
 bool DesignSpace::same(const Design& a, const Design& b, double tolerance) const {
   if (a.values.size() != variables_.size() || b.values.size() != variables_.size()) return a == b;
-  return close(variables_, canonical(a), canonical(b), tolerance);
+  return close(variables_, canonical_inactive(a), canonical_inactive(b), tolerance);
 }
 
 DesignSet::DesignSet(const DesignSpace& space) : space_(&space) {}
@@ -330,7 +364,7 @@ std::size_t DesignSet::bucket(const Design& d) const {
   return DesignHash{}(discrete);
 }
 
-Design DesignSet::kept(const Design& d) const { return d.values.size() == space_->size() ? space_->canonical(d) : d; }
+Design DesignSet::kept(const Design& d) const { return d.values.size() == space_->size() ? space_->canonical_inactive(d) : d; }
 
 bool DesignSet::among(const std::vector<Design>& designs, const Design& c) const {
   for (const auto& e : designs)

@@ -79,7 +79,8 @@ class DesignSpace;
 
 /// The designs a search has taken (run, running or chosen), found again up to same_design_tolerance: equal
 /// integers and categories, and every continuous value within the tolerance times its range. Designs are looked
-/// up canonical (DesignSpace::canonical), so a variable that is inactive never tells two designs apart.
+/// up with their inactive variables canonical (DesignSpace::canonical_inactive), so a variable that is inactive
+/// never tells two designs apart, and a value outside its domain (an invalid row) is not clamped onto a design.
 class DesignSet {
  public:
   DesignSet() = default;
@@ -97,7 +98,7 @@ class DesignSet {
   std::unordered_map<std::size_t, std::vector<Design>> buckets_;
   std::size_t size_ = 0;
   std::size_t bucket(const Design& d) const;
-  // d as the set keeps it (canonical when it has the space's size), and whether `designs` holds it already
+  // d as the set keeps it (canonical_inactive when it has the space's size), and whether `designs` holds it already
   Design kept(const Design& d) const;
   bool among(const std::vector<Design>& designs, const Design& c) const;
 };
@@ -123,7 +124,13 @@ class DesignSpace {
   std::vector<bool> active(const Design& d) const;
   /// `d` with integers rounded, values clamped to their domains and inactive variables set to canonical values.
   Design canonical(Design d) const;
-  /// Empty when `d` is within the domains and satisfies the constraint, otherwise the reason.
+  /// `d` with its inactive variables (as canonical(d) has them) at their canonical values and its active values
+  /// as they are: a design written elsewhere (a reservation) taken as the search stores it, without the clamping
+  /// and rounding that would make a value outside its domain another design. canonical(d) for a design whose
+  /// active values are all in their domains.
+  Design canonical_inactive(Design d) const;
+  /// Empty when `d` is within the domains and satisfies the constraint, otherwise the reason (naming the first
+  /// variable outside its domain, with its value and what is allowed).
   std::string invalid_reason(const Design& d) const;
 
   /// The value of variable `name` (a number; for a categorical, the choice's index).
@@ -153,8 +160,9 @@ class DesignSpace {
   /// Indices of the continuous variables (the ones a local optimizer may move smoothly).
   std::vector<std::size_t> continuous_indices() const;
 
-  /// Whether `a` and `b` are the same design: canonical, they have equal integers and categories and every
-  /// continuous value within `tolerance` times its range (0: bitwise equal values).
+  /// Whether `a` and `b` are the same design: with their inactive variables canonical (canonical_inactive), they
+  /// have equal integers and categories and every continuous value within `tolerance` times its range (0: bitwise
+  /// equal values). A value outside its domain is compared as it is, never clamped onto one inside.
   bool same(const Design& a, const Design& b, double tolerance = same_design_tolerance) const;
 
   /// Canonical text of a design, `name=value` with 17 significant digits; the archive's unique key.

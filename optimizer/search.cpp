@@ -773,13 +773,56 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
   std::vector<Design> live;  // one per design: what is fantasised as running elsewhere
   int live_reservations = 0;
   int ended_with_a_run = 0;  // twins of an expired reservation run here
+  // a row of a design the search does not run, with the reason
+  auto invalid_row = [&](const Design& d, std::string design_json, std::string reason) {
+    EvaluationRecord r;
+    r.design = d;
+    r.design_json = std::move(design_json);
+    r.status = Status::invalid;
+    r.error = std::move(reason);
+    if (!multi) r.level = name_of(0);
+    return r;
+  };
+  // A reservation that is no design of this search (outside a domain, a choice the space lacks, refused by the
+  // constraint), expired or live, is never run: its result could not be stored as the design it names. It is
+  // ended as told by an invalid row holding the reason, as the search records an invalid design of its own (one
+  // already stored with its values serves), in one transaction; the row id.
+  auto end_invalid = [&](const Reservation& r, const std::string& reason, double now) {
+    const auto stored = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) { return e.design == r.design; });
+    archive.begin();
+    try {
+      std::int64_t row = stored != records.end() ? stored->id : 0;
+      if (row == 0) {
+        // its design as handed out: the space cannot write a choice it does not have
+        EvaluationRecord e = invalid_row(r.design, r.design_json, reason);
+        archive.append(e);
+        row = e.id;
+        records.push_back(std::move(e));
+      }
+      archive.mark_told(r.id, row, now);
+      archive.commit();
+      for (auto& s : seen) s.insert(r.design);
+      return row;
+    } catch (...) {
+      archive.rollback();
+      throw;
+    }
+  };
   {
     const double expiry = archive.reservation_expiry_s();
     const double now = unix_now();
     std::vector<std::vector<Reservation>> groups;  // untold reservations of one design each, in id order
     for (auto& r : archive.reservations()) {
       if (r.told()) continue;
-      r.design = space.canonical(std::move(r.design));
+      // its inactive variables canonical, its active values as stored: a value outside its domain is found
+      // invalid here rather than clamped into a design no one reserved
+      r.design = space.canonical_inactive(std::move(r.design));
+      if (auto reason = space.invalid_reason(r.design); !reason.empty()) {
+        const std::int64_t row = end_invalid(r, reason, now);
+        note("reservation " + std::to_string(r.id) + " " + r.design_json + " is not a design of this search (" + reason +
+             "): ended as told by invalid row " + std::to_string(row) + ", never run");
+        continue;
+      }
       r.design_json = space.to_json(r.design);
       const auto twin = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) {
         return level_index(names, e) <= 0 && space.same(e.design, r.design);
@@ -882,12 +925,7 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
     bool fresh = false;
     for (auto& s : seen) fresh = s.insert(d) || fresh;
     if (!fresh) return;
-    EvaluationRecord r;
-    r.design = d;
-    r.design_json = space.to_json(d);
-    r.status = Status::invalid;
-    r.error = std::move(reason);
-    if (!multi) r.level = name_of(0);
+    EvaluationRecord r = invalid_row(d, space.to_json(d), std::move(reason));
     archive.append(r);
     records.push_back(std::move(r));
   };

@@ -8,12 +8,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <functional>
 #include <map>
 #include <mutex>
 #include <set>
+#include <stdexcept>
 #include <thread>
 
 #include "core/error.hpp"
@@ -422,11 +424,24 @@ TEST(AskTell, ToldDesignIsStoredCanonicalAndItsInactiveTwinIsTheSameDesign) {
 namespace {
 
 // profile (bar, wedge), the bar's height (inactive for a wedge) and speed: a wedge's height is canonical at 0
-opt::SearchSpec conditional_spec() {
+opt::SearchSpec conditional_spec(opt::Constraint constraint = {}) {
   return {opt::DesignSpace({{"profile", opt::Categorical{{"bar", "wedge"}}, {}},
                             {"height", opt::Continuous{0, 1}, opt::WhenChoice{"profile", {"bar"}}},
-                            {"speed", opt::Continuous{0, 1}, {}}}),
+                            {"speed", opt::Continuous{0, 1}, {}}},
+                           std::move(constraint)),
           {"f1", "f2"}};
+}
+
+// The design as an outside driver may have written it: as the space writes it, or, for a choice index the space
+// does not have, every value as a number.
+std::string as_written(const opt::SearchSpec& s, const opt::Design& d) {
+  try {
+    return s.space.to_json(d);
+  } catch (const std::out_of_range&) {
+  }
+  std::string j = "{";
+  for (std::size_t i = 0; i < d.values.size(); ++i) j += (i ? ", \"" : "\"") + s.space.variables()[i].name + "\": " + std::to_string(d.values[i]);
+  return j + "}";
 }
 
 opt::Evaluation conditional_simple(const opt::Design& d) {
@@ -444,7 +459,7 @@ std::vector<std::int64_t> reserve_as_given(const opt::SearchSpec& s, opt::Search
   for (const auto& d : designs) {
     opt::Reservation r;
     r.design = d;
-    r.design_json = s.space.to_json(d);
+    r.design_json = as_written(s, d);
     r.submission = first_submission + static_cast<std::int64_t>(ids.size());
     r.seed = opt::evaluation_seed(o.seed, static_cast<std::uint64_t>(r.submission));
     r.reserved_at_s = reserved_at_s;
@@ -582,4 +597,57 @@ TEST(AskTell, RunSearchRunsTwinReservationsOnceAndEndsBothWithItsResult) {
             std::string::npos)
       << r.notes[1];
   EXPECT_EQ(r.result.ok, 8);
+}
+
+// Expired reservations that are no design of the search, once their inactive variables are canonical (a speed
+// outside its domain, a profile choice the space does not have, a design its constraint refuses), are never
+// given to the evaluator, neither as stored nor clamped into the space: optimize --resume ends each as told by
+// an invalid row holding its reason, with a note naming the reservation, its design and the reason, and the
+// evaluation told before is kept as it was. A live one is ended too: its tell would store a result the search
+// cannot use. None of them counts in the budget.
+TEST(AskTell, RunSearchEndsAnInvalidReservationWithItsReasonAndNeverRunsIt) {
+  const auto s = conditional_spec([](const opt::Design& d) { return d.values[2] > 0.9 ? std::string("speed above 0.9 is refused") : std::string(); });
+  auto o = quick(1);  // the told evaluation fills the budget: whatever runs is a reservation
+  o.archive_path = temp_path("resume_invalid.db");
+  const auto told_id = reserve_as_given(s, o, {wedge}, opt::unix_now_s(), 0);
+  opt::ResultDocument result;
+  result.ok = true;
+  result.evaluation = conditional_simple(wedge);
+  const opt::EvaluationRecord told = opt::tell(o.archive_path, s, o, told_id[0], result).record;
+  const opt::Design too_fast{{1, 0.6, 1.5}};   // speed 1.5 on [0, 1]; the wedge's height 0.6 is inactive
+  const opt::Design no_choice{{2, 0, 0.3}};    // profile choice 2 of bar, wedge
+  const opt::Design refused{{0, 0.5, 0.95}};   // a bar the constraint refuses
+  const opt::Design refused_live{{0, 0.2, 0.97}};
+  const auto expired = reserve_as_given(s, o, {too_fast, no_choice, refused}, opt::unix_now_s() - 48 * 3600.0, 1);
+  const auto live = reserve_as_given(s, o, {refused_live}, opt::unix_now_s(), 4);
+
+  const Resumed r = resume_search(s, o);
+  EXPECT_TRUE(r.runs.empty()) << "the evaluator was given " << r.runs.size() << " designs";
+  const auto a = opt::read_archive(o.archive_path);
+  ASSERT_EQ(a.reservations.size(), 5u);
+  ASSERT_FALSE(a.evaluations.empty());
+  EXPECT_EQ(a.evaluations[0].id, told.id);
+  EXPECT_EQ(a.evaluations[0].design, told.design);
+  EXPECT_EQ(a.evaluations[0].means, told.means);
+  const std::vector<std::pair<std::int64_t, std::string>> reasons = {
+      {expired[0], "design variable 'speed' is outside its domain (got 1.5; allowed 0 to 1)"},
+      {expired[1], "design variable 'profile' holds no choice (got index 2; allowed 0 to 1: bar, wedge)"},
+      {expired[2], "speed above 0.9 is refused"},
+      {live[0], "speed above 0.9 is refused"}};
+  for (const auto& [id, reason] : reasons) {
+    const auto res = std::find_if(a.reservations.begin(), a.reservations.end(), [&](const opt::Reservation& x) { return x.id == id; });
+    ASSERT_NE(res, a.reservations.end());
+    ASSERT_TRUE(res->told()) << "reservation " << id << " left open";
+    const auto row = std::find_if(a.evaluations.begin(), a.evaluations.end(), [&](const opt::EvaluationRecord& e) { return e.id == res->evaluation_id; });
+    ASSERT_NE(row, a.evaluations.end()) << "reservation " << id;
+    EXPECT_EQ(row->status, opt::Status::invalid) << "reservation " << id;
+    EXPECT_EQ(row->error, reason);
+    const std::string start = "reservation " + std::to_string(id) + " " + res->design_json + " is not a design of this search (" + reason +
+                              "): ended as told by invalid row " + std::to_string(row->id) + ", never run";
+    EXPECT_TRUE(std::any_of(r.notes.begin(), r.notes.end(), [&](const std::string& n) { return n == start; })) << start;
+  }
+  EXPECT_EQ(r.result.ok, 1);
+  EXPECT_EQ(r.result.invalid, 4);
+  // no reservation waits: the search says nothing of waiting ones
+  for (const auto& n : r.notes) EXPECT_EQ(n.find("handed out by liftopt ask"), std::string::npos) << n;
 }

@@ -103,3 +103,24 @@ TEST(DesignSpace, SameDesignIgnoresInactiveValuesAndRoundoffOnly) {
   EXPECT_TRUE(set.contains(opt::Design{{0, 0, 1.2, 20, 0.6}}));
   EXPECT_EQ(set.size(), 2u);
 }
+
+// Why a design is not one of the space names the variable, its value and what is allowed, and a value outside its
+// domain is never the same design as the one clamping it would give (a stored invalid row is no twin of it).
+TEST(DesignSpace, InvalidReasonNamesTheVariableItsValueAndWhatIsAllowed) {
+  const auto s = conditional_space();
+  EXPECT_EQ(s.invalid_reason(opt::Design{{2, 0, 1.5, 10, 0.95}}), "design variable 'speed' is outside its domain (got 0.95; allowed 0.5 to 0.9)");
+  EXPECT_EQ(s.invalid_reason(opt::Design{{2.5, 0, 1.5, 10, 0.6}}), "design variable 'count' is not a whole number (got 2.5; allowed 0 to 3)");
+  EXPECT_EQ(s.invalid_reason(opt::Design{{4, 0, 1.5, 10, 0.6}}), "design variable 'count' is outside its domain (got 4; allowed 0 to 3)");
+  EXPECT_EQ(s.invalid_reason(opt::Design{{2, 2, 1.5, 10, 0.6}}),
+            "design variable 'profile' holds no choice (got index 2; allowed 0 to 1: bar, wedge)");
+  EXPECT_EQ(s.invalid_reason(opt::Design{{2, 0, 1.5, 37, 0.6}}),
+            "design variable 'wedge_angle' is inactive in this design and holds another value than its canonical one (got 37; allowed 10)");
+  const opt::Design too_fast{{2, 0, 1.5, 37, 0.95}};
+  EXPECT_EQ(s.canonical_inactive(too_fast), (opt::Design{{2, 0, 1.5, 10, 0.95}}));
+  EXPECT_EQ(s.invalid_reason(s.canonical_inactive(opt::Design{{2, 0, 1.5, 37, 0.6}})), "");
+  EXPECT_FALSE(s.same(too_fast, s.canonical(too_fast)));
+  opt::DesignSet set(s);
+  EXPECT_TRUE(set.insert(too_fast));
+  EXPECT_FALSE(set.contains(s.canonical(too_fast)));
+  EXPECT_TRUE(set.contains(opt::Design{{2, 0, 1.5, 20, 0.95}}));
+}
