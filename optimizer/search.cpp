@@ -642,7 +642,7 @@ std::vector<LevelDesign> propose_fidelity_batch(const SearchSpec& spec, const st
           if (seen[static_cast<std::size_t>(l)].contains(*d)) continue;
           seen[static_cast<std::size_t>(l)].insert(*d);
           cpu[static_cast<std::size_t>(l)] += expected(l);
-          out.push_back({*d, l});
+          out.push_back({*d, l, true});
           if (j + 1 < q) fantasise(*d, l);
         }
       }
@@ -941,6 +941,38 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
     return std::all_of(cost.begin(), cost.end(), [](double c) { return std::isfinite(c); });
   };
 
+  // A nested run (a cheaper level's run of the design of the run after it) is worth its CPU only with that run,
+  // so a group at the front of the queue goes whole, or, when the budget would end inside it, its chosen run goes
+  // alone: that is the run the level rule chose, and the nested ones only correct the cheaper levels' emulators
+  // at its design, while it alone still informs the models (and, at full fidelity, the front). The CPU budget
+  // is not spent beyond to finish a group: a group starts whole only when the CPU spent, with the
+  // expected cost (each level's mean wall time) of the running evaluations and of its nested runs, stays below
+  // it; its chosen run then starts like any other once they are in, unless the budget is spent by then.
+  auto keep_groups_whole = [&] {
+    auto chosen = queue.begin();
+    while (chosen != queue.end() && chosen->nested) ++chosen;
+    if (chosen == queue.end()) return;
+    const int runs = static_cast<int>(chosen - queue.begin()) + 1;
+    std::string why;
+    if (options.budget - submitted < runs) {
+      why = "the budget has room for " + core::counted(options.budget - submitted, "more run", "more runs");
+    } else if (options.cpu_budget_s > 0) {
+      const auto cost = measured_level_costs(records, names);
+      double expected = 0;
+      for (const auto& [t, p] : pending) expected += cost[static_cast<std::size_t>(p.level)];
+      for (auto it = queue.begin(); it != chosen; ++it) expected += cost[static_cast<std::size_t>(it->level)];
+      if (!(cpu_s + expected < options.cpu_budget_s))
+        why = "the CPU budget of " + core::format_general(options.cpu_budget_s, 6) + " s would be spent before it (" +
+              core::format_general(cpu_s, 6) + " s spent, " + core::format_general(expected, 3) + " s expected of the running and nested runs)";
+    }
+    if (why.empty()) return;
+    std::string dropped;
+    for (auto it = queue.begin(); it != chosen; ++it) dropped += (dropped.empty() ? "" : ", ") + name_of(it->level);
+    note(space.to_json(chosen->design) + " runs at " + name_of(chosen->level) + " alone, without its nested " +
+         (runs == 2 ? "run at " : "runs at ") + dropped + ": " + why);
+    queue.erase(queue.begin(), chosen);
+  };
+
   for (;;) {
     while (executor->running() < executor->capacity() && (within_budget() || !expired.empty()) && !exhausted) {
       if (!expired.empty()) {  // counted in `submitted` already, with its own seed
@@ -980,6 +1012,7 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
           empty_refills = 0;
         }
       }
+      if (queue.front().nested) keep_groups_whole();
       const int level = queue.front().level;
       Design d = space.canonical(std::move(queue.front().design));
       queue.pop_front();

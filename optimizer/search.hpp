@@ -152,6 +152,8 @@ struct ProposalState {
 struct LevelDesign {
   Design design;
   int level = 0;
+  /// A run at a cheaper level of the design of the next entry (nested_levels), worth its CPU only with that run.
+  bool nested = false;
 };
 
 /// The fidelity level index of an archived evaluation in `levels` (0 when `levels` has fewer than two names; -1
@@ -168,8 +170,10 @@ std::vector<double> level_cpu_seconds(const std::vector<EvaluationRecord>& recor
 /// level) pairs, never one already run or running at its level, chosen by the fidelity rule on co-kriging
 /// models of the finished evaluations with each level's measured cost and the cap on the cheap levels' CPU
 /// share (SearchOptions::cheap_cpu_share_max); running ones are fantasised at their level. With
-/// design_then_level a chosen design may come with runs at cheaper levels too (nested_levels), just before it,
-/// so that more than `q` pairs can come back.
+/// design_then_level a chosen design may come with runs at cheaper levels too (nested_levels), just before it and
+/// marked `nested`, so that more than `q` pairs can come back. run_search submits such a group whole, or, when
+/// the budget (SearchOptions::budget, or cpu_budget_s by the levels' measured costs) would end inside it, its
+/// chosen run alone.
 std::vector<LevelDesign> propose_fidelity_batch(const SearchSpec& spec, const std::vector<EvaluationRecord>& finished,
                                                 const std::vector<LevelDesign>& running, std::size_t q,
                                                 const std::vector<double>& reference_point, const SearchOptions& options,

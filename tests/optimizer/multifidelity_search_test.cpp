@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -386,4 +388,128 @@ TEST(MultiFidelitySearch, ABatchNeverProposesADesignAlreadyRunAtItsLevel) {
     // not a random stand-in either: the next best new design is still at the corner the acquisition favours
     EXPECT_GT(batch[0].design.values[0], 0.9) << "seed " << seed;
   }
+}
+
+namespace {
+
+// An archive at `o.archive_path` holding the initial design of a two-level search with options `o` as run_search
+// runs it (the Latin hypercube cheap, its first nested designs at full fidelity), each run at the given wall
+// time, so that the next proposal is known (the measured costs are the archive's): the stored records.
+std::vector<opt::EvaluationRecord> initial_archive(const opt::MultiFidelityProblem& p, const opt::SearchSpec& spec,
+                                                   const opt::SearchOptions& o, double cheap_s, double full_s) {
+  std::vector<double> ref;
+  const auto archive = opt::open_search_archive(spec, o, ref);
+  const auto start = opt::initial_design(spec.space, opt::initial_design_count(spec.space, o), o.seed, opt::DesignSet(spec.space));
+  auto add = [&](const opt::Design& d, int level) {
+    opt::EvaluationRecord r;
+    r.design = d;
+    r.design_json = spec.space.to_json(d);
+    r.means = p.evaluate(d.values, level);
+    r.stderrs.assign(r.means.size(), 0.0);
+    r.wall_s = level == 0 ? cheap_s : full_s;
+    r.level = o.levels[static_cast<std::size_t>(level)];
+    archive->append(r);
+  };
+  for (const auto& d : start.designs) add(d, 0);
+  for (int i = 0; i < opt::initial_high_design_count(spec.space, o); ++i) add(start.designs[static_cast<std::size_t>(i)], 1);
+  return archive->load();
+}
+
+// What run_search proposes first on such an archive: one slot (a budget one run above the archive's), the proposal
+// state as a search starts it.
+std::vector<opt::LevelDesign> first_proposal(const opt::SearchSpec& spec, const std::vector<opt::EvaluationRecord>& records,
+                                             const opt::SearchOptions& o) {
+  std::vector<opt::EvaluationRecord> full;
+  for (const auto& r : records)
+    if (r.level == o.levels.back()) full.push_back(r);
+  opt::ProposalState state;
+  state.rng.seed(opt::splitmix64(o.seed));
+  return opt::propose_fidelity_batch(spec, records, {}, 1, opt::initial_reference_point(full, opt::initial_high_design_count(spec.space, o), spec.objectives.size()), o, state);
+}
+
+// The runs a search made (design and level, in order) and the notes it gave.
+struct Made {
+  std::vector<opt::LevelDesign> runs;
+  std::vector<std::string> notes;
+};
+
+// Resumes the search of `o` on its archive, each run taking `sleep_ms` of wall time at either level.
+Made resume(const opt::MultiFidelityProblem& p, const opt::SearchSpec& spec, opt::SearchOptions o, int sleep_ms) {
+  Made out;
+  std::mutex mutex;
+  const opt::LevelEvaluator ev = [&](const opt::Design& d, std::uint64_t seed, int level) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      out.runs.push_back({d, level});
+    }
+    return problem_evaluator(p, {sleep_ms, sleep_ms})(d, seed, level);
+  };
+  o.resume = true;
+  o.progress = [&](const opt::Progress& g) {
+    if (!g.record) out.notes.push_back(g.note);
+  };
+  opt::run_search(spec, ev, o);
+  return out;
+}
+
+// The two-level Forrester search of seed 1 whose first proposal after its initial design (8 cheap runs of 0.1 s,
+// 3 full ones of 2 s: 6.8 CPU s) is a nested pair: a cheap run of x and the full run of x.
+struct NestedPair {
+  opt::MultiFidelityProblem problem = opt::multifidelity_problem("forrester");
+  opt::SearchSpec spec = problem_spec(problem);
+  opt::SearchOptions options = two_levels(12);
+  opt::Design x;
+  explicit NestedPair(const std::string& archive) {
+    options.cheap_cpu_share_max = 1.0;
+    options.archive_path = temp_path(archive);
+    const auto chosen = first_proposal(spec, initial_archive(problem, spec, options, 0.1, 2.0), options);
+    if (chosen.size() != 2 || !(chosen[0].design == chosen[1].design) || chosen[0].level != 0 || chosen[1].level != 1 || !chosen[0].nested)
+      throw std::logic_error("the first proposal is no nested pair: the test's premise is gone");
+    x = chosen[1].design;
+  }
+};
+
+}  // namespace
+
+// A budget with room for one run more when the next proposal is a nested pair (a cheap run of x, then the full
+// run of x): the cheap run alone would be CPU spent for nothing (the search made it and stopped before the full
+// one). The full run goes alone, with a note saying why.
+TEST(MultiFidelitySearch, ABudgetEndingInsideANestedPairRunsItsFullRunAlone) {
+  NestedPair pair("budget_pair.sqlite");
+  const Made made = resume(pair.problem, pair.spec, pair.options, 0);
+  ASSERT_EQ(made.runs.size(), 1u);
+  EXPECT_EQ(made.runs[0].level, 1) << "ran the nested cheap run without its full run";
+  EXPECT_EQ(made.runs[0].design, pair.x);
+  ASSERT_EQ(made.notes.size(), 1u);
+  EXPECT_EQ(made.notes[0], pair.spec.space.to_json(pair.x) + " runs at full alone, without its nested run at cheap: the budget has room for 1 more run");
+}
+
+// The same with a CPU budget: 6.85 s, of which the archive has spent 6.8 s. The pair would start (the budget is not
+// spent), the 60 ms cheap run would spend it, and the full run would never start; the cheap level's measured
+// 0.1 s says so beforehand, so the full run goes alone. The CPU budget is not exceeded to finish a pair.
+TEST(MultiFidelitySearch, ACpuBudgetEndingInsideANestedPairRunsItsFullRunAlone) {
+  NestedPair pair("cpu_pair.sqlite");
+  pair.options.budget = 40;
+  pair.options.cpu_budget_s = 6.85;
+  const Made made = resume(pair.problem, pair.spec, pair.options, 60);
+  ASSERT_EQ(made.runs.size(), 1u);
+  EXPECT_EQ(made.runs[0].level, 1) << "ran the nested cheap run without its full run";
+  EXPECT_EQ(made.runs[0].design, pair.x);
+  ASSERT_EQ(made.notes.size(), 1u);
+  EXPECT_EQ(made.notes[0], pair.spec.space.to_json(pair.x) +
+                               " runs at full alone, without its nested run at cheap: the CPU budget of 6.85 s would be spent before it "
+                               "(6.8 s spent, 0.1 s expected of the running and nested runs)");
+}
+
+// With room for the whole pair, both run, the cheap one first.
+TEST(MultiFidelitySearch, ABudgetWithRoomForANestedPairRunsItWhole) {
+  NestedPair pair("whole_pair.sqlite");
+  pair.options.budget = 13;
+  const Made made = resume(pair.problem, pair.spec, pair.options, 0);
+  ASSERT_EQ(made.runs.size(), 2u);
+  EXPECT_EQ(made.runs[0].level, 0);
+  EXPECT_EQ(made.runs[1].level, 1);
+  EXPECT_EQ(made.runs[0].design, pair.x);
+  EXPECT_EQ(made.runs[1].design, pair.x);
+  EXPECT_TRUE(made.notes.empty());
 }
