@@ -11,6 +11,7 @@
 #include <unordered_set>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "optimizer/acquisition.hpp"
 #include "optimizer/multifidelity_acquisition.hpp"
 #include "optimizer/nlopt_minimise.hpp"
@@ -641,7 +642,7 @@ std::vector<LevelDesign> propose_fidelity_batch(const SearchSpec& spec, const st
           if (seen[static_cast<std::size_t>(l)].contains(*d)) continue;
           seen[static_cast<std::size_t>(l)].insert(*d);
           cpu[static_cast<std::size_t>(l)] += expected(l);
-          out.push_back({*d, l});
+          out.push_back({*d, l, true});
           if (j + 1 < q) fantasise(*d, l);
         }
       }
@@ -771,13 +772,57 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
   std::map<std::int64_t, std::vector<Reservation>> twins_of;  // reservation run here -> its twins, ended with it
   std::vector<Design> live;  // one per design: what is fantasised as running elsewhere
   int live_reservations = 0;
+  int ended_with_a_run = 0;  // twins of an expired reservation run here
+  // a row of a design the search does not run, with the reason
+  auto invalid_row = [&](const Design& d, std::string design_json, std::string reason) {
+    EvaluationRecord r;
+    r.design = d;
+    r.design_json = std::move(design_json);
+    r.status = Status::invalid;
+    r.error = std::move(reason);
+    if (!multi) r.level = name_of(0);
+    return r;
+  };
+  // A reservation that is no design of this search (outside a domain, a choice the space lacks, refused by the
+  // constraint), expired or live, is never run: its result could not be stored as the design it names. It is
+  // ended as told by an invalid row holding the reason, as the search records an invalid design of its own (one
+  // already stored with its values serves), in one transaction; the row id.
+  auto end_invalid = [&](const Reservation& r, const std::string& reason, double now) {
+    const auto stored = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) { return e.design == r.design; });
+    archive.begin();
+    try {
+      std::int64_t row = stored != records.end() ? stored->id : 0;
+      if (row == 0) {
+        // its design as handed out: the space cannot write a choice it does not have
+        EvaluationRecord e = invalid_row(r.design, r.design_json, reason);
+        archive.append(e);
+        row = e.id;
+        records.push_back(std::move(e));
+      }
+      archive.mark_told(r.id, row, now);
+      archive.commit();
+      for (auto& s : seen) s.insert(r.design);
+      return row;
+    } catch (...) {
+      archive.rollback();
+      throw;
+    }
+  };
   {
     const double expiry = archive.reservation_expiry_s();
     const double now = unix_now();
     std::vector<std::vector<Reservation>> groups;  // untold reservations of one design each, in id order
     for (auto& r : archive.reservations()) {
       if (r.told()) continue;
-      r.design = space.canonical(std::move(r.design));
+      // its inactive variables canonical, its active values as stored: a value outside its domain is found
+      // invalid here rather than clamped into a design no one reserved
+      r.design = space.canonical_inactive(std::move(r.design));
+      if (auto reason = space.invalid_reason(r.design); !reason.empty()) {
+        const std::int64_t row = end_invalid(r, reason, now);
+        note("reservation " + std::to_string(r.id) + " " + r.design_json + " is not a design of this search (" + reason +
+             "): ended as told by invalid row " + std::to_string(row) + ", never run");
+        continue;
+      }
       r.design_json = space.to_json(r.design);
       const auto twin = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) {
         return level_index(names, e) <= 0 && space.same(e.design, r.design);
@@ -803,9 +848,20 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
       auto& twins = twins_of[run->id];
       for (auto& r : g)
         if (r.id != run->id) twins.push_back(r);
+      ended_with_a_run += static_cast<int>(twins.size());
       expired.push_back(std::move(*run));
     }
   }
+  // What the reservations come to, after the notes of those ended above: counted as they run or wait (and as
+  // the budget counts them), not as they stand in the archive.
+  if (const int waiting = static_cast<int>(expired.size()) + live_reservations; waiting > 0)
+    note(core::counted(waiting, "design", "designs") + " handed out by liftopt ask " + (waiting == 1 ? "waits for its" : "wait for their") +
+         " result: " + std::to_string(expired.size()) + " expired (run first, each with its seed" +
+         (ended_with_a_run > 0 ? "; " + std::to_string(ended_with_a_run) + " more the same design as " + (expired.size() == 1 ? "it" : "one of them") +
+                                     ", ended with its result"
+                               : std::string()) +
+         "), " + std::to_string(live_reservations) +
+         " live (counted as running and in the budget, not run here; tell their results after this search)");
 
   const int n_init = initial_design_count(space, options);
   const int n_high = multi ? initial_high_design_count(space, options) : 0;
@@ -869,12 +925,7 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
     bool fresh = false;
     for (auto& s : seen) fresh = s.insert(d) || fresh;
     if (!fresh) return;
-    EvaluationRecord r;
-    r.design = d;
-    r.design_json = space.to_json(d);
-    r.status = Status::invalid;
-    r.error = std::move(reason);
-    if (!multi) r.level = name_of(0);
+    EvaluationRecord r = invalid_row(d, space.to_json(d), std::move(reason));
     archive.append(r);
     records.push_back(std::move(r));
   };
@@ -888,6 +939,38 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
   auto every_level_measured = [&] {
     const auto cost = measured_level_costs(records, names);
     return std::all_of(cost.begin(), cost.end(), [](double c) { return std::isfinite(c); });
+  };
+
+  // A nested run (a cheaper level's run of the design of the run after it) is worth its CPU only with that run,
+  // so a group at the front of the queue goes whole, or, when the budget would end inside it, its chosen run goes
+  // alone: that is the run the level rule chose, and the nested ones only correct the cheaper levels' emulators
+  // at its design, while it alone still informs the models (and, at full fidelity, the front). The CPU budget
+  // is not spent beyond to finish a group: a group starts whole only when the CPU spent, with the
+  // expected cost (each level's mean wall time) of the running evaluations and of its nested runs, stays below
+  // it; its chosen run then starts like any other once they are in, unless the budget is spent by then.
+  auto keep_groups_whole = [&] {
+    auto chosen = queue.begin();
+    while (chosen != queue.end() && chosen->nested) ++chosen;
+    if (chosen == queue.end()) return;
+    const int runs = static_cast<int>(chosen - queue.begin()) + 1;
+    std::string why;
+    if (options.budget - submitted < runs) {
+      why = "the budget has room for " + core::counted(options.budget - submitted, "more run", "more runs");
+    } else if (options.cpu_budget_s > 0) {
+      const auto cost = measured_level_costs(records, names);
+      double expected = 0;
+      for (const auto& [t, p] : pending) expected += cost[static_cast<std::size_t>(p.level)];
+      for (auto it = queue.begin(); it != chosen; ++it) expected += cost[static_cast<std::size_t>(it->level)];
+      if (!(cpu_s + expected < options.cpu_budget_s))
+        why = "the CPU budget of " + core::format_general(options.cpu_budget_s, 6) + " s would be spent before it (" +
+              core::format_general(cpu_s, 6) + " s spent, " + core::format_general(expected, 3) + " s expected of the running and nested runs)";
+    }
+    if (why.empty()) return;
+    std::string dropped;
+    for (auto it = queue.begin(); it != chosen; ++it) dropped += (dropped.empty() ? "" : ", ") + name_of(it->level);
+    note(space.to_json(chosen->design) + " runs at " + name_of(chosen->level) + " alone, without its nested " +
+         (runs == 2 ? "run at " : "runs at ") + dropped + ": " + why);
+    queue.erase(queue.begin(), chosen);
   };
 
   for (;;) {
@@ -929,6 +1012,7 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
           empty_refills = 0;
         }
       }
+      if (queue.front().nested) keep_groups_whole();
       const int level = queue.front().level;
       Design d = space.canonical(std::move(queue.front().design));
       queue.pop_front();
