@@ -70,6 +70,7 @@ int run_ask(const AskOptions& o) {
     at.meta[study::ask_meta_config] = s.config;
     at.meta[study::ask_meta_overrides] = nlohmann::json(s.overrides).dump();
   }
+  at.note = [&](const std::string& line) { std::cerr << "liftopt ask " << o.archive_path << ": " << line << '\n'; };
   const std::vector<opt::Proposal> proposals = opt::ask(o.archive_path, search.spec(), so, static_cast<std::size_t>(o.count), at);
   std::ostringstream lines;
   int again = 0;

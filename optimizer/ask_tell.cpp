@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <set>
+#include <string>
 
 #include "core/error.hpp"
 
@@ -45,6 +46,28 @@ std::unique_ptr<Archive> open_for(const std::string& path, const SearchSpec& spe
 }
 
 double now_of(const AskTellSettings& s) { return s.now_s > 0 ? s.now_s : unix_now_s(); }
+
+// Ends reservation `r` (its inactive variables canonical), which is no design of the search for `reason`, as
+// run_search ends one on resume: as told by an invalid row holding the reason (one already stored with its values
+// serves), never run. Its design as handed out: the space cannot write a choice it does not have. In the caller's
+// transaction; the row id.
+std::int64_t end_invalid(Archive& archive, std::vector<EvaluationRecord>& records, const Reservation& r, const std::string& reason,
+                         double now) {
+  const auto stored = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) { return e.design == r.design; });
+  std::int64_t row = stored != records.end() ? stored->id : 0;
+  if (row == 0) {
+    EvaluationRecord e;
+    e.design = r.design;
+    e.design_json = r.design_json;
+    e.status = Status::invalid;
+    e.error = reason;
+    archive.append(e);
+    row = e.id;
+    records.push_back(std::move(e));
+  }
+  archive.mark_told(r.id, row, now);
+  return row;
+}
 
 }  // namespace
 
@@ -96,10 +119,23 @@ std::vector<Proposal> ask(const std::string& archive_path, const SearchSpec& spe
   // expired reservations first, in the order they were first handed out
   DesignSet seen(space);
   std::vector<Design> running;
+  std::vector<std::string> ended;
   int untold = 0;
   for (const auto& r : reservations) {
     seen.insert(r.design);
     if (r.told()) continue;
+    if (r.reserved_at_s + expiry <= now) {
+      // one that is no design of the search is ended rather than handed out again: its result could not be
+      // stored as the design it names (its active values as stored, nothing clamped)
+      Reservation c = r;
+      c.design = space.canonical_inactive(r.design);
+      if (auto reason = space.invalid_reason(c.design); !reason.empty()) {
+        const std::int64_t row = end_invalid(archive, records, c, reason, now);
+        ended.push_back("reservation " + std::to_string(r.id) + " " + r.design_json + " is not a design of this search (" + reason +
+                        "): ended as told by invalid row " + std::to_string(row) + ", not handed out again");
+        continue;
+      }
+    }
     ++untold;
     running.push_back(r.design);
     if (out.size() < count && r.reserved_at_s + expiry <= now) {
@@ -113,8 +149,13 @@ std::vector<Proposal> ask(const std::string& archive_path, const SearchSpec& spe
     seen.insert(r.design);
     if (r.status != Status::invalid) ++finished;
   }
-  // the next submission index, as run_search counts it: every evaluation run and every reservation
-  std::int64_t next = finished + untold;
+  // what the budget counts: every evaluation run and every reservation waiting for its result
+  std::int64_t counted = finished + untold;
+  // the next submission index, as run_search counts it, but past every reservation's: one ended without a run
+  // (no design of the search, or the twin of another) keeps its index and seed, and a seed handed out once is
+  // never handed out for another design
+  std::int64_t next = counted;
+  for (const auto& r : reservations) next = std::max(next, r.submission + 1);
   const int n_init = initial_design_count(space, options);
   if (ref.empty()) {
     ref = initial_reference_point(records, n_init, m);
@@ -131,13 +172,13 @@ std::vector<Proposal> ask(const std::string& archive_path, const SearchSpec& spe
       if (r.status == Status::ok && r.means.size() == m) v.push_back(r.means);
     return v;
   };
-  while (out.size() < count && next < options.budget) {
+  while (out.size() < count && counted < options.budget) {
     if (queue.empty()) {
       if (!start.designs.empty()) {
         queue.push_back(std::move(start.designs.front()));
         start.designs.pop_front();
       } else {
-        const auto q = std::min<std::size_t>(count - out.size(), static_cast<std::size_t>(options.budget - next));
+        const auto q = std::min<std::size_t>(count - out.size(), static_cast<std::size_t>(options.budget - counted));
         const auto values = ok_values();
         const auto point = ref.empty() ? automatic_reference_point(values, m) : ref;
         for (auto& d : propose_batch(spec, records, running, q, point, options, state)) queue.push_back(std::move(d));
@@ -172,11 +213,14 @@ std::vector<Proposal> ask(const std::string& archive_path, const SearchSpec& spe
     r.reserved_at_s = now;
     archive.reserve(r);
     ++next;
+    ++counted;
     seen.insert(d);
     running.push_back(d);
     hand_out(r, false);
   }
   tx.commit();
+  if (settings.note)
+    for (const auto& line : ended) settings.note(line);
   return out;
 }
 

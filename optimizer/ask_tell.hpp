@@ -1,5 +1,6 @@
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -13,7 +14,8 @@
 /// the proposal code of run_search, so an archive is the same whichever way it is driven, and the two mix:
 ///
 /// - Same designs, same seeds. The k-th evaluation handed out (k = 0, 1, ...: every ok or failed evaluation and
-///   every reservation of the archive counts) has seed evaluation_seed(options.seed, k), as in run_search. The
+///   every reservation of the archive counts) has seed evaluation_seed(options.seed, k), as in run_search (k is
+///   past every reservation's: one ended without a run keeps its index and seed, never handed out again). The
 ///   initial Latin hypercube is run_search's, in its order (invalid designs recorded and replaced as it does).
 ///   After it, each `ask` proposes as a resumed run_search does: a GP fit of everything told, the reserved designs
 ///   fantasised at their posterior mean (kriging believer), the proposal state restarted from the search seed.
@@ -25,7 +27,11 @@
 /// - Expiry. A reservation never told expires AskTellSettings::expire_after_h hours (default 24, stored in the
 ///   archive by the ask that sets it) after it was handed out. An expired reservation is handed out again by the
 ///   next ask first (same design, same seed, same id) before any new design. A late result for it is still
-///   taken by `tell`, once: the first result told for an id is stored, any later one refused.
+///   taken by `tell`, once: the first result told for an id is stored, any later one refused. An expired
+///   reservation that is no design of the search (a value outside its domain, a choice the space does not have,
+///   a design its constraint refuses: written by an outside driver or another liftopt) is not handed out again:
+///   ask ends it as told by an invalid row holding the reason, as run_search does, and hands out a new design
+///   in its place (AskTellSettings::note says which it ended).
 /// - Budget. options.budget counts told + reserved evaluations (invalid designs are not run and not counted);
 ///   `ask` hands out fewer designs (or none) when it is reached, expired ones still.
 /// - run_search (optimize --resume) on an archive with reservations runs the expired ones first (same design,
@@ -51,6 +57,9 @@ struct AskTellSettings {
   /// Key/values `ask` stores in the archive's meta table in its transaction (what re-creates the search, e.g.
   /// the config it was made from); keys must not be one of the archive's own.
   std::map<std::string, std::string> meta;
+  /// Called by `ask` once its transaction is committed, with one line for each reservation it ended instead of
+  /// handing it out (an expired one that is no design of the search: its id, design and reason).
+  std::function<void(const std::string&)> note;
 };
 
 /// A design handed out by `ask`.

@@ -53,10 +53,13 @@ class Search {
       at.meta[study::ask_meta_overrides] = nlohmann::json(setup_.overrides).dump();
     }
     std::vector<opt::Proposal> proposals;
+    std::vector<std::string> ended;  // warned of once the GIL is held again
+    at.note = [&](const std::string& line) { ended.push_back("ask " + archive_ + ": " + line); };
     {
       py::gil_scoped_release release;  // a GP fit after the initial design
       proposals = opt::ask(archive_, search_->spec(), search_->search_options(setup_.seed), static_cast<std::size_t>(count), at);
     }
+    warn(ended);
     py::list out;
     for (const auto& p : proposals) {
       nlohmann::json j = search_->request(p.design, p.seed);

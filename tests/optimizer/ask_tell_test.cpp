@@ -651,3 +651,55 @@ TEST(AskTell, RunSearchEndsAnInvalidReservationWithItsReasonAndNeverRunsIt) {
   // no reservation waits: the search says nothing of waiting ones
   for (const auto& n : r.notes) EXPECT_EQ(n.find("handed out by liftopt ask"), std::string::npos) << n;
 }
+
+// ask meets expired reservations that are no design of the search (a speed outside its domain, a profile choice
+// the space does not have, a design its constraint refuses): it does not hand them out again, neither as stored
+// nor clamped into the space, but ends each as told by an invalid row holding its reason, in its transaction,
+// with one line naming the reservation, its design and the reason. In their place it hands out what it would
+// otherwise: the valid expired reservation again, then new designs; the ended ones are not in the budget.
+TEST(AskTell, AskEndsAnExpiredInvalidReservationWithItsReasonAndHandsOutAFreshDesign) {
+  const auto s = conditional_spec([](const opt::Design& d) { return d.values[2] > 0.9 ? std::string("speed above 0.9 is refused") : std::string(); });
+  auto o = quick(3);
+  o.archive_path = temp_path("ask_invalid.db");
+  const opt::Design too_fast{{1, 0.6, 1.5}};  // speed 1.5 on [0, 1]; the wedge's height 0.6 is inactive
+  const opt::Design no_choice{{2, 0, 0.3}};   // profile choice 2 of bar, wedge
+  const opt::Design refused{{0, 0.5, 0.95}};  // a bar the constraint refuses
+  const auto invalid = reserve_as_given(s, o, {too_fast, no_choice, refused}, opt::unix_now_s() - 48 * 3600.0, 0);
+  const auto valid = reserve_as_given(s, o, {opt::Design{{0, 0.4, 0.5}}}, opt::unix_now_s() - 48 * 3600.0, 3);
+  std::vector<std::string> notes;
+  opt::AskTellSettings at;
+  at.note = [&](const std::string& line) { notes.push_back(line); };
+  const auto p = opt::ask(o.archive_path, s, o, 5, at);
+  // the budget of 3: the valid expired reservation and 2 new designs
+  ASSERT_EQ(p.size(), 3u);
+  EXPECT_EQ(p[0].id, valid[0]);
+  EXPECT_TRUE(p[0].handed_out_again);
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    EXPECT_FALSE(p[i].handed_out_again);
+    EXPECT_EQ(s.space.invalid_reason(p[i].design), "") << p[i].design_json;
+    EXPECT_GT(p[i].id, valid[0]);
+    EXPECT_GT(p[i].submission, 3) << "the submission index (and seed) of a reservation handed out before";
+  }
+  for (const auto& x : p) EXPECT_EQ(std::count(invalid.begin(), invalid.end(), x.id), 0) << "reservation " << x.id << " was handed out again";
+  const auto a = opt::read_archive(o.archive_path);
+  const std::vector<std::string> reasons = {"design variable 'speed' is outside its domain (got 1.5; allowed 0 to 1)",
+                                            "design variable 'profile' holds no choice (got index 2; allowed 0 to 1: bar, wedge)",
+                                            "speed above 0.9 is refused"};
+  ASSERT_EQ(notes.size(), 3u);
+  for (std::size_t i = 0; i < invalid.size(); ++i) {
+    const auto res = std::find_if(a.reservations.begin(), a.reservations.end(), [&](const opt::Reservation& x) { return x.id == invalid[i]; });
+    ASSERT_NE(res, a.reservations.end());
+    ASSERT_TRUE(res->told()) << "reservation " << invalid[i] << " left open";
+    EXPECT_EQ(res->handed_out, 1) << "reservation " << invalid[i] << " was handed out again";
+    const auto row = std::find_if(a.evaluations.begin(), a.evaluations.end(), [&](const opt::EvaluationRecord& e) { return e.id == res->evaluation_id; });
+    ASSERT_NE(row, a.evaluations.end()) << "reservation " << invalid[i];
+    EXPECT_EQ(row->status, opt::Status::invalid);
+    EXPECT_EQ(row->error, reasons[i]);
+    EXPECT_EQ(notes[i], "reservation " + std::to_string(invalid[i]) + " " + res->design_json + " is not a design of this search (" + reasons[i] +
+                            "): ended as told by invalid row " + std::to_string(row->id) + ", not handed out again");
+  }
+  // the next ask has nothing to hand out and ends nothing more
+  notes.clear();
+  EXPECT_TRUE(opt::ask(o.archive_path, s, o, 1, at).empty());
+  EXPECT_TRUE(notes.empty());
+}
