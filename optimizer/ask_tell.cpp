@@ -264,8 +264,22 @@ Told tell(const std::string& archive_path, const SearchSpec& spec, const SearchO
   // Stored as run_search stores its own designs: canonical (a reservation written by an outside driver, or by a
   // liftopt whose space had no such condition yet, can hold another value in an inactive variable), and once: a
   // design the same as an evaluated one (DesignSpace::same) takes no second result, as the search never runs one.
-  const Design design = spec.space.canonical(it->design);
+  // Its active values as stored, nothing clamped: a value outside its domain is no design of the search.
+  const Design design = spec.space.canonical_inactive(it->design);
   std::vector<EvaluationRecord> records = archive.load();
+  if (auto reason = spec.space.invalid_reason(design); !reason.empty()) {
+    // Its result cannot be stored as the design it names, nor under the one clamping would give (no one ran
+    // that). It is ended as optimize --resume and an ask past its expiry end it, so that the budget has its
+    // place for a design of the search at once and a repeated tell (a job array retrying the task) is told why;
+    // the result is refused all the same, so that the script that told it sees it was not stored.
+    Reservation ended = *it;
+    ended.design = design;
+    const std::int64_t row = end_invalid(archive, records, ended, reason, now);
+    tx.commit();
+    throw core::InputError("archive " + archive_path + ": tell --id " + std::to_string(id) + ": reservation " + std::to_string(id) + " " +
+                           it->design_json + " is not a design of this search (" + reason + "): ended as told by invalid row " +
+                           std::to_string(row) + " and this result is not stored; the next ask hands out a design of the search in its place");
+  }
   const auto twin = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) { return spec.space.same(e.design, design); });
   if (twin != records.end())
     throw core::RunError("archive " + archive_path + ": reservation " + std::to_string(id) + "'s design is stored already as evaluation " +

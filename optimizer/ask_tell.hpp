@@ -91,7 +91,10 @@ struct Told {
 /// Stores the result of reservation `id` (ok: `result.evaluation` in the minimised sense, one mean per objective,
 /// stderrs empty or one each, NaN for unknown; not ok: failed with `result.error`) as an evaluation and ends the
 /// reservation, in one transaction. Refused (core::InputError) for an id never handed out or already told, or
-/// an evaluation with the wrong number of objectives.
+/// an evaluation with the wrong number of objectives. A reservation that is no design of the search (a value
+/// outside its domain, a choice the space does not have, a design its constraint refuses) is ended as told by an
+/// invalid row holding the reason, as run_search ends one, that transaction committed, and its result refused
+/// (core::InputError, naming the id, the design and the reason): nothing of the result is stored.
 Told tell(const std::string& archive_path, const SearchSpec& spec, const SearchOptions& options, std::int64_t id,
           const ResultDocument& result, const AskTellSettings& settings = {});
 

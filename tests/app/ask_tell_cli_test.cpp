@@ -275,3 +275,39 @@ TEST(AskTellCli, ResumeCountsOnlyTheReservationsThatRunOrWait) {
   EXPECT_EQ(r.output.find("[4/4]"), std::string::npos) << r.output;
   EXPECT_EQ(liftopt::optimizer::read_archive(db).evaluations.size(), 3u);
 }
+
+// tell for a reservation whose design is not one of the search (a lifter height of 0.02 m on [0.004, 0.012] m,
+// written by an outside driver) exits 2 as tell's other refusals do, naming the id, the design and the reason,
+// stores none of the result and ends the reservation as invalid; its place in the budget is free again.
+TEST(AskTellCli, TellOfAReservationOutsideItsDomainExitsTwoAndStoresNoResult) {
+  namespace opt = liftopt::optimizer;
+  const std::string db = fresh("tell_invalid.search.db");
+  ASSERT_EQ(run_cli("ask " + db + " --config " + config("tehran_lab_mill.toml") + kTinyRun + " --set search.budget=2").status, 0);
+  opt::Reservation r;
+  {
+    opt::Archive archive(db, opt::read_archive(db).definition, true);
+    r.design.values = {4, 0, 5, 0.02};  // 4 rectangular lifters (no face angle), 0.02 m high
+    r.design_json = R"({"lifters.count": 4, "lifters.profile": "rectangular", "lifters.face_angle_deg": 5, "lifters.height_m": 0.02})";
+    r.submission = 1;
+    r.seed = 1001;
+    r.reserved_at_s = static_cast<double>(std::time(nullptr));
+    archive.reserve(r);
+  }
+  const std::string good = write("tell_invalid.json", R"({"objectives": {"net_power": 812.4, "kinetic_energy": 5.2, "milling_rate": 0.8,
+                                                           "cataracting_fraction": 0.3}})");
+  const Result told = run_cli("tell " + db + " --id " + std::to_string(r.id) + " --result " + good);
+  EXPECT_EQ(told.status, 2) << told.output;
+  EXPECT_NE(told.output.find("liftopt: error: archive " + db + ": tell --id " + std::to_string(r.id) + ": reservation " + std::to_string(r.id) + " " +
+                             r.design_json + " is not a design of this search (design variable 'lifters.height_m' is outside its domain (got 0.02; " +
+                             "allowed 0.004 to 0.012)): ended as told by invalid row 1 and this result is not stored"),
+            std::string::npos)
+      << told.output;
+  const auto a = opt::read_archive(db);
+  ASSERT_EQ(a.evaluations.size(), 1u);
+  EXPECT_EQ(a.evaluations[0].status, opt::Status::invalid);
+  ASSERT_EQ(a.reservations.size(), 2u);
+  EXPECT_TRUE(a.reservations[1].told());
+  const Result next = run_cli("ask " + db);
+  ASSERT_EQ(next.status, 0) << next.output;
+  EXPECT_EQ(requests(next.output).size(), 1u) << next.output;
+}

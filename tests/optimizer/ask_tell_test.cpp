@@ -652,19 +652,38 @@ TEST(AskTell, RunSearchEndsAnInvalidReservationWithItsReasonAndNeverRunsIt) {
   for (const auto& n : r.notes) EXPECT_EQ(n.find("handed out by liftopt ask"), std::string::npos) << n;
 }
 
+namespace {
+
+// A search that refuses a speed above 0.9, and designs that are none of it, each with the reason it is refused.
+opt::SearchSpec refusing_spec() {
+  return conditional_spec([](const opt::Design& d) { return d.values[2] > 0.9 ? std::string("speed above 0.9 is refused") : std::string(); });
+}
+struct NoDesign {
+  opt::Design design;
+  std::string reason;
+};
+const std::vector<NoDesign> no_designs = {
+    {opt::Design{{1, 0.6, 1.5}}, "design variable 'speed' is outside its domain (got 1.5; allowed 0 to 1)"},  // the wedge's 0.6 is inactive
+    {opt::Design{{2, 0, 0.3}}, "design variable 'profile' holds no choice (got index 2; allowed 0 to 1: bar, wedge)"},
+    {opt::Design{{0, 0.5, 0.95}}, "speed above 0.9 is refused"}};
+std::vector<opt::Design> designs_of(const std::vector<NoDesign>& v) {
+  std::vector<opt::Design> out;
+  for (const auto& x : v) out.push_back(x.design);
+  return out;
+}
+
+}  // namespace
+
 // ask meets expired reservations that are no design of the search (a speed outside its domain, a profile choice
 // the space does not have, a design its constraint refuses): it does not hand them out again, neither as stored
 // nor clamped into the space, but ends each as told by an invalid row holding its reason, in its transaction,
 // with one line naming the reservation, its design and the reason. In their place it hands out what it would
 // otherwise: the valid expired reservation again, then new designs; the ended ones are not in the budget.
 TEST(AskTell, AskEndsAnExpiredInvalidReservationWithItsReasonAndHandsOutAFreshDesign) {
-  const auto s = conditional_spec([](const opt::Design& d) { return d.values[2] > 0.9 ? std::string("speed above 0.9 is refused") : std::string(); });
+  const auto s = refusing_spec();
   auto o = quick(3);
   o.archive_path = temp_path("ask_invalid.db");
-  const opt::Design too_fast{{1, 0.6, 1.5}};  // speed 1.5 on [0, 1]; the wedge's height 0.6 is inactive
-  const opt::Design no_choice{{2, 0, 0.3}};   // profile choice 2 of bar, wedge
-  const opt::Design refused{{0, 0.5, 0.95}};  // a bar the constraint refuses
-  const auto invalid = reserve_as_given(s, o, {too_fast, no_choice, refused}, opt::unix_now_s() - 48 * 3600.0, 0);
+  const auto invalid = reserve_as_given(s, o, designs_of(no_designs), opt::unix_now_s() - 48 * 3600.0, 0);
   const auto valid = reserve_as_given(s, o, {opt::Design{{0, 0.4, 0.5}}}, opt::unix_now_s() - 48 * 3600.0, 3);
   std::vector<std::string> notes;
   opt::AskTellSettings at;
@@ -682,9 +701,6 @@ TEST(AskTell, AskEndsAnExpiredInvalidReservationWithItsReasonAndHandsOutAFreshDe
   }
   for (const auto& x : p) EXPECT_EQ(std::count(invalid.begin(), invalid.end(), x.id), 0) << "reservation " << x.id << " was handed out again";
   const auto a = opt::read_archive(o.archive_path);
-  const std::vector<std::string> reasons = {"design variable 'speed' is outside its domain (got 1.5; allowed 0 to 1)",
-                                            "design variable 'profile' holds no choice (got index 2; allowed 0 to 1: bar, wedge)",
-                                            "speed above 0.9 is refused"};
   ASSERT_EQ(notes.size(), 3u);
   for (std::size_t i = 0; i < invalid.size(); ++i) {
     const auto res = std::find_if(a.reservations.begin(), a.reservations.end(), [&](const opt::Reservation& x) { return x.id == invalid[i]; });
@@ -694,12 +710,48 @@ TEST(AskTell, AskEndsAnExpiredInvalidReservationWithItsReasonAndHandsOutAFreshDe
     const auto row = std::find_if(a.evaluations.begin(), a.evaluations.end(), [&](const opt::EvaluationRecord& e) { return e.id == res->evaluation_id; });
     ASSERT_NE(row, a.evaluations.end()) << "reservation " << invalid[i];
     EXPECT_EQ(row->status, opt::Status::invalid);
-    EXPECT_EQ(row->error, reasons[i]);
-    EXPECT_EQ(notes[i], "reservation " + std::to_string(invalid[i]) + " " + res->design_json + " is not a design of this search (" + reasons[i] +
+    EXPECT_EQ(row->error, no_designs[i].reason);
+    EXPECT_EQ(notes[i], "reservation " + std::to_string(invalid[i]) + " " + res->design_json + " is not a design of this search (" + no_designs[i].reason +
                             "): ended as told by invalid row " + std::to_string(row->id) + ", not handed out again");
   }
   // the next ask has nothing to hand out and ends nothing more
   notes.clear();
   EXPECT_TRUE(opt::ask(o.archive_path, s, o, 1, at).empty());
   EXPECT_TRUE(notes.empty());
+}
+
+// tell for a live reservation that is no design of the search (a speed outside its domain, a profile choice the
+// space does not have, a design its constraint refuses) never stores its result, neither under the design it
+// names nor under the one clamping gives: it ends the reservation as told by an invalid row holding the reason
+// (as optimize --resume does) and refuses the result with an error naming the id, the design and the reason. A
+// failed result is refused the same way. The budget has their places again: the next ask hands out new designs.
+TEST(AskTell, TellOfAnInvalidReservationStoresNoResultAndEndsItWithItsReason) {
+  const auto s = refusing_spec();
+  auto o = quick(3);
+  o.archive_path = temp_path("tell_invalid.db");
+  const auto ids = reserve_as_given(s, o, designs_of(no_designs), opt::unix_now_s(), 0);
+  opt::ResultDocument failed;
+  failed.error = "the solver diverged at t = 1.2 s";
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    opt::ResultDocument result = failed;
+    if (i != 1) {
+      result.ok = true;
+      result.evaluation = conditional_simple(s.space.canonical(no_designs[i].design));
+    }
+    const std::string e = error_of([&] { opt::tell(o.archive_path, s, o, ids[i], result); });
+    const auto a = opt::read_archive(o.archive_path);
+    const auto& res = a.reservations.at(i);
+    ASSERT_EQ(res.id, ids[i]);
+    ASSERT_TRUE(res.told()) << "reservation " << ids[i] << " left open";
+    const auto row = std::find_if(a.evaluations.begin(), a.evaluations.end(), [&](const opt::EvaluationRecord& r) { return r.id == res.evaluation_id; });
+    ASSERT_NE(row, a.evaluations.end());
+    EXPECT_EQ(row->status, opt::Status::invalid);
+    EXPECT_EQ(row->error, no_designs[i].reason);
+    EXPECT_EQ(e, "archive " + o.archive_path + ": tell --id " + std::to_string(ids[i]) + ": reservation " + std::to_string(ids[i]) + " " +
+                     res.design_json + " is not a design of this search (" + no_designs[i].reason + "): ended as told by invalid row " +
+                     std::to_string(row->id) + " and this result is not stored; the next ask hands out a design of the search in its place\n");
+  }
+  const auto a = opt::read_archive(o.archive_path);
+  for (const auto& e : a.evaluations) EXPECT_EQ(e.status, opt::Status::invalid) << "a result was stored: " << e.design_json;
+  EXPECT_EQ(opt::ask(o.archive_path, s, o, 5).size(), 3u);
 }
