@@ -257,16 +257,23 @@ Told tell(const std::string& archive_path, const SearchSpec& spec, const SearchO
                                                  : "ask has handed out ids " + std::to_string(reservations.front().id) + " to " +
                                                        std::to_string(reservations.back().id)) +
                            ")");
-  if (it->told())
+  std::vector<EvaluationRecord> records = archive.load();
+  if (it->told()) {
+    // ended as invalid (by optimize --resume, an ask past its expiry or an earlier tell): the reason is its row's
+    const auto row = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) { return e.id == it->evaluation_id; });
+    if (row != records.end() && row->status == Status::invalid)
+      throw core::InputError("archive " + archive_path + ": tell --id " + std::to_string(id) + ": this reservation " + it->design_json +
+                             " was ended as invalid, never run, and takes no result: it is not a design of this search (" + row->error +
+                             "; invalid row " + std::to_string(row->id) + ")");
     throw core::InputError("archive " + archive_path + ": tell --id " + std::to_string(id) +
                            ": this reservation was told already (its result is evaluation " + std::to_string(it->evaluation_id) +
                            "); a reservation takes one result, and a stored result is never replaced");
+  }
   // Stored as run_search stores its own designs: canonical (a reservation written by an outside driver, or by a
   // liftopt whose space had no such condition yet, can hold another value in an inactive variable), and once: a
   // design the same as an evaluated one (DesignSpace::same) takes no second result, as the search never runs one.
   // Its active values as stored, nothing clamped: a value outside its domain is no design of the search.
   const Design design = spec.space.canonical_inactive(it->design);
-  std::vector<EvaluationRecord> records = archive.load();
   if (auto reason = spec.space.invalid_reason(design); !reason.empty()) {
     // Its result cannot be stored as the design it names, nor under the one clamping would give (no one ran
     // that). It is ended as optimize --resume and an ask past its expiry end it, so that the budget has its

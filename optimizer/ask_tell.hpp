@@ -94,7 +94,8 @@ struct Told {
 /// an evaluation with the wrong number of objectives. A reservation that is no design of the search (a value
 /// outside its domain, a choice the space does not have, a design its constraint refuses) is ended as told by an
 /// invalid row holding the reason, as run_search ends one, that transaction committed, and its result refused
-/// (core::InputError, naming the id, the design and the reason): nothing of the result is stored.
+/// (core::InputError, naming the id, the design and the reason): nothing of the result is stored. A later tell
+/// for a reservation so ended (by tell, ask or run_search) is refused with the reason its invalid row holds.
 Told tell(const std::string& archive_path, const SearchSpec& spec, const SearchOptions& options, std::int64_t id,
           const ResultDocument& result, const AskTellSettings& settings = {});
 

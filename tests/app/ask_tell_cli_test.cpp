@@ -302,6 +302,14 @@ TEST(AskTellCli, TellOfAReservationOutsideItsDomainExitsTwoAndStoresNoResult) {
                              "allowed 0.004 to 0.012)): ended as told by invalid row 1 and this result is not stored"),
             std::string::npos)
       << told.output;
+  // the task retried: told why again, from the invalid row
+  const Result again = run_cli("tell " + db + " --id " + std::to_string(r.id) + " --result " + good);
+  EXPECT_EQ(again.status, 2) << again.output;
+  EXPECT_NE(again.output.find("tell --id " + std::to_string(r.id) + ": this reservation " + r.design_json +
+                              " was ended as invalid, never run, and takes no result: it is not a design of this search (design variable "
+                              "'lifters.height_m' is outside its domain (got 0.02; allowed 0.004 to 0.012); invalid row 1)"),
+            std::string::npos)
+      << again.output;
   const auto a = opt::read_archive(db);
   ASSERT_EQ(a.evaluations.size(), 1u);
   EXPECT_EQ(a.evaluations[0].status, opt::Status::invalid);

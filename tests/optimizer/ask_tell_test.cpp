@@ -755,3 +755,38 @@ TEST(AskTell, TellOfAnInvalidReservationStoresNoResultAndEndsItWithItsReason) {
   for (const auto& e : a.evaluations) EXPECT_EQ(e.status, opt::Status::invalid) << "a result was stored: " << e.design_json;
   EXPECT_EQ(opt::ask(o.archive_path, s, o, 5).size(), 3u);
 }
+
+// A tell for a live reservation that optimize --resume ended as invalid (it is no design of the search) is
+// refused saying so, with the reason its invalid row holds, not as "told already" with the row's evaluation id
+// as though a result had been stored; so is a second tell of one that tell itself ended. Nothing is stored.
+TEST(AskTell, TellOfAReservationEndedAsInvalidSaysWhyFromItsInvalidRow) {
+  const auto s = refusing_spec();
+  auto o = quick(2);
+  o.archive_path = temp_path("tell_ended_invalid.db");
+  const auto ids = reserve_as_given(s, o, designs_of(no_designs), opt::unix_now_s(), 0);
+  const Resumed r = resume_search(s, o);
+  ASSERT_EQ(r.result.invalid, 3);
+  const auto before = opt::read_archive(o.archive_path);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const auto& res = before.reservations.at(i);
+    ASSERT_EQ(res.id, ids[i]);
+    ASSERT_TRUE(res.told());
+    opt::ResultDocument result;
+    result.ok = true;
+    result.evaluation = conditional_simple(s.space.canonical(no_designs[i].design));
+    const std::string e = error_of([&] { opt::tell(o.archive_path, s, o, ids[i], result); });
+    EXPECT_EQ(e, "archive " + o.archive_path + ": tell --id " + std::to_string(ids[i]) + ": this reservation " + res.design_json +
+                     " was ended as invalid, never run, and takes no result: it is not a design of this search (" + no_designs[i].reason +
+                     "; invalid row " + std::to_string(res.evaluation_id) + ")\n");
+    EXPECT_EQ(error_of([&] { opt::tell(o.archive_path, s, o, ids[i], result); }), e) << "a second tell is told the same";
+  }
+  EXPECT_EQ(opt::read_archive(o.archive_path).evaluations.size(), before.evaluations.size());
+  // one tell ended itself
+  const auto live = reserve_as_given(s, o, {opt::Design{{1, 0, 1.7}}}, opt::unix_now_s(), 10);
+  opt::ResultDocument failed;
+  failed.error = "the solver diverged at t = 1.2 s";
+  EXPECT_NE(error_of([&] { opt::tell(o.archive_path, s, o, live[0], failed); }).find("is not stored"), std::string::npos);
+  EXPECT_NE(error_of([&] { opt::tell(o.archive_path, s, o, live[0], failed); }).find("was ended as invalid, never run, and takes no result: it is not a "
+                                                                                   "design of this search (design variable 'speed' is outside its domain (got 1.7; allowed 0 to 1); invalid row"),
+            std::string::npos);
+}
