@@ -121,8 +121,9 @@ TEST_P(FrontNeverHoldsALowLevelPoint, UnderEitherRule) {
   o.archive_path = temp_path("front.sqlite");
   std::vector<std::string> progress_levels;
   o.progress = [&](const opt::Progress& pr) {
-    progress_levels.push_back(pr.record->level);
     EXPECT_EQ(pr.level_cpu_s.size(), 2u);
+    // a note (e.g. a nested pair cut at the budget's end, which depends on the measured costs) has no record
+    if (pr.record) progress_levels.push_back(pr.record->level);
   };
   const auto r = opt::run_search(spec, problem_evaluator(p, {1, 5}), o);
   ASSERT_EQ(r.evaluations.size(), 22u);
