@@ -162,6 +162,8 @@ int run_sweep(const SweepOptions& o) {
   for (const Axis& a : axes) definition += "--grid " + a.key + "\n";
   opt::ArchiveOptions ao;
   ao.resume = o.resume;
+  ao.overwrite = o.overwrite;
+  ao.allow_version_change = o.allow_version_change;
   ao.variables = {"design_hash"};
   ao.identity = study::evaluation_identity(study::read_spec(source));
   ao.identity["evaluator.kind"] = "\"DEM sweep\"";
@@ -173,7 +175,7 @@ int run_sweep(const SweepOptions& o) {
   // Each line goes to stderr in one write: std::cerr is unbuffered, so a line written in pieces can be split
   // by the table on stdout where both end up in one stream (mpirun forwards them on separate channels).
   std::ostringstream head;
-  head << "liftopt sweep: " << points.size() << " designs";
+  head << "liftopt sweep: " << core::counted(static_cast<long long>(points.size()), "design", "designs");
   if (stored > 0) head << " (" << stored << " already in " << archive_path << ")";
   head << ", " << todo.size() << " to simulate, " << (o.executor == "mpi" ? "one per MPI worker rank" : std::to_string(jobs) + " at a time")
        << "; archive " << archive_path << "\n";

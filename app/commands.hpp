@@ -70,6 +70,8 @@ struct SweepOptions {
   std::string json_path;
   std::string archive_path;  ///< default: <config stem>.sweep.db; every finished design is stored as it finishes
   bool resume = false;       ///< skip the designs already stored in the archive
+  bool overwrite = false;             ///< replace an existing archive instead of refusing it
+  bool allow_version_change = false;  ///< resume an archive made by another liftopt build
 };
 int run_sweep(const SweepOptions& o);
 

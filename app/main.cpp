@@ -136,6 +136,9 @@ int main(int argc, char** argv) {
   sweep->add_option("--json", sw.json_path, "JSON of every design's full evaluation");
   sweep->add_option("--archive", sw.archive_path, "SQLite archive of the finished designs (default: CONFIG-STEM.sweep.db)");
   sweep->add_flag("--resume", sw.resume, "continue the sweep stored in the archive: designs already stored are not run again");
+  // The archive's refusal of an existing sweep names these two, as it does for optimize and calibrate.
+  sweep->add_flag("--overwrite", sw.overwrite, "replace an existing archive with a new sweep (otherwise refused)")->excludes("--resume");
+  sweep->add_flag("--allow-version-change", sw.allow_version_change, "resume an archive made by another liftopt version or commit");
 
   app::TrajectoryOptions tr;
   CLI::App* trajectory = app.add_subcommand("trajectory", "single-ball release and impact model (SUNDIALS CVODE) over face angles and speeds");

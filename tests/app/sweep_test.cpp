@@ -187,14 +187,20 @@ TEST(Sweep, RowsOfDesignsThatDidNotRunKeepTheHeadersColumns) {
   EXPECT_EQ(rows, 2);
 }
 
+/// A tiny sweep of one revolution into the fresh archive `name`.sweep.db, with its evaluations in `json`, up to
+/// the values of its one swept key, lifters.count (the caller appends them and any option).
+std::string count_sweep(const std::string& name, const std::filesystem::path& json) {
+  const auto db = scratch() / (name + ".sweep.db");
+  remove_archive(db);
+  return "sweep " + config("tehran_lab_mill.toml") + " " + tiny + "--set run.measured_revolutions=1 " + "--archive " + db.string() +
+         " --json " + json.string() + " --csv '' --grid lifters.count=";
+}
+
 // A sweep stores each finished design in its archive; the same command refuses to overwrite it, and with
 // --resume and a grown grid runs only the new design and reports the stored ones exactly as before.
 TEST(Sweep, ResumesFromItsArchiveRunningOnlyNewDesigns) {
-  const auto db = scratch() / "resume.sweep.db";
-  remove_archive(db);
   const auto json = scratch() / "resume.json";
-  const std::string base = "sweep " + config("tehran_lab_mill.toml") + " " + tiny + "--set run.measured_revolutions=1 " +
-                           "--archive " + db.string() + " --json " + json.string() + " --csv '' --grid lifters.count=";
+  const std::string base = count_sweep("resume", json);
   const cli_testing::Result first = cli_testing::run(base + "0,4");
   ASSERT_EQ(first.status, 0) << first.output;
   const nlohmann::json before = nlohmann::json::parse(read(json));
@@ -212,6 +218,27 @@ TEST(Sweep, ResumesFromItsArchiveRunningOnlyNewDesigns) {
   EXPECT_EQ(after[1], before[1]);
   EXPECT_EQ(after[2]["design"]["lifters.count"], 6);
   EXPECT_EQ(after[2]["status"], "ok");
+}
+
+// The refusal of an existing archive says "replace it with --overwrite": sweep takes that option (it did not, so
+// the advice was an unknown option) and runs the new grid alone into a fresh archive.
+TEST(Sweep, OverwriteReplacesAStoredSweep) {
+  const auto json = scratch() / "overwrite.json";
+  const std::string base = count_sweep("overwrite", json);
+  const cli_testing::Result first = cli_testing::run(base + "0,4");
+  ASSERT_EQ(first.status, 0) << first.output;
+  const cli_testing::Result replaced = cli_testing::run(base + "6 --overwrite");
+  ASSERT_EQ(replaced.status, 0) << replaced.output;
+  EXPECT_NE(replaced.output.find("1 design, 1 to simulate"), std::string::npos) << replaced.output;
+  const nlohmann::json after = nlohmann::json::parse(read(json));
+  ASSERT_EQ(after.size(), 1u);
+  EXPECT_EQ(after[0]["design"]["lifters.count"], 6);
+  const cli_testing::Result resumed = cli_testing::run(base + "6 --resume");  // the archive holds the new sweep only
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("1 design (1 already in"), std::string::npos) << resumed.output;
+  const cli_testing::Result both = cli_testing::run(base + "6 --resume --overwrite");
+  EXPECT_EQ(both.status, 2) << both.output;
+  EXPECT_NE(both.output.find("--resume excludes --overwrite"), std::string::npos) << both.output;
 }
 
 // A worker killed from outside (as the out-of-memory killer would) fails its design, not the sweep: the other
