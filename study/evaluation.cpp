@@ -554,8 +554,13 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   os << ", " << r.steps << " steps, " << core::format_number(r.particle_steps_per_second / 1e6, 3)
      << " M particle-steps/s on " << r.threads << " thread(s), wall time " << core::format_number(r.wall_seconds, 3) << " s\n";
   if (r.stop_reason == dem::StopReason::fixed_length) {
-    os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(c.run.settings.measured_revolutions, 6)
-       << " revolutions after " << core::format_general(c.run.settings.spinup_revolutions, 6) << " of spin-up); ± is one standard error over revolutions\n";
+    const double revolutions = c.run.settings.measured_revolutions;
+    // The batch means are over whole revolutions (dem/simulate.cpp): under two there is no spread to give.
+    const bool has_stderr = std::isfinite(r.net_power_W.stderr_);
+    os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(revolutions, 6)
+       << (revolutions == 1 ? " revolution" : " revolutions") << " after " << core::format_general(c.run.settings.spinup_revolutions, 6)
+       << " of spin-up); " << (has_stderr ? "± is one standard error over revolutions" : "no standard errors: they need 2 or more whole measured revolutions")
+       << "\n";
   } else {
     os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(r.measured_revolutions, 6)
        << (std::abs(r.measured_revolutions - 1) < 1e-3 ? " revolution" : " revolutions") << " of at most " << core::format_general(std::floor(c.run.settings.measured_revolutions), 6) << " after "

@@ -203,6 +203,24 @@ TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
   EXPECT_EQ(fitted(first.output), fitted(resumed.output));
 }
 
+// A window of one revolution is one batch: evaluate prints its figures without ± and its summary line says so
+// (it said "1 revolutions", and that ± is one standard error over them, above figures that carried none), while
+// two revolutions give standard errors and keep the line.
+TEST(Cli, EvaluateOfOneRevolutionSaysItHasNoStandardErrors) {
+  const std::string tiny = "evaluate " + config("tehran_lab_mill.toml") +
+                           " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
+                           " --set run.spinup_revolutions=0.5 --set run.threads=1 --quiet --set run.measured_revolutions=";
+  const Result one = liftopt(tiny + "1");
+  ASSERT_EQ(one.status, 0) << one.output;
+  EXPECT_NE(one.output.find("(1 revolution after 0.5 of spin-up); no standard errors: they need 2 or more whole measured revolutions\n"),
+            std::string::npos) << one.output;
+  EXPECT_EQ(one.output.find("±"), std::string::npos) << one.output;
+  const Result two = liftopt(tiny + "2");
+  ASSERT_EQ(two.status, 0) << two.output;
+  EXPECT_NE(two.output.find("(2 revolutions after 0.5 of spin-up); ± is one standard error over revolutions\n"), std::string::npos)
+      << two.output;
+}
+
 // A fit whose every DEM run fails: the surrogate path names each failure on its progress line, and a direct fit
 // that fails before any evaluation finished removes the archive it created, so nothing is in the way of the
 // next run (no --resume or --overwrite needed).
