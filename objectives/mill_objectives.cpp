@@ -334,8 +334,8 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
     }
     const auto g3 = [](double x) { return core::format_general(x, 3); };
     std::ostringstream why;
-    why << "airborne " << g3(air) << ", turning with shell " << g3(rig) << " (above axis " << g3(rig_up) << "), charge angle "
-        << g3(o.charge_angle_deg.mean) << " deg (sd " << g3(angle_sd) << ")";
+    why << "mass fractions airborne " << g3(air) << ", turning with shell " << g3(rig) << " (above axis " << g3(rig_up)
+        << "); charge angle " << g3(o.charge_angle_deg.mean) << " deg (sd " << g3(angle_sd) << " deg)";
     if (std::isfinite(rig) && (rig_up >= 0.2 || rig >= 0.8)) o.regime = Regime::centrifuging;
     else if (std::isfinite(air) && air >= settings.cataracting_threshold) o.regime = Regime::cataracting;
     else if (std::abs(o.charge_angle_deg.mean - 270) < 5) o.regime = Regime::slipping;  // not lifted off the bottom

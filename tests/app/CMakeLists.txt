@@ -7,7 +7,7 @@ liftopt_test(app_tests LIBS liftopt_app
           design_request_test.cpp
           lifter_rows_test.cpp polyline_cli_test.cpp adaptive_test.cpp grinding_cli_test.cpp external_evaluator_test.cpp ask_tell_cli_test.cpp
           fidelity_cli_test.cpp
-  SLOW Calibrate.* Mpi.* AskTellCli.OptimizeResume* Cli.CalibrateResumes* Cli.CalibrateOfOneRevolution* Cli.EvaluateOfOneRevolution* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate* LifterRowsRun.* AdaptiveLength.ATight* AdaptiveLength.ItsStandard* AdaptiveLength.SpinUp*
+  SLOW Calibrate.* Mpi.* AskTellCli.OptimizeResume* Cli.CalibrateResumes* Cli.CalibrateOfOneRevolution* Cli.EvaluateOfOneRevolution* Cli.EvaluateRegimeLine* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate* LifterRowsRun.* AdaptiveLength.ATight* AdaptiveLength.ItsStandard* AdaptiveLength.SpinUp*
        Configs/ShippedConfig.EvaluateShortRun/* Configs/ShippedConfig.SweepShortRun/*
        Configs/ShippedConfig.OptimizeAndParetoShortRun/* PolylineCli.Evaluate* GrindCli.FromAStoredRun* GrindCli.TheClassTable*
        ExternalEvaluator.Zdt1Example* FidelityCli.MultiFidelityOptimize*

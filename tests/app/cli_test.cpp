@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <unistd.h>
 #include <fstream>
+#include <regex>
 #include <sys/wait.h>
 #include <utility>
 #include <vector>
@@ -44,6 +45,14 @@ bool claims_an_exact_figure(const std::string& out) {
     if (next >= out.size() || (out[next] != '.' && !std::isdigit(static_cast<unsigned char>(out[next])))) return true;
   }
   return false;
+}
+
+/// evaluate of 40 small balls in a 40 mm slice of the lab mill without lifters (well under a second a
+/// revolution), up to the value of run.measured_revolutions, which the caller appends.
+std::string tiny_evaluate() {
+  return "evaluate " + config("tehran_lab_mill.toml") +
+         " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
+         " --set run.spinup_revolutions=0.5 --set run.threads=1 --quiet --set run.measured_revolutions=";
 }
 
 }  // namespace
@@ -207,18 +216,28 @@ TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
 // (it said "1 revolutions", and that ± is one standard error over them, above figures that carried none), while
 // two revolutions give standard errors and keep the line.
 TEST(Cli, EvaluateOfOneRevolutionSaysItHasNoStandardErrors) {
-  const std::string tiny = "evaluate " + config("tehran_lab_mill.toml") +
-                           " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
-                           " --set run.spinup_revolutions=0.5 --set run.threads=1 --quiet --set run.measured_revolutions=";
-  const Result one = liftopt(tiny + "1");
+  const Result one = liftopt(tiny_evaluate() + "1");
   ASSERT_EQ(one.status, 0) << one.output;
   EXPECT_NE(one.output.find("(1 revolution after 0.5 of spin-up); no standard errors: they need 2 or more whole measured revolutions\n"),
             std::string::npos) << one.output;
   EXPECT_EQ(one.output.find("±"), std::string::npos) << one.output;
-  const Result two = liftopt(tiny + "2");
+  const Result two = liftopt(tiny_evaluate() + "2");
   ASSERT_EQ(two.status, 0) << two.output;
   EXPECT_NE(two.output.find("(2 revolutions after 0.5 of spin-up); ± is one standard error over revolutions\n"), std::string::npos)
       << two.output;
+}
+
+// The regime line's figures carry their units, as every other printed number does: the mass fractions are
+// named as such and the charge angle's scatter is in degrees (they were bare numbers).
+TEST(Cli, EvaluateRegimeLineGivesItsNumbersTheirUnits) {
+  const Result r = liftopt(tiny_evaluate() + "2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::size_t at = r.output.find("  regime ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const std::string line = r.output.substr(at, r.output.find('\n', at) - at);
+  EXPECT_TRUE(std::regex_search(line, std::regex(R"(\(mass fractions airborne [0-9.e+-]+, turning with shell [0-9.e+-]+ \(above axis )"
+                                                 R"([0-9.e+-]+\); charge angle [0-9.e+-]+ deg \(sd [0-9.e+-]+ deg\)\)$)")))
+      << line;
 }
 
 // A fit whose every DEM run fails: the surrogate path names each failure on its progress line, and a direct fit
