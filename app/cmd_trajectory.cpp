@@ -74,7 +74,8 @@ int run_trajectory(const TrajectoryOptions& o) {
                              "bottom (270 deg)\n"
                        : std::string())
      << "  angles: counter-clockwise (the turning direction) from the 3 o'clock position, deg; the bottom is 270\n\n";
-  os << std::left << std::setw(12) << "  face deg" << std::setw(10) << "speed" << std::setw(12) << "release" << std::setw(14)
+  // the speed is a fraction of the critical speed (as --speed takes it), said in its header like every unit
+  os << std::left << std::setw(12) << "  face deg" << std::setw(15) << "speed of crit." << std::setw(12) << "release" << std::setw(14)
      << "from vertical" << std::setw(12) << "flight s" << std::setw(11) << "impact" << std::setw(14) << "v impact m/s"
      << "outcome\n";
   std::ostringstream csv;
@@ -85,7 +86,7 @@ int run_trajectory(const TrajectoryOptions& o) {
     auto deg = [](double rad) { return std::isfinite(rad) ? core::rad_to_deg(rad) : rad; };
     double impact = deg(t.impact_angle_rad);
     if (std::isfinite(impact) && impact < 0) impact += 360;
-    os << "  " << std::left << std::setw(10) << core::format_number(deg(r.face_angle_rad), 3) << std::setw(10)
+    os << "  " << std::left << std::setw(10) << core::format_number(deg(r.face_angle_rad), 3) << std::setw(15)
        << core::format_number(r.speed_fraction, 3) << std::setw(12) << core::format_number(deg(t.release_angle_rad), 4) << std::setw(14)
        << core::format_number(deg(t.release_angle_from_vertical_rad), 4) << std::setw(12) << core::format_number(t.flight_time_s, 3)
        << std::setw(11) << core::format_number(impact, 4) << std::setw(14) << core::format_number(t.impact_speed_m_s, 3)

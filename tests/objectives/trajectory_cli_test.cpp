@@ -28,3 +28,15 @@ TEST(TrajectoryCommand, SaysWhenTheChargeLiesWhollyOnTheRisingSide) {
   EXPECT_NE(r.output.find("(toe 280 deg, shoulder 330 deg)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("it lies wholly on the rising side, its toe past the bottom (270 deg)"), std::string::npos) << r.output;
 }
+
+// Every column's header names its unit; the speed is a fraction of the critical speed (the header said only
+// "speed", a bare number beside "flight s" and "v impact m/s").
+TEST(TrajectoryCommand, EveryColumnHeaderNamesItsUnit) {
+  const cli_testing::Result r =
+      cli_testing::run("trajectory " + std::string(LIFTOPT_SOURCE_DIR) + "/configs/tehran_lab_mill.toml --face-angle 10 --speed 0.7");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("  face deg  speed of crit. release     from vertical flight s    impact     v impact m/s  outcome\n"
+                          "  10        0.7            "),
+            std::string::npos)
+      << r.output;
+}
