@@ -110,7 +110,8 @@ void write_pictures(const EvaluateOptions& o, const study::MillSpec& c, const st
     std::vector<std::string> names;
     for (const auto& m : e.mill_case.scene.materials) names.push_back(m.name);
     const VtkSeries v = write_vtk_series(o.vtk_dir, r.frames, r.spinup_time_s, geometry::mill_mesh(mill), names);
-    std::cout << "  wrote " << v.particle_files.size() << " ParaView frames (particles_NNN.vtp, mill_NNN.vtp) and " << v.collection_file
+    std::cout << "  wrote " << core::counted(static_cast<long long>(v.particle_files.size()), "ParaView frame", "ParaView frames")
+              << " (particles_NNN.vtp, mill_NNN.vtp) and " << v.collection_file
               << "\n";
   }
 }

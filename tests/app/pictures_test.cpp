@@ -359,6 +359,17 @@ TEST(PicturesCli, EvaluateWritesSnapshotsPlotsAndVtk) {
   ASSERT_TRUE(frame);
   EXPECT_EQ(frame->child("PolyData")->child("Piece")->attributes.at("NumberOfPoints"), "32");
   EXPECT_NE(r.output.find("wrote 3 snapshot pictures"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("wrote 3 ParaView frames (particles_NNN.vtp"), std::string::npos) << r.output;
+}
+
+// One frame (the default --snapshots) is "1 ParaView frame", as one snapshot is "1 snapshot picture" (it said
+// "1 ParaView frames").
+TEST(PicturesCli, EvaluateCountsOneVtkFrameInTheSingular) {
+  const fs::path d = scratch("cli_one_frame");
+  const Result r = liftopt("evaluate " + lab_config() + " --set media.big.count=8 --set media.small.count=24 --set run.spinup_revolutions=0.25"
+                           " --set run.measured_revolutions=1 --set run.threads=1 --quiet --vtk " + (d / "vtk").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("wrote 1 ParaView frame (particles_NNN.vtp, mill_NNN.vtp) and "), std::string::npos) << r.output;
 }
 
 TEST(PicturesCli, GeometryPictureAndBadPictureOptionsBeforeAnyWork) {
