@@ -48,7 +48,7 @@ std::vector<DesignLine> read_design_file(const std::string& path) {
     value = v0 == std::string::npos ? "" : value.substr(v0, v1 - v0 + 1);
     const std::string where = path + ":" + std::to_string(number);
     try {
-      lines.push_back({where, {key, parse_setting_value(where + ": " + key + "=" + value, value)}});
+      lines.push_back({where, {key, parse_setting_value(where + ": " + key + "=" + value, value)}, key + "=" + value});
     } catch (const core::InputError& e) {
       for (const auto& p : e.problems()) problems.push_back(p);
     }
@@ -123,7 +123,8 @@ int run_evaluate(const EvaluateOptions& o) {
   study::SpecSource source = load_config_source(o.config);
   if (!o.design_file.empty())
     for (const DesignLine& line : read_design_file(o.design_file))
-      study::set_value(source, line.value.key, line.value.value, line.where + ": " + line.value.text());
+      // named as the file writes the value: its literal() would show 0.008 as 0.0080000000000000002
+      study::set_value(source, line.value.key, line.value.value, line.where + ": " + line.text);
   const study::MillSpec config = study::read_spec(apply_overrides(std::move(source), o.overrides));
   for (const auto& w : config.warnings) std::cerr << "liftopt: " << w << '\n';
   study::check_stop_targets_reachable(config);  // a target its lifters' batches can never meet

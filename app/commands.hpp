@@ -53,6 +53,7 @@ int run_grind(const GrindOptions& o);
 struct DesignLine {
   std::string where;        ///< "design.toml:3"
   study::KeyValue value;
+  std::string text;         ///< "lifters.height_m=0.008": the key and the value as the line writes them, for messages
 };
 std::vector<DesignLine> read_design_file(const std::string& path);
 

@@ -240,6 +240,17 @@ TEST(Cli, EvaluateRegimeLineGivesItsNumbersTheirUnits) {
       << line;
 }
 
+// A problem with a line of --design FILE quotes the line's key and value as written, as --set does: the message
+// said "lifters.heigt_m=0.0080000000000000002" for "lifters.heigt_m = 0.008".
+TEST(Cli, EvaluateDesignFileProblemsQuoteTheValueAsWritten) {
+  const auto design = scratch() / "typo_design.txt";
+  std::ofstream(design) << "lifters.count = 8\nlifters.heigt_m = 0.008\n";
+  const Result r = liftopt("evaluate " + config("tehran_lab_mill.toml") + " --design " + design.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(design.string() + ":2: lifters.heigt_m=0.008: lifters.heigt_m: unknown key (known: "), std::string::npos)
+      << r.output;
+}
+
 // A fit whose every DEM run fails: the surrogate path names each failure on its progress line, and a direct fit
 // that fails before any evaluation finished removes the archive it created, so nothing is in the way of the
 // next run (no --resume or --overwrite needed).
