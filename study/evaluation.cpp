@@ -149,6 +149,7 @@ RunPlan plan_run(const MillSpec& c, const MillCase& mc) {
 
   if (c.run.settings.timestep_s > 0) {
     const double ratio = c.run.settings.timestep_s / plan.critical_timestep_s;
+    const std::string at_key = c.where("run.timestep_s") + ": ";
     const std::string what = "run.timestep_s: " + core::format_number(c.run.settings.timestep_s, 3) + " s is " + core::format_number(ratio, 3) +
                              " of the critical time step " + core::format_number(plan.critical_timestep_s, 3) + " s (" +
                              (std::holds_alternative<dem::HertzMindlin>(mc.scene.contact) ? "Rayleigh time of the smallest ball"
@@ -156,17 +157,17 @@ RunPlan plan_run(const MillSpec& c, const MillCase& mc) {
     // Above the critical step the explicit integrator is unstable (energy grows without bound); above 0.35 the
     // results depend on the step (the same bound as run.timestep_safety_factor's warning).
     if (ratio > 1)
-      plan.problems.push_back(at + what + ": the run would be unstable (allowed: <= " + core::format_number(plan.critical_timestep_s, 3) +
+      plan.problems.push_back(at_key + what + ": the run would be unstable (allowed: <= " + core::format_number(plan.critical_timestep_s, 3) +
                               " s; without run.timestep_s the step is run.timestep_safety_factor x the critical one)");
     else if (ratio > 0.35)
-      plan.warnings.push_back(at + "warning: " + what + ", above 0.35 of it: results may depend on the step");
+      plan.warnings.push_back(at_key + "warning: " + what + ", above 0.35 of it: results may depend on the step");
   }
   if (!(plan.window_steps >= 1))
-    plan.problems.push_back(at + "run.measured_revolutions: the measured window of " + core::format_number(c.run.settings.measured_revolutions, 3) +
+    plan.problems.push_back(c.where("run.measured_revolutions") + ": run.measured_revolutions: the measured window of " + core::format_number(c.run.settings.measured_revolutions, 3) +
                             " revolutions is " + core::format_number(plan.window_steps, 3) + " time steps (allowed: at least 1 step)");
   if (!(plan.particle_steps <= c.run.max_particle_steps)) {
     std::ostringstream os;
-    os << at << "run.max_particle_steps: the run would take " << core::format_number(plan.particle_steps, 3) << " particle-steps ("
+    os << c.where("run.max_particle_steps") << ": run.max_particle_steps: the run would take " << core::format_number(plan.particle_steps, 3) << " particle-steps ("
        << plan.particles << " balls x " << core::format_number(plan.spinup_steps + plan.window_steps, 3) << " steps of "
        << core::format_number(plan.timestep_s, 3) << " s for " << core::format_number(c.run.settings.spinup_revolutions, 3) << " + "
        << core::format_number(c.run.settings.measured_revolutions, 3) << " revolutions, before settling), about "
@@ -175,7 +176,7 @@ RunPlan plan_run(const MillSpec& c, const MillCase& mc) {
        << "; raise run.max_particle_steps to run it anyway)";
     plan.problems.push_back(os.str());
   } else if (!(plan.particles * plan.settle_steps_max <= c.run.max_particle_steps)) {
-    plan.problems.push_back(at + "run.settle_max_s: settling may take up to " + core::format_number(plan.settle_steps_max, 3) +
+    plan.problems.push_back(c.where("run.settle_max_s") + ": run.settle_max_s: settling may take up to " + core::format_number(plan.settle_steps_max, 3) +
                             " steps of " + core::format_number(plan.timestep_s, 3) + " s, " +
                             core::format_number(plan.particles * plan.settle_steps_max, 3) + " particle-steps (allowed: <= run.max_particle_steps = " +
                             core::format_number(c.run.max_particle_steps, 3) + "; lower run.settle_max_s)");
@@ -305,8 +306,8 @@ std::vector<std::string> unreachable_stop_targets(const MillSpec& c, bool lifter
 }
 
 void check_stop_targets_reachable(const MillSpec& c) {
-  const auto file = [&](const std::string&) { return c.path; };
-  if (auto p = unreachable_stop_targets(c, false, file); !p.empty()) throw core::InputError(p);
+  const auto where = [&](const std::string& key) { return c.where(key); };
+  if (auto p = unreachable_stop_targets(c, false, where); !p.empty()) throw core::InputError(p);
 }
 
 std::vector<std::string> check_search_stop_targets(const MillSpec& c) {
@@ -350,7 +351,7 @@ std::vector<std::string> check_search_stop_targets(const MillSpec& c) {
   for (const int n : whole_revolution_counts)
     if (shown++ < 4) examples += (examples.empty() ? "" : ", ") + std::to_string(n);
   if (whole_revolution_counts.size() > 4) examples += ", ...";
-  return {c.path + ": warning: run.measured_revolutions: designs with lifter count " + examples +
+  return {c.where("run.measured_revolutions") + ": warning: run.measured_revolutions: designs with lifter count " + examples +
           " repeat only over a whole revolution (no divisor from 2 to 8), so their standard errors have one batch a revolution "
           "and a run stops only from " + std::to_string(stop_min_batches) + " batches: with a maximum of " + std::to_string(max_revs) +
           " revolutions those designs always run all " + std::to_string(max_revs) + " (at least " + std::to_string(stop_min_batches) +

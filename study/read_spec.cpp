@@ -636,6 +636,8 @@ void read_run(Reader& r, const Node& doc, MillSpec& c) {
   R.energy_balance_tolerance = r.number(*t, p, "energy_balance_tolerance", false).value_or(R.energy_balance_tolerance);
   R.allow_energy_mismatch = r.boolean(*t, p, "allow_energy_mismatch").value_or(R.allow_energy_mismatch);
   R.target_relative_stderr = r.number(*t, p, "target_relative_stderr", false).value_or(0.0);
+  for (const std::string& field : section_fields("run"))
+    if (const Node* n = t->get(field)) R.key_where[p + field] = r.where(n, p + field);
   // The adaptive window runs whole revolutions (dem/simulate.hpp): a maximum under one would measure none.
   if (R.target_relative_stderr > 0 && R.settings.measured_revolutions < 1)
     r.problem(t->get("measured_revolutions") ? t->get("measured_revolutions") : t->get("target_relative_stderr"), p + "measured_revolutions",

@@ -43,6 +43,11 @@ geometry::ValidityLimits MillSpec::validity_limits() const {
   return limits;
 }
 
+std::string MillSpec::where(const std::string& key) const {
+  const auto it = run.key_where.find(key);
+  return it == run.key_where.end() ? path : it->second;
+}
+
 int MillSpec::lifter_count() const {
   int n = 0;
   for (const LiftersSpec& row : lifter_rows) n += std::max(0, row.count);

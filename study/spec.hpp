@@ -128,6 +128,9 @@ struct RunSpec {
   /// run stops at a whole revolution once each stop objective (study/evaluation.hpp stop_targets) has a
   /// relative standard error at most this. 0: fixed length.
   double target_relative_stderr = 0;
+  /// Where each run.* key given was set ("run.timestep_s" -> "FILE:LINE:COL" or "--set run.timestep_s=0.01"), so
+  /// that what is checked only once the charge is placed (study/evaluation.hpp) names the key's position too.
+  std::map<std::string, std::string> key_where;
 };
 
 /// The speed the run-length estimate assumes: particle-steps per second on one thread (the README measures
@@ -217,6 +220,8 @@ struct MillSpec {
   int lifter_count() const;
   /// The row called `name` (a [[lifters]] row's name), or nullptr.
   const LiftersSpec* find_lifter_row(const std::string& name) const;
+  /// Where the run.* `key` was set (RunSpec::key_where), else the file: the head of a message on that key.
+  std::string where(const std::string& key) const;
 };
 
 /// The objective names liftopt knows, with their units.

@@ -182,7 +182,7 @@ TEST(AdaptiveLength, APrimeLifterCountAboveEightNeedsFourRevolutionsForATarget) 
     ADD_FAILURE() << "11 lifters over 3 revolutions were not refused";
   } catch (const InputError& e) {
     EXPECT_EQ(e.problems().size(), 1u);  // one message for every target it concerns
-    EXPECT_TRUE(has_problem(e.problems(), R"(tehran_lab_mill\.toml: run\.measured_revolutions: lifter count 11 repeats only over a whole revolution .*can never meet the targets of net_power \(run\.target_relative_stderr = 0\.02\), kinetic_energy .* \(got 3; allowed: at least 4, or a lifter count with a divisor from 2 to 8\))"));
+    EXPECT_TRUE(has_problem(e.problems(), R"(--set run\.measured_revolutions=3: run\.measured_revolutions: lifter count 11 repeats only over a whole revolution .*can never meet the targets of net_power \(run\.target_relative_stderr = 0\.02\), kinetic_energy .* \(got 3; allowed: at least 4, or a lifter count with a divisor from 2 to 8\))"));
   }
   EXPECT_NO_THROW(study::check_stop_targets_reachable(load_config(tehran(), {"lifters.count=11", "run.target_relative_stderr=0.02", "run.measured_revolutions=4"})));
   EXPECT_NO_THROW(study::check_stop_targets_reachable(load_config(tehran(), {"lifters.count=12", "run.target_relative_stderr=0.02", "run.measured_revolutions=3"})));

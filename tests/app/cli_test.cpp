@@ -251,6 +251,28 @@ TEST(Cli, EvaluateDesignFileProblemsQuoteTheValueAsWritten) {
       << r.output;
 }
 
+// What is checked about a run.* key only once the charge is placed (the time step against the critical one, a
+// stop target the lifters' batches can never meet) names where the key was set, as every other check does: the
+// --set that gave it, or the file's line and column. Both messages named only the file.
+TEST(Cli, EvaluateRunChecksAfterReadingNameTheKeysPosition) {
+  const Result step = liftopt("evaluate " + config("tehran_lab_mill.toml") + " --set run.timestep_s=0.01");
+  EXPECT_EQ(step.status, 2) << step.output;
+  EXPECT_NE(step.output.find("liftopt: error: --set run.timestep_s=0.01: run.timestep_s: 0.01 s is 273 of the critical time step"),
+            std::string::npos) << step.output;
+  // run.measured_revolutions = 3 is in the file; --set lifters.count=11 leaves one batch a revolution
+  std::ifstream in(config("tehran_lab_mill.toml"));
+  std::string text;
+  int line = 0, column = 0;
+  for (int n = 1; std::getline(in, text) && line == 0; ++n)
+    if (text.rfind("measured_revolutions", 0) == 0) line = n, column = static_cast<int>(text.find('=')) + 3;
+  ASSERT_GT(line, 0) << "run.measured_revolutions not found in the lab mill's config";
+  const Result batches = liftopt("evaluate " + config("tehran_lab_mill.toml") + " --set run.target_relative_stderr=0.02 --set lifters.count=11");
+  EXPECT_EQ(batches.status, 2) << batches.output;
+  EXPECT_NE(batches.output.find("tehran_lab_mill.toml:" + std::to_string(line) + ":" + std::to_string(column) +
+                                ": run.measured_revolutions: lifter count 11 repeats only over a whole revolution"),
+            std::string::npos) << batches.output;
+}
+
 // A fit whose every DEM run fails: the surrogate path names each failure on its progress line, and a direct fit
 // that fails before any evaluation finished removes the archive it created, so nothing is in the way of the
 // next run (no --resume or --overwrite needed).
