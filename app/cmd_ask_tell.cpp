@@ -16,6 +16,7 @@
 #include "core/text.hpp"
 #include "optimizer/ask_tell.hpp"
 #include "study/ask_tell_setup.hpp"
+#include "study/generic_search.hpp"
 #include "study/mill_search.hpp"
 
 namespace liftopt::app {
@@ -52,6 +53,18 @@ int list_reservations(const AskOptions& o) {
   return 0;
 }
 
+/// The mill search ask and tell hand out and store designs of. A problem of one's own ([search] and
+/// [search.evaluator] only, no [mill]) is refused by name: read as a mill it drew a list of missing mill tables
+/// and "unknown key" for each of its variables.
+study::MillSearch mill_search_of(const study::AskTellSetup& s, const std::string& command) {
+  auto source = std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides));
+  if (study::is_generic_problem(*source))
+    throw core::InputError(s.config + ": " + command + " hands out and stores designs of a mill search only, and this config has no [mill] " +
+                           "table: a problem of your own ([search] and [search.evaluator]) is searched by `liftopt optimize " + s.config +
+                           "`, which runs its command for each design (allowed: a mill config)");
+  return study::MillSearch(std::move(source));
+}
+
 }  // namespace
 
 int run_ask(const AskOptions& o) {
@@ -59,7 +72,7 @@ int run_ask(const AskOptions& o) {
   if (!(o.expire_after_h >= 0) || !std::isfinite(o.expire_after_h))
     throw core::InputError("ask: --expire-after " + core::format_general(o.expire_after_h, 6) + " h: allowed a positive number of hours");
   const study::AskTellSetup s = study::ask_tell_setup(o.archive_path, "ask", o.config, o.overrides, o.seed_given, o.seed, o.lock_wait_s);
-  const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
+  const study::MillSearch search = mill_search_of(s, "ask");
   for (const auto& w : search.base().warnings) std::cerr << "liftopt: " << w << '\n';
   opt::SearchOptions so = search.search_options(s.seed);
   so.allow_version_change = o.allow_version_change;
@@ -116,7 +129,7 @@ int run_tell(const TellOptions& o) {
   text << in.rdbuf();
   if (!in && !in.eof()) throw core::InputError(o.result_path + ": cannot be read");
   const study::AskTellSetup s = study::ask_tell_setup(o.archive_path, "tell", "", {}, false, 1, o.lock_wait_s);
-  const study::MillSearch search(std::make_shared<const study::SpecSource>(load_config_source(s.config, s.overrides)));
+  const study::MillSearch search = mill_search_of(s, "tell");
   const opt::ResultDocument doc = opt::read_result_document(text.str(), o.result_path, search.spec().objectives);
   opt::AskTellSettings at;
   at.lock_wait_s = o.lock_wait_s;

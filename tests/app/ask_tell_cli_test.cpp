@@ -213,3 +213,18 @@ TEST(AskTellCli, ManyAsksAtOnceOnANewArchiveAllGetTheirOwnDesign) {
   }
   EXPECT_EQ(ids.size(), 20u);
 }
+
+// ask serves mill searches only: a problem of one's own (examples/zdt1_evaluator.toml: [search] and
+// [search.evaluator], no [mill]) is refused by name, pointing at optimize, before any archive is made. It was read
+// as a mill: missing [mill], [materials] and [[media]], and "unknown key" for each of its variables x1..x6.
+TEST(AskTellCli, AskRefusesAProblemOfOnesOwnByName) {
+  const std::string db = fresh("own_problem.search.db");
+  const std::string own = std::string(LIFTOPT_SOURCE_DIR) + "/examples/zdt1_evaluator.toml";
+  const Result r = run_cli("ask " + db + " --config " + own + " --count 2");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(own + ": ask hands out and stores designs of a mill search only, and this config has no [mill] table"),
+            std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("searched by `liftopt optimize " + own + "`"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("unknown key"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(db));
+}
