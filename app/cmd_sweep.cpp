@@ -214,16 +214,22 @@ int run_sweep(const SweepOptions& o) {
   for (const Point& p : points) w = std::max(w, columns(p.label) + 2);
   for (const Point& p : points)
     for (const auto* r : rows) w = std::max(w, columns(cell(p, r)) + 2);
+  // Runs of under two whole measured revolutions have no standard errors (study/evaluation.cpp says so for one
+  // run): the heading claims ± only where some design has one.
+  const bool any_stderr = std::any_of(points.begin(), points.end(), [&](const Point& p) {
+    return p.status == opt::Status::ok && std::isfinite(number(p.result, "net_power_stderr_W"));
+  });
   std::ostringstream os;
-  os << "\nliftopt sweep " << o.config << " (± one standard error over revolutions)\n";
-  os << pad("design", w0);
-  for (const Point& p : points) os << pad(p.label, w);
-  os << "\n";
-  for (const auto* r : rows) {
-    os << pad(row_name(r), w0);
-    for (const Point& p : points) os << pad(cell(p, r), w);
-    os << "\n";
-  }
+  os << "\nliftopt sweep " << o.config
+     << (any_stderr ? " (± one standard error over revolutions)\n" : " (no standard errors: they need 2 or more whole measured revolutions)\n");
+  // each line padded column by column, its trailing blanks dropped
+  const auto line = [&](const std::string& first, const std::function<std::string(const Point&)>& text) {
+    std::string l = pad(first, w0);
+    for (const Point& p : points) l += pad(text(p), w);
+    os << l.substr(0, l.find_last_not_of(' ') + 1) << "\n";
+  };
+  line("design", [](const Point& p) { return p.label; });
+  for (const auto* r : rows) line(row_name(r), [&](const Point& p) { return cell(p, r); });
   std::cout << os.str();
 
   std::ostringstream csv;

@@ -288,3 +288,20 @@ TEST(Sweep, WorkersDieWithAKilledSweep) {
     ::kill(w, SIGKILL);
   }
 }
+
+// The table's heading claims ± only when some design has a standard error: one measured revolution gives none,
+// and the heading says so (it said "± one standard error over revolutions" above bare figures). Two revolutions
+// keep the claim. No line of the table ends in blanks (each ended in its last column's padding).
+TEST(Sweep, TheTableHeadingClaimsStandardErrorsOnlyWhenThereAreSome) {
+  const auto json = scratch() / "heading.json";
+  const auto table = [&](const std::string& revolutions) {
+    const cli_testing::Result r = cli_testing::run(count_sweep("heading", json) + "0,4 --set run.measured_revolutions=" + revolutions);
+    EXPECT_EQ(r.status, 0) << r.output;
+    return r.output.substr(std::min(r.output.find("\nliftopt sweep "), r.output.size()));
+  };
+  const std::string one = table("1"), two = table("2");
+  EXPECT_NE(one.find("tehran_lab_mill.toml (no standard errors: they need 2 or more whole measured revolutions)\ndesign "), std::string::npos) << one;
+  EXPECT_EQ(one.find("±"), std::string::npos) << one;
+  EXPECT_NE(two.find("tehran_lab_mill.toml (± one standard error over revolutions)\ndesign "), std::string::npos) << two;
+  for (const std::string* t : {&one, &two}) EXPECT_EQ(t->find(" \n"), std::string::npos) << *t;
+}
