@@ -81,11 +81,7 @@ nlohmann::json typed_value(const std::string& v) {
 std::string cell_text(const nlohmann::json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 
 /// Characters of `s` as a terminal shows them (UTF-8: "±" is two bytes, one column).
-std::size_t columns(const std::string& s) {
-  std::size_t n = 0;
-  for (unsigned char c : s) n += (c & 0xC0) != 0x80;
-  return n;
-}
+std::size_t columns(const std::string& s) { return core::display_columns(s); }
 
 /// `s` padded with spaces to `width` columns.
 std::string pad(const std::string& s, std::size_t width) { return s + std::string(width > columns(s) ? width - columns(s) : 0, ' '); }

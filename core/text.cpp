@@ -97,4 +97,10 @@ std::string printable(std::string_view text) {
   return out;
 }
 
+std::size_t display_columns(std::string_view text) {
+  std::size_t n = 0;
+  for (const unsigned char c : text) n += (c & 0xC0) != 0x80;  // every byte but a continuation byte starts a code point
+  return n;
+}
+
 }  // namespace liftopt::core

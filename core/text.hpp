@@ -30,6 +30,10 @@ std::string format_full(double value);
 /// JSON and the archive hold UTF-8 only, so such a name or label would fail only when the results are written.
 std::size_t invalid_utf8_at(std::string_view text);
 
+/// The terminal columns of UTF-8 `text`, one a code point ("±" and "°" are one column, two bytes): what a table
+/// pads to, so that a column lines up under its header whatever its cells hold.
+std::size_t display_columns(std::string_view text);
+
 /// `text` for an error message: control characters and bytes outside well-formed UTF-8 as \xNN, so the
 /// message stays on one line and prints on any terminal.
 std::string printable(std::string_view text);

@@ -190,10 +190,16 @@ std::string grinding_report(const objectives::grinding::GrindingFigures& g, cons
     std::string r = range.str(), s = i + 1 < w.classes.size() ? core::format_estimate(w.kinetics.S_per_s[static_cast<std::size_t>(i)] * 60, S.stderr_, 3) : "(pan)";
     // each column at least its width and two spaces wider than its text, so that a long estimate
     // ("9.85e-04 ± 2.5e-06") never runs into the next column
+    // padded in columns, not bytes: "±" is two bytes and one column, so byte padding set each row with a
+    // standard error one column left of the "(pan)" row and the header
+    const auto pad = [](std::string& text, std::size_t at_least) {
+      const std::size_t n = core::display_columns(text);
+      text.append(std::max(n + 2, at_least) - n, ' ');
+    };
     std::string feed = num(w.feed[static_cast<std::size_t>(i)] * 100);
     r.resize(std::max<std::size_t>(r.size(), 18), ' ');
-    s.resize(std::max<std::size_t>(s.size() + 2, 19), ' ');
-    feed.resize(std::max<std::size_t>(feed.size() + 2, 10), ' ');
+    pad(s, 19);
+    pad(feed, 10);
     os << "  " << r << "  " << s << feed << num(w.states[at].mass_fraction[static_cast<std::size_t>(i)] * 100) << "\n";
   }
   os << "  PBM cost                     " << num(g.pbm_wall_s * 1e3) << " ms";

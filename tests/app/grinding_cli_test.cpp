@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/text.hpp"
 #include "run_liftopt.hpp"
 
 namespace fs = std::filesystem;
@@ -169,7 +170,9 @@ TEST(GrindCli, FromAStoredRunRedoesTheGrindForAChangedOre) {
 // Every size class's row of the report keeps its four columns apart (range, S ± se, feed, at a time) by two
 // spaces or more, also where S and its standard error both print in e-notation: two revolutions give each S a
 // standard error, and the fine classes' "0.00981 ± 1.6e-04" ran into the feed column.
-TEST(GrindCli, TheClassTableKeepsItsColumnsApart) {
+// ... and each cell that fits its column starts under its header: the feed column of a row with a standard
+// error ("0.43 ± 0.0061", the ± two bytes and one column) sat a column left of the header and the "(pan)" row.
+TEST(GrindCli, TheClassTableKeepsItsColumnsApartAndUnderTheirHeaders) {
   const std::string cfg = write("columns.toml", config("[ore]\nA = 60\n"));
   const std::string json = (dir() / "columns.json").string();
   const cli_testing::Result ev = cli_testing::run("evaluate " + cfg + " --set run.measured_revolutions=2 --quiet --json " + json);
@@ -177,14 +180,28 @@ TEST(GrindCli, TheClassTableKeepsItsColumnsApart) {
   const cli_testing::Result g = cli_testing::run("grind " + cfg + " --set run.measured_revolutions=2 --from " + json);
   ASSERT_EQ(g.status, 0) << g.output;
   std::istringstream lines(g.output);
-  int rows = 0;
+  int rows = 0, aligned = 0;
+  std::size_t feed_column = 0;  // of "feed [%]" in the header, in terminal columns
+  // the terminal column at which the third cell of `line` starts (cells are apart by two blanks or more)
+  const auto third_cell = [](const std::string& line) {
+    const std::string cells = std::regex_replace(line, std::regex("( {2,})"), "$1|");
+    std::size_t bars = 0, at = 0;
+    while (bars < 3 && at < cells.size()) bars += cells[at++] == '|';
+    return liftopt::core::display_columns(cells.substr(0, at)) - bars;
+  };
   for (std::string line; std::getline(lines, line);) {
-    if (!std::regex_search(line, std::regex("^  [0-9.]+-[0-9.]+ "))) continue;
+    if (line.rfind("  class [um]", 0) == 0) feed_column = liftopt::core::display_columns(line.substr(0, line.find("feed [%]")));
+    if (!std::regex_search(line, std::regex("^  ([0-9.]+-[0-9.]+|0-[0-9.]+) "))) continue;
     ++rows;
     const std::string cells = std::regex_replace(line.substr(2), std::regex(" {2,}"), "|");
     EXPECT_EQ(std::count(cells.begin(), cells.end(), '|'), 3) << line;
+    const std::string s_cell = cells.substr(cells.find('|') + 1, cells.find('|', cells.find('|') + 1) - cells.find('|') - 1);
+    if (liftopt::core::display_columns(s_cell) + 2 > 19) continue;  // a long estimate pushes the next column on
+    ++aligned;
+    EXPECT_EQ(third_cell(line), feed_column) << line;
   }
   EXPECT_GT(rows, 10) << g.output;
+  EXPECT_GT(aligned, 10) << g.output;
   EXPECT_TRUE(has(g.output, " ± ")) << g.output;
 }
 
