@@ -242,6 +242,7 @@ int run_calibrate(const CalibrateOptions& o) {
     co.resume = o.resume;
     co.overwrite = o.overwrite;
     co.allow_version_change = o.allow_version_change;
+    study::check_calibration_options(problem.parameters.size(), co);  // before the head names an archive
     const auto& params = problem.parameters;
     for (const auto& p : params)
       std::cout << "  fitting " << p.name() << " in [" << core::format_number(p.lower, 4) << ", " << core::format_number(p.upper, 4) << "]"

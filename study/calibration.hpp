@@ -135,4 +135,9 @@ struct CalibrationResult {
 /// finishes, and a resumed fit reuses the stored ones.
 CalibrationResult calibrate(const CalibrationProblem& problem, const CalibrationOptions& options);
 
+/// What calibrate() refuses of `options` for `parameters` fitted parameters before any DEM time (nothing to fit,
+/// a surrogate budget under 4, the direct method on an executor): throws core::InputError. For the command to
+/// call before it prints the fit's head, so that a refused fit announces no archive.
+void check_calibration_options(std::size_t parameters, const CalibrationOptions& options);
+
 }  // namespace liftopt::study

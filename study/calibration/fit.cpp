@@ -87,16 +87,23 @@ opt::Evaluator calibration_evaluator(const CalibrationProblem& problem, const Ca
   };
 }
 
-CalibrationResult calibrate(const CalibrationProblem& problem, const CalibrationOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::size_t d = problem.parameters.size();
+void check_calibration_options(std::size_t d, const CalibrationOptions& options) {
   if (d == 0) throw core::InputError("calibrate: nothing to fit; give --fit materials.NAME.FIELD (or use --coefficient-only)");
   const int budget = budget_of(d, options);
   const CalibrationOptions::Method method = calibration_method(d, options);
   if (method == CalibrationOptions::Method::direct && options.make_executor)
     throw core::InputError("calibrate --method direct: not available on an executor such as --executor mpi (NLopt asks for one parameter set at a time, so the other workers would idle); use --method surrogate, or --executor processes");
   if (method == CalibrationOptions::Method::surrogate && budget < 4)
-    throw core::InputError("calibrate: --budget " + std::to_string(budget) + " is too small for the surrogate fit (4 or more: 2 space-filling points, then 2 emulator steps)");
+    throw core::InputError("calibrate: --budget " + std::to_string(budget) + ": too small for the surrogate fit (got " + std::to_string(budget) +
+                           "; allowed: 4 or more, 2 space-filling points and then 2 emulator steps)");
+}
+
+CalibrationResult calibrate(const CalibrationProblem& problem, const CalibrationOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t d = problem.parameters.size();
+  check_calibration_options(d, options);
+  const int budget = budget_of(d, options);
+  const CalibrationOptions::Method method = calibration_method(d, options);
   const int jobs = std::max(1, options.jobs);
 
   // The search's variables: one coordinate per parameter (log10 for stiffnesses and moduli).

@@ -273,6 +273,18 @@ TEST(Cli, EvaluateRunChecksAfterReadingNameTheKeysPosition) {
             std::string::npos) << batches.output;
 }
 
+// A surrogate fit's budget under 4 is refused before the fit's head, which named an archive as "(new)" that the
+// refusal then never made; the message gives the value and what is allowed.
+TEST(Cli, CalibrateRefusesATooSmallBudgetBeforeNamingAnArchive) {
+  std::string cmd = tiny_fit("small_budget", "--set run.measured_revolutions=1");
+  cmd.replace(cmd.find("--budget 4"), std::string("--budget 4").size(), "--budget 2");
+  const Result r = liftopt(cmd);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("calibrate: --budget 2: too small for the surrogate fit (got 2; allowed: 4 or more"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("archive "), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(scratch() / "small_budget.calibrate.db"));
+}
+
 // A fit whose every DEM run fails: the surrogate path names each failure on its progress line, and a direct fit
 // that fails before any evaluation finished removes the archive it created, so nothing is in the way of the
 // next run (no --resume or --overwrite needed).
