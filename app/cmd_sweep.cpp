@@ -81,11 +81,7 @@ nlohmann::json typed_value(const std::string& v) {
 std::string cell_text(const nlohmann::json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 
 /// Characters of `s` as a terminal shows them (UTF-8: "±" is two bytes, one column).
-std::size_t columns(const std::string& s) {
-  std::size_t n = 0;
-  for (unsigned char c : s) n += (c & 0xC0) != 0x80;
-  return n;
-}
+std::size_t columns(const std::string& s) { return core::display_columns(s); }
 
 /// `s` padded with spaces to `width` columns.
 std::string pad(const std::string& s, std::size_t width) { return s + std::string(width > columns(s) ? width - columns(s) : 0, ' '); }
@@ -162,6 +158,8 @@ int run_sweep(const SweepOptions& o) {
   for (const Axis& a : axes) definition += "--grid " + a.key + "\n";
   opt::ArchiveOptions ao;
   ao.resume = o.resume;
+  ao.overwrite = o.overwrite;
+  ao.allow_version_change = o.allow_version_change;
   ao.variables = {"design_hash"};
   ao.identity = study::evaluation_identity(study::read_spec(source));
   ao.identity["evaluator.kind"] = "\"DEM sweep\"";
@@ -173,7 +171,7 @@ int run_sweep(const SweepOptions& o) {
   // Each line goes to stderr in one write: std::cerr is unbuffered, so a line written in pieces can be split
   // by the table on stdout where both end up in one stream (mpirun forwards them on separate channels).
   std::ostringstream head;
-  head << "liftopt sweep: " << points.size() << " designs";
+  head << "liftopt sweep: " << core::counted(static_cast<long long>(points.size()), "design", "designs");
   if (stored > 0) head << " (" << stored << " already in " << archive_path << ")";
   head << ", " << todo.size() << " to simulate, " << (o.executor == "mpi" ? "one per MPI worker rank" : std::to_string(jobs) + " at a time")
        << "; archive " << archive_path << "\n";
@@ -212,16 +210,22 @@ int run_sweep(const SweepOptions& o) {
   for (const Point& p : points) w = std::max(w, columns(p.label) + 2);
   for (const Point& p : points)
     for (const auto* r : rows) w = std::max(w, columns(cell(p, r)) + 2);
+  // Runs of under two whole measured revolutions have no standard errors (study/evaluation.cpp says so for one
+  // run): the heading claims ± only where some design has one.
+  const bool any_stderr = std::any_of(points.begin(), points.end(), [&](const Point& p) {
+    return p.status == opt::Status::ok && std::isfinite(number(p.result, "net_power_stderr_W"));
+  });
   std::ostringstream os;
-  os << "\nliftopt sweep " << o.config << " (± one standard error over revolutions)\n";
-  os << pad("design", w0);
-  for (const Point& p : points) os << pad(p.label, w);
-  os << "\n";
-  for (const auto* r : rows) {
-    os << pad(row_name(r), w0);
-    for (const Point& p : points) os << pad(cell(p, r), w);
-    os << "\n";
-  }
+  os << "\nliftopt sweep " << o.config
+     << (any_stderr ? " (± one standard error over revolutions)\n" : " (no standard errors: they need 2 or more whole measured revolutions)\n");
+  // each line padded column by column, its trailing blanks dropped
+  const auto line = [&](const std::string& first, const std::function<std::string(const Point&)>& text) {
+    std::string l = pad(first, w0);
+    for (const Point& p : points) l += pad(text(p), w);
+    os << l.substr(0, l.find_last_not_of(' ') + 1) << "\n";
+  };
+  line("design", [](const Point& p) { return p.label; });
+  for (const auto* r : rows) line(row_name(r), [&](const Point& p) { return cell(p, r); });
   std::cout << os.str();
 
   std::ostringstream csv;

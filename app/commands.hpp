@@ -53,6 +53,7 @@ int run_grind(const GrindOptions& o);
 struct DesignLine {
   std::string where;        ///< "design.toml:3"
   study::KeyValue value;
+  std::string text;         ///< "lifters.height_m=0.008": the key and the value as the line writes them, for messages
 };
 std::vector<DesignLine> read_design_file(const std::string& path);
 
@@ -70,6 +71,8 @@ struct SweepOptions {
   std::string json_path;
   std::string archive_path;  ///< default: <config stem>.sweep.db; every finished design is stored as it finishes
   bool resume = false;       ///< skip the designs already stored in the archive
+  bool overwrite = false;             ///< replace an existing archive instead of refusing it
+  bool allow_version_change = false;  ///< resume an archive made by another liftopt build
 };
 int run_sweep(const SweepOptions& o);
 

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <unistd.h>
 #include <fstream>
+#include <regex>
 #include <sys/wait.h>
 #include <utility>
 #include <vector>
@@ -44,6 +45,14 @@ bool claims_an_exact_figure(const std::string& out) {
     if (next >= out.size() || (out[next] != '.' && !std::isdigit(static_cast<unsigned char>(out[next])))) return true;
   }
   return false;
+}
+
+/// evaluate of 40 small balls in a 40 mm slice of the lab mill without lifters (well under a second a
+/// revolution), up to the value of run.measured_revolutions, which the caller appends.
+std::string tiny_evaluate() {
+  return "evaluate " + config("tehran_lab_mill.toml") +
+         " --set media.big.count=0 --set media.small.count=40 --set mill.length_m=0.04 --set lifters.count=0"
+         " --set run.spinup_revolutions=0.5 --set run.threads=1 --quiet --set run.measured_revolutions=";
 }
 
 }  // namespace
@@ -201,6 +210,79 @@ TEST(Cli, CalibrateResumesWithoutRerunningFinishedEvaluations) {
   for (const Result* run : {&first, &resumed}) EXPECT_FALSE(claims_an_exact_figure(run->output)) << run->output;  // unknown, not exact
   const auto fitted = [](const std::string& out) { return out.substr(out.find("fitted values"), 120); };
   EXPECT_EQ(fitted(first.output), fitted(resumed.output));
+}
+
+// A window of one revolution is one batch: evaluate prints its figures without ± and its summary line says so
+// (it said "1 revolutions", and that ± is one standard error over them, above figures that carried none), while
+// two revolutions give standard errors and keep the line.
+TEST(Cli, EvaluateOfOneRevolutionSaysItHasNoStandardErrors) {
+  const Result one = liftopt(tiny_evaluate() + "1");
+  ASSERT_EQ(one.status, 0) << one.output;
+  EXPECT_NE(one.output.find("(1 revolution after 0.5 of spin-up); no standard errors: they need 2 or more whole measured revolutions\n"),
+            std::string::npos) << one.output;
+  EXPECT_EQ(one.output.find("±"), std::string::npos) << one.output;
+  const Result two = liftopt(tiny_evaluate() + "2");
+  ASSERT_EQ(two.status, 0) << two.output;
+  EXPECT_NE(two.output.find("(2 revolutions after 0.5 of spin-up); ± is one standard error over revolutions\n"), std::string::npos)
+      << two.output;
+}
+
+// The regime line's figures carry their units, as every other printed number does: the mass fractions are
+// named as such and the charge angle's scatter is in degrees (they were bare numbers).
+TEST(Cli, EvaluateRegimeLineGivesItsNumbersTheirUnits) {
+  const Result r = liftopt(tiny_evaluate() + "2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::size_t at = r.output.find("  regime ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const std::string line = r.output.substr(at, r.output.find('\n', at) - at);
+  EXPECT_TRUE(std::regex_search(line, std::regex(R"(\(mass fractions airborne [0-9.e+-]+, turning with shell [0-9.e+-]+ \(above axis )"
+                                                 R"([0-9.e+-]+\); charge angle [0-9.e+-]+ deg \(sd [0-9.e+-]+ deg\)\)$)")))
+      << line;
+}
+
+// A problem with a line of --design FILE quotes the line's key and value as written, as --set does: the message
+// said "lifters.heigt_m=0.0080000000000000002" for "lifters.heigt_m = 0.008".
+TEST(Cli, EvaluateDesignFileProblemsQuoteTheValueAsWritten) {
+  const auto design = scratch() / "typo_design.txt";
+  std::ofstream(design) << "lifters.count = 8\nlifters.heigt_m = 0.008\n";
+  const Result r = liftopt("evaluate " + config("tehran_lab_mill.toml") + " --design " + design.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(design.string() + ":2: lifters.heigt_m=0.008: lifters.heigt_m: unknown key (known: "), std::string::npos)
+      << r.output;
+}
+
+// What is checked about a run.* key only once the charge is placed (the time step against the critical one, a
+// stop target the lifters' batches can never meet) names where the key was set, as every other check does: the
+// --set that gave it, or the file's line and column. Both messages named only the file.
+TEST(Cli, EvaluateRunChecksAfterReadingNameTheKeysPosition) {
+  const Result step = liftopt("evaluate " + config("tehran_lab_mill.toml") + " --set run.timestep_s=0.01");
+  EXPECT_EQ(step.status, 2) << step.output;
+  EXPECT_NE(step.output.find("liftopt: error: --set run.timestep_s=0.01: run.timestep_s: 0.01 s is 273 of the critical time step"),
+            std::string::npos) << step.output;
+  // run.measured_revolutions = 3 is in the file; --set lifters.count=11 leaves one batch a revolution
+  std::ifstream in(config("tehran_lab_mill.toml"));
+  std::string text;
+  int line = 0, column = 0;
+  for (int n = 1; std::getline(in, text) && line == 0; ++n)
+    if (text.rfind("measured_revolutions", 0) == 0) line = n, column = static_cast<int>(text.find('=')) + 3;
+  ASSERT_GT(line, 0) << "run.measured_revolutions not found in the lab mill's config";
+  const Result batches = liftopt("evaluate " + config("tehran_lab_mill.toml") + " --set run.target_relative_stderr=0.02 --set lifters.count=11");
+  EXPECT_EQ(batches.status, 2) << batches.output;
+  EXPECT_NE(batches.output.find("tehran_lab_mill.toml:" + std::to_string(line) + ":" + std::to_string(column) +
+                                ": run.measured_revolutions: lifter count 11 repeats only over a whole revolution"),
+            std::string::npos) << batches.output;
+}
+
+// A surrogate fit's budget under 4 is refused before the fit's head, which named an archive as "(new)" that the
+// refusal then never made; the message gives the value and what is allowed.
+TEST(Cli, CalibrateRefusesATooSmallBudgetBeforeNamingAnArchive) {
+  std::string cmd = tiny_fit("small_budget", "--set run.measured_revolutions=1");
+  cmd.replace(cmd.find("--budget 4"), std::string("--budget 4").size(), "--budget 2");
+  const Result r = liftopt(cmd);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("calibrate: --budget 2: too small for the surrogate fit (got 2; allowed: 4 or more"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("archive "), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(scratch() / "small_budget.calibrate.db"));
 }
 
 // A fit whose every DEM run fails: the surrogate path names each failure on its progress line, and a direct fit
