@@ -39,7 +39,9 @@ int list_reservations(const AskOptions& o) {
   const auto open = opt::open_reservations(a);
   int told = 0;
   for (const auto& r : a.reservations) told += r.told();
-  std::cout << "liftopt ask " << o.archive_path << ": " << open.size() << " reservations waiting for their result, " << told
+  std::cout << "liftopt ask " << o.archive_path << ": "
+            << core::counted(static_cast<long long>(open.size()), "reservation waits for its", "reservations wait for their")
+            << " result, " << told
             << " told; a reservation expires " << core::format_number(a.reservation_expiry_s / 3600, 4) << " h after it was handed out\n";
   if (open.empty()) return 0;
   std::cout << "  " << std::left << std::setw(6) << "id" << std::setw(12) << "submission" << std::setw(22) << "seed" << std::setw(12)

@@ -97,7 +97,7 @@ TEST(AskTellCli, AskPrintsDesignRequestsAndTellStoresAHandWrittenResult) {
   EXPECT_EQ(more[0]["resolved_config"]["media"]["small"]["count"], 40);
   const Result list = run_cli("ask " + db + " --list");
   ASSERT_EQ(list.status, 0) << list.output;
-  EXPECT_NE(list.output.find("1 reservations waiting for their result, 2 told; a reservation expires 24 h after it was handed out"),
+  EXPECT_NE(list.output.find("1 reservation waits for its result, 2 told; a reservation expires 24 h after it was handed out"),
             std::string::npos) << list.output;
   EXPECT_NE(list.output.find("live, expires"), std::string::npos) << list.output;
 
