@@ -794,4 +794,23 @@ ArchiveContents read_archive_locked(const std::string& path, double lock_wait_s)
   }
 }
 
+std::int64_t end_reservation_as_invalid(Archive& archive, std::vector<EvaluationRecord>& records, const Reservation& r,
+                                        const std::string& reason, const std::string& level, double now_s) {
+  const auto stored = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) { return e.design == r.design; });
+  std::int64_t row = stored != records.end() ? stored->id : 0;
+  if (row == 0) {
+    EvaluationRecord e;
+    e.design = r.design;
+    e.design_json = r.design_json;
+    e.status = Status::invalid;
+    e.error = reason;
+    e.level = level;
+    archive.append(e);
+    row = e.id;
+    records.push_back(std::move(e));
+  }
+  archive.mark_told(r.id, row, now_s);
+  return row;
+}
+
 }  // namespace liftopt::optimizer

@@ -175,4 +175,12 @@ ArchiveContents read_archive(const std::string& path);
 /// is not had in time.
 ArchiveContents read_archive_locked(const std::string& path, double lock_wait_s);
 
+/// Ends reservation `r`, which is no design of the search for `reason` (a value outside its domain, a choice the
+/// space lacks, refused by the constraint), as told by an invalid row holding the reason: the row of `records`
+/// with its values when there is one, else a new row of its design as handed out (the space cannot write a choice
+/// it does not have) at `level`, appended to the archive and to `records`. Such a reservation is never run: its
+/// result could not be stored as the design it names. In the caller's transaction; the row's id.
+std::int64_t end_reservation_as_invalid(Archive& archive, std::vector<EvaluationRecord>& records, const Reservation& r,
+                                        const std::string& reason, const std::string& level, double now_s);
+
 }  // namespace liftopt::optimizer

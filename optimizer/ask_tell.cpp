@@ -47,28 +47,6 @@ std::unique_ptr<Archive> open_for(const std::string& path, const SearchSpec& spe
 
 double now_of(const AskTellSettings& s) { return s.now_s > 0 ? s.now_s : unix_now_s(); }
 
-// Ends reservation `r` (its inactive variables canonical), which is no design of the search for `reason`, as
-// run_search ends one on resume: as told by an invalid row holding the reason (one already stored with its values
-// serves), never run. Its design as handed out: the space cannot write a choice it does not have. In the caller's
-// transaction; the row id.
-std::int64_t end_invalid(Archive& archive, std::vector<EvaluationRecord>& records, const Reservation& r, const std::string& reason,
-                         double now) {
-  const auto stored = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) { return e.design == r.design; });
-  std::int64_t row = stored != records.end() ? stored->id : 0;
-  if (row == 0) {
-    EvaluationRecord e;
-    e.design = r.design;
-    e.design_json = r.design_json;
-    e.status = Status::invalid;
-    e.error = reason;
-    archive.append(e);
-    row = e.id;
-    records.push_back(std::move(e));
-  }
-  archive.mark_told(r.id, row, now);
-  return row;
-}
-
 }  // namespace
 
 double unix_now_s() {
@@ -130,7 +108,7 @@ std::vector<Proposal> ask(const std::string& archive_path, const SearchSpec& spe
       Reservation c = r;
       c.design = space.canonical_inactive(r.design);
       if (auto reason = space.invalid_reason(c.design); !reason.empty()) {
-        const std::int64_t row = end_invalid(archive, records, c, reason, now);
+        const std::int64_t row = end_reservation_as_invalid(archive, records, c, reason, "", now);
         ended.push_back("reservation " + std::to_string(r.id) + " " + r.design_json + " is not a design of this search (" + reason +
                         "): ended as told by invalid row " + std::to_string(row) + ", not handed out again");
         continue;
@@ -281,7 +259,7 @@ Told tell(const std::string& archive_path, const SearchSpec& spec, const SearchO
     // the result is refused all the same, so that the script that told it sees it was not stored.
     Reservation ended = *it;
     ended.design = design;
-    const std::int64_t row = end_invalid(archive, records, ended, reason, now);
+    const std::int64_t row = end_reservation_as_invalid(archive, records, ended, reason, "", now);
     tx.commit();
     throw core::InputError("archive " + archive_path + ": tell --id " + std::to_string(id) + ": reservation " + std::to_string(id) + " " +
                            it->design_json + " is not a design of this search (" + reason + "): ended as told by invalid row " +

@@ -788,18 +788,9 @@ SearchResult run_search(const SearchSpec& spec, const LevelEvaluator& evaluator,
   // ended as told by an invalid row holding the reason, as the search records an invalid design of its own (one
   // already stored with its values serves), in one transaction; the row id.
   auto end_invalid = [&](const Reservation& r, const std::string& reason, double now) {
-    const auto stored = std::find_if(records.begin(), records.end(), [&](const EvaluationRecord& e) { return e.design == r.design; });
     archive.begin();
     try {
-      std::int64_t row = stored != records.end() ? stored->id : 0;
-      if (row == 0) {
-        // its design as handed out: the space cannot write a choice it does not have
-        EvaluationRecord e = invalid_row(r.design, r.design_json, reason);
-        archive.append(e);
-        row = e.id;
-        records.push_back(std::move(e));
-      }
-      archive.mark_told(r.id, row, now);
+      const std::int64_t row = end_reservation_as_invalid(archive, records, r, reason, multi ? std::string() : name_of(0), now);
       archive.commit();
       for (auto& s : seen) s.insert(r.design);
       return row;
