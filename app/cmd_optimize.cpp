@@ -1,7 +1,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <iomanip>
 #include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -77,7 +76,7 @@ void report_front(const std::string& title, const std::vector<Objective>& object
     ok_full += r.status == opt::Status::ok && (!multi || r.level == levels.back());
   }
   std::ostringstream os;
-  os << "\n" << title << ": Pareto front of " << ok_full << " successful " << (multi ? "full-fidelity (" + levels.back() + ") " : "")
+  os << title << ": Pareto front of " << ok_full << " successful " << (multi ? "full-fidelity (" + levels.back() + ") " : "")
      << (ok_full == 1 ? "evaluation (" : "evaluations (") << sorted.size() << " on the front, " << ok_full - static_cast<int>(sorted.size()) << " dominated), sorted by "
      << objectives[0].name << "; ± one standard error\n";
   if (multi && !all_levels)
@@ -110,19 +109,23 @@ void report_front(const std::string& title, const std::vector<Objective>& object
       row.push_back(core::format_estimate(objectives[k].reported(r.means[k]), k < r.stderrs.size() ? r.stderrs[k] : NAN, 4));
     rows.push_back(row);
   }
+  // widths in terminal columns, not bytes ("±" is two bytes, one column), so the columns line up
   for (std::size_t k = 0; k < header.size(); ++k) {
-    std::size_t w = header[k].size();
-    for (const auto& row : rows) w = std::max(w, row[k].size());
+    std::size_t w = core::display_columns(header[k]);
+    for (const auto& row : rows) w = std::max(w, core::display_columns(row[k]));
     width.push_back(w + 2);
   }
-  os << "  ";
-  for (std::size_t k = 0; k < header.size(); ++k) os << std::left << std::setw(static_cast<int>(width[k])) << header[k];
-  os << "\n";
-  for (const auto& row : rows) {
-    os << "  ";
-    for (std::size_t k = 0; k < row.size(); ++k) os << std::left << std::setw(static_cast<int>(width[k])) << row[k];
-    os << "\n";
-  }
+  // each line padded column by column, its trailing blanks dropped
+  const auto table_line = [&](const std::vector<std::string>& cells) {
+    std::string l = "  ";
+    for (std::size_t k = 0; k < cells.size(); ++k) {
+      l += cells[k];
+      if (k + 1 < cells.size()) l += std::string(width[k] - core::display_columns(cells[k]), ' ');
+    }
+    return l.substr(0, l.find_last_not_of(' ') + 1) + "\n";
+  };
+  os << table_line(header);
+  for (const auto& row : rows) os << table_line(row);
   os << "  hypervolume " << core::format_number(hypervolume, 6) << " (of the minimised objectives";
   for (const auto& o : objectives) os << (o.maximize ? ", -" : ", ") << o.name;
   os << "; reference point";
@@ -358,6 +361,7 @@ int run_optimize(const OptimizeOptions& o) {
       std::cout << (l ? ";" : "") << " " << so.levels[l] << " " << core::counted(runs[l], "run", "runs") << ", " << core::format_number(cpu[l], 4) << " s";
     std::cout << "\n";
   }
+  std::cout << "\n";  // the front apart from the progress lines above
   report_front("liftopt optimize " + o.config, objectives, search.variable_keys, result.evaluations, result.pareto, result.hypervolume,
                result.reference_point, o.csv_path, o.json_path, o.plot_path, so.levels);
   if (result.observed_hypervolume != result.hypervolume)
