@@ -379,6 +379,9 @@ int run_pareto(const ParetoOptions& o) {
                            "--csv and --json), so it has no Pareto front");
   std::vector<Objective> objectives;
   for (const auto& n : a.objectives) objectives.push_back(objective_from_archive_name(n));
+  // the built-in test problems' objectives (ZDT, DTLZ) are pure numbers: "-", as every table writes a unitless figure
+  if (const auto k = a.identity.find("evaluator.kind"); k != a.identity.end() && k->second == "\"test problem\"")
+    for (Objective& ob : objectives) ob.unit = "-";
   // The stored front is recomputed from the observed means of the ok evaluations (optimize itself may have
   // chosen it on GP posterior means when the objectives are noisy).
   std::vector<std::size_t> ok_index;

@@ -62,3 +62,13 @@ TEST(FrontTable, OptimizeOfOnesOwnProblemHasNoTrailingBlanks) {
   EXPECT_NE(r.output.find("f1 [m]"), std::string::npos) << r.output;
   EXPECT_EQ(lines_with_trailing_blanks(r.output), "") << r.output;
 }
+
+TEST(FrontTable, TheTestProblemsObjectivesAreHeadedAsUnitless) {
+  const std::string db = cli_testing::fresh_archive(scratch(), "unitless.db");
+  ASSERT_EQ(cli_testing::run("optimize --problem zdt1 --budget 8 --initial 6 --archive " + db).status, 0);
+  const Result r = cli_testing::run("pareto " + db + no_outputs());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("f1 [-]"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("f2 [-]"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("[]"), std::string::npos) << r.output;
+}
