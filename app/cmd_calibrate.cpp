@@ -266,7 +266,7 @@ int run_calibrate(const CalibrateOptions& o) {
     const study::CalibrationResult r = study::calibrate(problem, co);
     prediction = r.prediction;
     std::cout << "  method: " << r.method << "\n  " << r.evaluations << " parameter sets simulated, "
-              << core::format_number(r.wall_s / 60, 3) << " min\n\nfitted values\n";
+              << core::format_duration(r.wall_s) << "\n\nfitted values\n";
     nlohmann::json fitted = nlohmann::json::array();
     for (std::size_t i = 0; i < params.size(); ++i) {
       std::cout << "    " << params[i].name() << " = " << core::format_number(r.values[i], 5) << "   (best simulated set: "

@@ -350,7 +350,7 @@ int run_optimize(const OptimizeOptions& o) {
 
   const opt::SearchResult result = opt::run_search(spec, evaluator, so);
   std::cout << "  " << result.ok << " ok, " << result.failed << " failed, " << result.invalid << " invalid (not simulated) in "
-            << core::format_number(result.wall_s / 60, 3) << " min" << (result.exhausted ? "; stopped: no new valid design left" : "") << "\n";
+            << core::format_duration(result.wall_s) << (result.exhausted ? "; stopped: no new valid design left" : "") << "\n";
   if (multi) {
     const auto cpu = opt::level_cpu_seconds(result.evaluations, so.levels);
     std::vector<int> runs(so.levels.size(), 0);

@@ -31,6 +31,11 @@ std::string counted(long long n, std::string_view singular, std::string_view plu
   return std::to_string(n) + " " + std::string(n == 1 ? singular : plural);
 }
 
+std::string format_duration(double seconds, int digits) {
+  if (std::isfinite(seconds) && std::abs(seconds) >= 60) return format_number(seconds / 60, digits) + " min";
+  return format_number(seconds, digits) + " s";
+}
+
 std::string number_literal(double value) { return format_general(value, 17); }
 
 std::string format_general(double value, int digits) {

@@ -11,6 +11,10 @@ std::string format_number(double value, int digits = 4);
 /// "12.3 ± 0.4" with the standard error, or "12.3" when the error is unknown.
 std::string format_estimate(double mean, double stderr_value, int digits = 4);
 
+/// A wall time as a report prints it, with its unit: seconds under a minute ("0.00876 s", "42.1 s"), minutes
+/// from one minute on ("3.52 min"), `digits` significant digits; so a search that ran nothing is not "1.46e-04 min".
+std::string format_duration(double seconds, int digits = 3);
+
 /// A number as --set takes it, with 17 significant digits (round-trips exactly).
 std::string number_literal(double value);
 

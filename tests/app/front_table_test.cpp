@@ -72,3 +72,19 @@ TEST(FrontTable, TheTestProblemsObjectivesAreHeadedAsUnitless) {
   EXPECT_NE(r.output.find("f2 [-]"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("[]"), std::string::npos) << r.output;
 }
+
+// A resumed search whose budget is already spent runs nothing: its time is in seconds, not "1.46e-04 min".
+TEST(FrontTable, AResumeThatRunsNothingGivesItsTimeInSeconds) {
+  const fs::path dir = scratch() / "resume";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string cfg = own_problem(dir).string(), db = (dir / "own.db").string();
+  ASSERT_EQ(cli_testing::run("optimize " + cfg + " --archive " + db + no_outputs()).status, 0);
+  const Result r = cli_testing::run("optimize " + cfg + " --resume --archive " + db + no_outputs());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto at = r.output.find("4 ok, 0 failed, 0 invalid (not simulated) in ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const std::string line = r.output.substr(at, r.output.find('\n', at) - at);
+  EXPECT_EQ(line.substr(line.size() - 2), " s") << line;
+  EXPECT_EQ(line.find("e-"), std::string::npos) << line;  // a plain number, not 1.46e-04
+}

@@ -56,6 +56,15 @@ TEST(FormatNumber, SwitchesToScientificOutsideReadableRange) {
   EXPECT_EQ(core::format_estimate(1.048, 0.0312), "1.048 ± 0.031");
 }
 
+// A wall time keeps its unit and reads in seconds under a minute, in minutes from one on.
+TEST(FormatDuration, SecondsUnderAMinuteMinutesFromOneOn) {
+  EXPECT_EQ(core::format_duration(0.00876), "0.00876 s");
+  EXPECT_EQ(core::format_duration(0), "0 s");
+  EXPECT_EQ(core::format_duration(59.9), "59.9 s");
+  EXPECT_EQ(core::format_duration(60), "1 min");
+  EXPECT_EQ(core::format_duration(211.2), "3.52 min");
+}
+
 // One of a thing is singular, every other count (0 included) plural: "1 run", "0 runs", "2 runs".
 TEST(Counted, SingularForExactlyOneOnly) {
   EXPECT_EQ(core::counted(1, "run", "runs"), "1 run");
