@@ -336,7 +336,9 @@ int run_optimize(const OptimizeOptions& o) {
     } else {
       line << "-> " << opt::status_name(r.status) << ": " << r.error.substr(0, 160);
     }
-    line << " | hypervolume " << core::format_number(p.hypervolume, 4) << ", " << core::format_number(r.wall_s, 3) << " s";
+    // a volume in the product of the objectives' units, which have no one name: said in the final line's words
+    line << " | hypervolume " << core::format_number(p.hypervolume, 4) << " (of the minimised objectives, in their units), "
+         << core::format_number(r.wall_s, 3) << " s";
     if (multi) {
       line << " at " << (r.level.empty() ? "-" : r.level) << "; CPU";
       for (std::size_t l = 0; l < p.level_cpu_s.size() && l < so.levels.size(); ++l)

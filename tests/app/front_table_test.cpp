@@ -88,3 +88,21 @@ TEST(FrontTable, AResumeThatRunsNothingGivesItsTimeInSeconds) {
   EXPECT_EQ(line.substr(line.size() - 2), " s") << line;
   EXPECT_EQ(line.find("e-"), std::string::npos) << line;  // a plain number, not 1.46e-04
 }
+
+// The progress line's hypervolume says what it is a volume of, as the final line does.
+TEST(FrontTable, TheProgressLinesHypervolumeSaysWhatItIsOf) {
+  const fs::path dir = scratch() / "progress";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const Result r = cli_testing::run("optimize " + own_problem(dir).string() + " --archive " + (dir / "own.db").string() + no_outputs());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream in(r.output);
+  int progress_lines = 0;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("  [", 0) == 0) {
+      ++progress_lines;
+      EXPECT_NE(line.find(" | hypervolume "), std::string::npos) << line;
+      EXPECT_NE(line.find(" (of the minimised objectives, in their units), "), std::string::npos) << line;
+    }
+  EXPECT_EQ(progress_lines, 4) << r.output;
+}
