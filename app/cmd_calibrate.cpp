@@ -283,8 +283,12 @@ int run_calibrate(const CalibrateOptions& o) {
     out["wall_s"] = r.wall_s;
   }
 
+  // Runs of under two whole measured revolutions have no standard errors (study/evaluation.cpp says so for one
+  // run): the heading claims ± only where some setup has one, as sweep's does.
+  const bool any_stderr =
+      std::any_of(prediction.power_W.begin(), prediction.power_W.end(), [](const auto& e) { return std::isfinite(e.stderr_); });
   std::cout << "\nsetups" << (o.coefficient_only ? " at the config's values" : " at the fitted values")
-            << " (± one standard error over revolutions)\n"
+            << (any_stderr ? " (± one standard error over revolutions)\n" : " (no standard errors: they need 2 or more whole measured revolutions)\n")
             << setup_table(problem.setups, prediction, with_reference);
   std::vector<double> predicted;
   for (const auto& e : prediction.power_W) predicted.push_back(e.mean);

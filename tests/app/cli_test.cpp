@@ -173,6 +173,9 @@ TEST(Cli, CalibrateOfOneRevolutionRunsClaimsNoStandardError) {
   const auto loss_line = r.output.substr(r.output.find("loss (mean squared relative error)"));
   EXPECT_EQ(loss_line.substr(0, loss_line.find('\n')).find("±"), std::string::npos) << r.output;
   EXPECT_FALSE(claims_an_exact_figure(r.output)) << r.output;
+  EXPECT_EQ(r.output.find("± one standard error"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("setups at the config's values (no standard errors: they need 2 or more whole measured revolutions)"),
+            std::string::npos) << r.output;
   std::ifstream in(json);
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_TRUE(j.at("loss_stderr").is_null()) << j.dump(2);
