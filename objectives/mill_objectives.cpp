@@ -149,6 +149,8 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
     }
     o.milling_rate_J_per_contact = ratio_batches(energy, contacts, B.per_revolution);
     o.contacts_per_s = run.measured_time_s > 0 ? begun / run.measured_time_s : 0;
+    // its spread from the same per-batch counts over each batch's seconds (the mean stays the window's count / time)
+    o.contacts_per_s_stderr = ratio_batches(contacts, std::vector<double>(B.count, B.period_s), B.per_revolution).stderr_;
   }
 
   // Impact energy rate: collisions that dissipated more than the threshold, per second. The log is capped

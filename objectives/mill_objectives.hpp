@@ -99,6 +99,7 @@ struct MillObjectives {
   /// The collision records split by material pair, every pair with a collision, in material order.
   std::vector<MaterialPairCollisions> collisions_by_material_pair;
   double contacts_per_s = 0;              ///< contacts begun per second, all kinds
+  double contacts_per_s_stderr = NAN;     ///< its standard error over the batches (NaN under 2 revolutions)
   /// Grinding (objectives/grinding): the batch grind of the ore with breakage rates from the collision spectra;
   /// NaN without grinding balls. Production of ore finer than ore.product_size at the start of the grind, t/h
   /// (of the simulated charge: a periodic slice's, a lab mill's); specific energy to the target P80, kWh/t.

@@ -439,6 +439,7 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
   j["regime"] = std::string(objectives::regime_name(o.regime));
   j["regime_reason"] = o.regime_reason;
   j["contacts_per_s"] = number(o.contacts_per_s);
+  j["contacts_stderr_per_s"] = number(o.contacts_per_s_stderr);
   j["timestep_s"] = r.timestep_s;
   j["rayleigh_time_s"] = number(r.rayleigh_time_s);
   j["steps"] = r.steps;
@@ -598,7 +599,8 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
   if (c.lifter_count() > 0)
     row("relative lifting height", o.relative_lifting_height, c.lifter_rows.size() > 1 ? "x tallest lifter height" : "x lifter height");
   row("dissipation rate", r.dissipation_W, "W");
-  os << "  " << std::left << std::setw(34) << "contacts begun" << core::format_number(o.contacts_per_s, 4) << " per s\n";
+  os << "  " << std::left << std::setw(34) << "contacts begun" << std::setw(24)
+     << core::format_estimate(o.contacts_per_s, o.contacts_per_s_stderr, 4) << "per s\n";
   os << "  " << std::left << std::setw(34) << "regime" << objectives::regime_name(o.regime) << "  (" << o.regime_reason << ")\n";
   os << "\n  energy balance over the window: wall work " << core::format_number(r.wall_work_J, 4) << " J = dissipated "
      << core::format_number(r.dissipated_total_J, 4) << " J + change of mechanical energy "

@@ -6,11 +6,11 @@ liftopt_test(app_tests LIBS liftopt_app
   SOURCES config_test.cpp keys_test.cpp archive_rows_test.cpp interactions_test.cpp charge_test.cpp identity_test.cpp cli_test.cpp calibration_test.cpp sweep_test.cpp progress_test.cpp shipped_configs_test.cpp
           design_request_test.cpp
           lifter_rows_test.cpp polyline_cli_test.cpp adaptive_test.cpp grinding_cli_test.cpp external_evaluator_test.cpp ask_tell_cli_test.cpp
-          fidelity_cli_test.cpp
+          fidelity_cli_test.cpp report_stderr_test.cpp
   SLOW Calibrate.* Mpi.* AskTellCli.OptimizeResume* Cli.CalibrateResumes* Cli.CalibrateOfOneRevolution* Cli.EvaluateOfOneRevolution* Cli.EvaluateRegimeLine* PicturesCli.Evaluate* ArchiveCli.StoredSeed* Sweep.* Progress.Evaluate* LifterRowsRun.* AdaptiveLength.ATight* AdaptiveLength.ItsStandard* AdaptiveLength.SpinUp*
        Configs/ShippedConfig.EvaluateShortRun/* Configs/ShippedConfig.SweepShortRun/*
        Configs/ShippedConfig.OptimizeAndParetoShortRun/* PolylineCli.Evaluate* GrindCli.FromAStoredRun* GrindCli.TheClassTable*
-       ExternalEvaluator.Zdt1Example* FidelityCli.MultiFidelityOptimize*
+       ExternalEvaluator.Zdt1Example* FidelityCli.MultiFidelityOptimize* ReportStderr.*
   CLI Commands/*)
 target_compile_definitions(app_tests PRIVATE LIFTOPT_BINARY="$<TARGET_FILE:liftopt>")
 add_dependencies(app_tests liftopt)
