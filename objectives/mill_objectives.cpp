@@ -111,6 +111,36 @@ ForceStats force_stats(const dem::ForceSamples& f) {
   return s;
 }
 
+/// The standard error of a material pair's collisions per second (a <= b) over the window's whole revolutions,
+/// from the per-revolution histograms (RunRecord::collision_energy_by_batch: by the revolution in which a
+/// collision ends, as the window's rate counts them). Their joint split holds a wall contact as (particle's
+/// material, wall's) unsorted, so both orders are summed for a wall. NaN under two whole revolutions.
+double pair_rate_stderr(const dem::RunRecord& run, int a, int b) {
+  if (!(run.mill_speed_rad_s > 0) || !(run.measured_time_s > 0)) return nan;
+  const double period = 2 * core::pi / run.mill_speed_rad_s;
+  // a window of 3 revolutions is a whole number of steps and may be 2.99999 of them
+  const int whole = static_cast<int>(std::floor(run.measured_time_s / period + 1e-3));
+  if (whole < 2 || static_cast<int>(run.collision_energy_by_batch.size()) < whole) return nan;
+  std::vector<double> rate;
+  for (int r = 0; r < whole; ++r) {
+    const dem::EnergyHistogram& h = run.collision_energy_by_batch[static_cast<std::size_t>(r)];
+    const int nm = h.material_count;
+    if (a >= nm || b >= nm) return nan;
+    std::uint64_t n = 0;
+    const auto add = [&](const std::vector<std::vector<std::uint64_t>>& by_pair, int i, int j) {
+      for (std::uint64_t x : by_pair[static_cast<std::size_t>(i * nm + j)]) n += x;
+    };
+    for (int kind = 0; kind < dem::pair_kind_count; ++kind) {
+      const auto& by_pair = h.counts_by_kind_and_material_pair[static_cast<std::size_t>(kind)];
+      if (by_pair.size() < static_cast<std::size_t>(nm * nm)) continue;
+      add(by_pair, a, b);
+      if (kind != static_cast<int>(dem::PairKind::ball_ball) && a != b) add(by_pair, b, a);
+    }
+    rate.push_back(static_cast<double>(n) / period);
+  }
+  return dem::batch_means(rate).stderr_;
+}
+
 }  // namespace
 
 std::string_view regime_name(Regime r) {
@@ -203,6 +233,7 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
         m.pair = name(a) + "/" + name(b);
         const double per_s = run.measured_time_s > 0 ? 1 / run.measured_time_s : 0;
         m.collisions_per_s = static_cast<double>(n) * per_s;
+        m.collisions_per_s_stderr = pair_rate_stderr(run, a, b);
         for (std::size_t k = 0; k < o.collision_spectrum.size(); ++k)
           m.spectrum.push_back({o.collision_spectrum[k].lower_J, o.collision_spectrum[k].upper_J,
                                 k < counts.size() ? static_cast<double>(counts[k]) * per_s : 0});

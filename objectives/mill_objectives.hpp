@@ -65,6 +65,7 @@ struct SpectrumBin {
 struct MaterialPairCollisions {
   std::string pair;
   double collisions_per_s = 0;            ///< finished in the window (the histogram: complete)
+  double collisions_per_s_stderr = NAN;   ///< its standard error over whole revolutions (NaN under 2)
   std::vector<SpectrumBin> spectrum;      ///< the pair's share of collision_spectrum, same bins
   /// Mean energy one collision of the pair dissipated over its life, from the collision log (batch means over
   /// revolutions by the collision's start): the pair's milling rate per contact.

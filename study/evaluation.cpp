@@ -512,6 +512,7 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
     for (const auto& b : m.spectrum)
       if (b.collisions_per_s > 0) bins.push_back({{"lower_J", b.lower_J}, {"upper_J", b.upper_J}, {"collisions_per_s", b.collisions_per_s}});
     by_pair[m.pair] = {{"collisions_per_s", m.collisions_per_s},
+                       {"collisions_stderr_per_s", number(m.collisions_per_s_stderr)},
                        {"milling_rate_J_per_contact", number(m.milling_rate_J_per_contact.mean)},
                        {"milling_rate_stderr_J_per_contact", number(m.milling_rate_J_per_contact.stderr_)},
                        {"impact_energy_rate_W", number(m.impact_energy_rate_W.mean)},
@@ -642,7 +643,7 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
          << core::format_number(core::rad_to_deg(emp.morrell->shoulder_angle_rad), 3) << " deg ccw from 3 o'clock)\n";
   }
   for (const auto& m : o.collisions_by_material_pair)
-    os << "  collisions " << m.pair << ": " << core::format_number(m.collisions_per_s, 4) << " per s, milling rate "
+    os << "  collisions " << m.pair << ": " << core::format_estimate(m.collisions_per_s, m.collisions_per_s_stderr, 4) << " per s, milling rate "
        << core::format_estimate(m.milling_rate_J_per_contact.mean, m.milling_rate_J_per_contact.stderr_, 3) << " J per contact, impact energy "
        << core::format_estimate(m.impact_energy_rate_W.mean, m.impact_energy_rate_W.stderr_, 3) << " W\n";
   if (!o.lifters.empty()) {

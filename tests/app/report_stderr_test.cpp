@@ -45,3 +45,15 @@ TEST(ReportStderr, ContactsBegunPerSecondHasAStandardErrorOverRevolutions) {
   ASSERT_TRUE(r.json.contains("contacts_stderr_per_s")) << r.json.dump(1);
   EXPECT_TRUE(finite_positive(r.json["contacts_stderr_per_s"])) << r.json["contacts_stderr_per_s"];
 }
+
+TEST(ReportStderr, EachMaterialPairsCollisionRateHasAStandardErrorOverRevolutions) {
+  const TinyRun& r = tiny_run();
+  ASSERT_EQ(r.result.status, 0) << r.result.output;
+  EXPECT_TRUE(std::regex_search(r.result.output, std::regex(R"(collisions glass_small/plexiglas: [0-9.e+-]+ ± [0-9.e+-]+ per s)"))) << r.result.output;
+  const nlohmann::json& pairs = r.json["collisions_by_material_pair"];
+  ASSERT_FALSE(pairs.empty()) << r.json.dump(1);
+  for (const auto& [pair, m] : pairs.items()) {
+    ASSERT_TRUE(m.contains("collisions_stderr_per_s")) << pair;
+    EXPECT_TRUE(finite_positive(m["collisions_stderr_per_s"])) << pair << ": " << m["collisions_stderr_per_s"];
+  }
+}
