@@ -159,6 +159,7 @@ Engine::Engine(const Scene& scene, const Settings& settings, std::vector<Particl
   near_skin_m_ = settings.near_skin_fraction * skin_m_;
   for (int t = 0; t < threads_; ++t) thread_batch_.push_back(std::make_unique<ThreadBatch>());
   lifter_force_time_integral_N_s_.assign(n_lifters_, 0.0);
+  lifter_force_batch_N_s_.assign(n_lifters_, 0.0);
   lifter_peak_force_N_.assign(n_lifters_, 0.0);
   lifter_dissipated_J_.assign(n_lifters_, 0.0);
 }

@@ -336,6 +336,9 @@ class Engine {
   std::vector<Integrals> finished_sub_batches_;  // an adaptive run's batches of Settings::batches_per_revolution a revolution
   int current_batch_ = 0;  // the batch (whole revolution) of the window being measured: finished batches so far
   std::vector<double> lifter_force_time_integral_N_s_, lifter_peak_force_N_, lifter_dissipated_J_;
+  // the same force integral over the batch (whole revolution) being measured, and over each finished one
+  std::vector<double> lifter_force_batch_N_s_;
+  std::vector<std::vector<double>> lifter_force_by_batch_N_s_;
   int samples_taken_ = 0;
   double mechanical_energy_start_J_ = 0;  // KE + PE + contact elastic_energy_J at the window start
 };

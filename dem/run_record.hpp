@@ -94,6 +94,7 @@ struct ForceSamples {
 struct LifterLoad {
   double mean_force_N = 0;       ///< time mean of |total contact force on the lifter|
   double peak_force_N = 0;       ///< largest |total force| in any step
+  std::vector<double> mean_force_by_revolution_N;  ///< mean_force_N of each whole revolution of the window
   double impact_energy_J = 0;    ///< normal-damping + sliding-friction dissipation on this lifter
   double impact_power_W = 0;     ///< impact_energy / window
 };

@@ -393,6 +393,7 @@ RunRecord Engine::run(const Progress* progress, const StopTest* stop) {
       const double fx = s.lifter_force_N[3 * l], fy = s.lifter_force_N[3 * l + 1], fz = s.lifter_force_N[3 * l + 2];
       const double fm = std::sqrt(fx * fx + fy * fy + fz * fz);
       lifter_force_time_integral_N_s_[l] += fm * dt_s_;
+      lifter_force_batch_N_s_[l] += fm * dt_s_;
       lifter_peak_force_N_[l] = std::max(lifter_peak_force_N_[l], fm);
       lifter_dissipated_J_[l] += s.lifter_dissipated_J[l];
     }
@@ -407,6 +408,8 @@ RunRecord Engine::run(const Progress* progress, const StopTest* stop) {
     if (batch_k < nb && k + 1 == batch_end) {
       finished_batches_.push_back(batch_integrals_);
       batch_integrals_ = Integrals{};
+      lifter_force_by_batch_N_s_.push_back(lifter_force_batch_N_s_);
+      std::fill(lifter_force_batch_N_s_.begin(), lifter_force_batch_N_s_.end(), 0.0);
       ++batch_k;
       current_batch_ = batch_k;
       revolution_done = true;
@@ -459,6 +462,10 @@ RunRecord Engine::run(const Progress* progress, const StopTest* stop) {
   for (int l = 0; l < n_lifters_; ++l) {
     record_.lifter_loads[l].mean_force_N = T > 0 ? lifter_force_time_integral_N_s_[l] / T : 0;
     record_.lifter_loads[l].peak_force_N = lifter_peak_force_N_[l];
+    auto& by_revolution = record_.lifter_loads[l].mean_force_by_revolution_N;
+    by_revolution.clear();
+    for (std::size_t b = 0; b < lifter_force_by_batch_N_s_.size() && b < finished_batches_.size(); ++b)
+      if (finished_batches_[b].time_s > 0) by_revolution.push_back(lifter_force_by_batch_N_s_[b][l] / finished_batches_[b].time_s);
     record_.lifter_loads[l].impact_energy_J = lifter_dissipated_J_[l];
     record_.lifter_loads[l].impact_power_W = T > 0 ? lifter_dissipated_J_[l] / T : 0;
   }

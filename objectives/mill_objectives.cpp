@@ -390,7 +390,10 @@ MillObjectives compute_objectives(const dem::RunRecord& run, const dem::Scene& s
     for (std::size_t i = 0; i < run.lifter_loads.size(); ++i) {
       const dem::LifterLoad& l = run.lifter_loads[i];
       const double a = i < face_area_m2.size() ? face_area_m2[i] : 0;
-      o.lifters.push_back({l.mean_force_N, l.peak_force_N, l.impact_power_W, a > 0 ? l.impact_power_W / a : nan});
+      LifterWear w;
+      w.mean_force_N = l.mean_force_N, w.peak_force_N = l.peak_force_N, w.mean_force_by_revolution_N = l.mean_force_by_revolution_N;
+      w.impact_power_W = l.impact_power_W, w.impact_power_per_face_area_W_m2 = a > 0 ? l.impact_power_W / a : nan;
+      o.lifters.push_back(std::move(w));
     }
   }
   return o;

@@ -51,6 +51,7 @@ struct ForceStats {
 /// Load on one lifter (wear indicator).
 struct LifterWear {
   double mean_force_N = 0, peak_force_N = 0;
+  std::vector<double> mean_force_by_revolution_N;  ///< the mean force of each whole revolution (its spread)
   double impact_power_W = 0;              ///< dissipation on the lifter per second
   double impact_power_per_face_area_W_m2 = 0;  ///< the same per unit exposed face area
 };

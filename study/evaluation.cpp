@@ -29,6 +29,18 @@ namespace {
 
 nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 
+/// The standard error of the mean force per lifter of `lifters` (indices into o.lifters): the revolutions' means
+/// over those lifters, batch means of them; NaN under two whole revolutions.
+double lifter_force_stderr_N(const objectives::MillObjectives& o, const std::vector<std::size_t>& lifters) {
+  if (lifters.empty()) return NAN;
+  std::size_t revolutions = o.lifters[lifters.front()].mean_force_by_revolution_N.size();
+  for (std::size_t i : lifters) revolutions = std::min(revolutions, o.lifters[i].mean_force_by_revolution_N.size());
+  std::vector<double> per_revolution(revolutions, 0.0);
+  for (std::size_t r = 0; r < revolutions; ++r)
+    for (std::size_t i : lifters) per_revolution[r] += o.lifters[i].mean_force_by_revolution_N[r] / static_cast<double>(lifters.size());
+  return dem::batch_means(per_revolution).stderr_;
+}
+
 void put(nlohmann::json& j, const std::string& key, const std::string& unit_suffix, const dem::Estimate& e) {
   j[key + unit_suffix] = number(e.mean);
   j[key + "_stderr" + unit_suffix] = number(e.stderr_);
@@ -493,7 +505,8 @@ nlohmann::json evaluation_json(const MillSpec& c, const Evaluation& e) {
   const std::vector<std::string> row_of = lifter_row_names(c);
   for (std::size_t i = 0; i < o.lifters.size(); ++i) {
     const auto& l = o.lifters[i];
-    nlohmann::json x{{"mean_force_N", number(l.mean_force_N)}, {"peak_force_N", number(l.peak_force_N)},
+    nlohmann::json x{{"mean_force_N", number(l.mean_force_N)}, {"mean_force_stderr_N", number(lifter_force_stderr_N(o, {i}))},
+                     {"peak_force_N", number(l.peak_force_N)},
                      {"impact_power_W", number(l.impact_power_W)},
                      {"impact_power_per_face_area_W_m2", number(l.impact_power_per_face_area_W_m2)}};
     if (c.lifter_rows_given && i < row_of.size()) x["row"] = row_of[i];  // [[lifters]]: which row the lifter is in
@@ -648,9 +661,11 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
        << core::format_estimate(m.impact_energy_rate_W.mean, m.impact_energy_rate_W.stderr_, 3) << " W\n";
   if (!o.lifters.empty()) {
     double mean = 0, peak = 0, wear = 0;
+    std::vector<std::size_t> all;
     for (const auto& l : o.lifters) mean += l.mean_force_N / o.lifters.size(), peak = std::max(peak, l.peak_force_N),
-                                   wear += l.impact_power_per_face_area_W_m2 / o.lifters.size();
-    os << "  lifter loads: mean force " << core::format_number(mean, 3) << " N per lifter, peak " << core::format_number(peak, 3)
+                                   wear += l.impact_power_per_face_area_W_m2 / o.lifters.size(), all.push_back(all.size());
+    os << "  lifter loads: mean force " << core::format_estimate(mean, lifter_force_stderr_N(o, all), 3) << " N per lifter, peak "
+       << core::format_number(peak, 3)
        << " N, impact power " << core::format_number(wear, 3) << " W/m2 of face\n";
     if (c.lifter_rows_given) {
       // each row's own loads: a hi-lo liner's high bars carry more than its low ones
@@ -658,12 +673,14 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
       for (const LiftersSpec& L : c.lifter_rows) {
         double m = 0, pk = 0, w = 0;
         int n = 0;
+        std::vector<std::size_t> in_row;
         for (std::size_t i = 0; i < o.lifters.size() && i < row_of.size(); ++i)
           if (row_of[i] == L.name)
             m += o.lifters[i].mean_force_N, pk = std::max(pk, o.lifters[i].peak_force_N),
-                w += o.lifters[i].impact_power_per_face_area_W_m2, ++n;
+                w += o.lifters[i].impact_power_per_face_area_W_m2, ++n, in_row.push_back(i);
         if (n == 0) continue;
-        os << "    row " << L.name << " (" << n << " lifters): mean force " << core::format_number(m / n, 3) << " N per lifter, peak "
+        os << "    row " << L.name << " (" << n << " lifters): mean force " << core::format_estimate(m / n, lifter_force_stderr_N(o, in_row), 3)
+           << " N per lifter, peak "
            << core::format_number(pk, 3) << " N, impact power " << core::format_number(w / n, 3) << " W/m2 of face\n";
       }
     }

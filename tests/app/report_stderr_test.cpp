@@ -57,3 +57,15 @@ TEST(ReportStderr, EachMaterialPairsCollisionRateHasAStandardErrorOverRevolution
     EXPECT_TRUE(finite_positive(m["collisions_stderr_per_s"])) << pair << ": " << m["collisions_stderr_per_s"];
   }
 }
+
+TEST(ReportStderr, TheLifterLoadsMeanForceHasAStandardErrorOverRevolutions) {
+  const TinyRun& r = tiny_run();
+  ASSERT_EQ(r.result.status, 0) << r.result.output;
+  EXPECT_TRUE(std::regex_search(r.result.output, std::regex(R"(lifter loads: mean force [0-9.e+-]+ ± [0-9.e+-]+ N per lifter)"))) << r.result.output;
+  const nlohmann::json& lifters = r.json["lifter_loads"];
+  ASSERT_EQ(lifters.size(), 4u) << r.json.dump(1);
+  for (const auto& l : lifters) {
+    ASSERT_TRUE(l.contains("mean_force_stderr_N")) << l;
+    EXPECT_TRUE(finite_positive(l["mean_force_stderr_N"])) << l;
+  }
+}
