@@ -51,6 +51,7 @@ struct ForceStats {
 /// Load on one lifter (wear indicator).
 struct LifterWear {
   double mean_force_N = 0, peak_force_N = 0;
+  std::vector<double> mean_force_by_revolution_N;  ///< the mean force of each whole revolution (its spread)
   double impact_power_W = 0;              ///< dissipation on the lifter per second
   double impact_power_per_face_area_W_m2 = 0;  ///< the same per unit exposed face area
 };
@@ -65,6 +66,7 @@ struct SpectrumBin {
 struct MaterialPairCollisions {
   std::string pair;
   double collisions_per_s = 0;            ///< finished in the window (the histogram: complete)
+  double collisions_per_s_stderr = NAN;   ///< its standard error over whole revolutions (NaN under 2)
   std::vector<SpectrumBin> spectrum;      ///< the pair's share of collision_spectrum, same bins
   /// Mean energy one collision of the pair dissipated over its life, from the collision log (batch means over
   /// revolutions by the collision's start): the pair's milling rate per contact.
@@ -99,6 +101,7 @@ struct MillObjectives {
   /// The collision records split by material pair, every pair with a collision, in material order.
   std::vector<MaterialPairCollisions> collisions_by_material_pair;
   double contacts_per_s = 0;              ///< contacts begun per second, all kinds
+  double contacts_per_s_stderr = NAN;     ///< its standard error over the batches (NaN under 2 revolutions)
   /// Grinding (objectives/grinding): the batch grind of the ore with breakage rates from the collision spectra;
   /// NaN without grinding balls. Production of ore finer than ore.product_size at the start of the grind, t/h
   /// (of the simulated charge: a periodic slice's, a lab mill's); specific energy to the target P80, kWh/t.
