@@ -288,7 +288,7 @@ int run_calibrate(const CalibrateOptions& o) {
   const bool any_stderr =
       std::any_of(prediction.power_W.begin(), prediction.power_W.end(), [](const auto& e) { return std::isfinite(e.stderr_); });
   std::cout << "\nsetups" << (o.coefficient_only ? " at the config's values" : " at the fitted values")
-            << (any_stderr ? " (± one standard error over revolutions)\n" : " (no standard errors: they need 2 or more whole measured revolutions)\n")
+            << (any_stderr ? std::string(" (± one standard error over revolutions)") : " (" + std::string(study::no_standard_errors) + ")") << "\n"
             << setup_table(problem.setups, prediction, with_reference);
   std::vector<double> predicted;
   for (const auto& e : prediction.power_W) predicted.push_back(e.mean);

@@ -80,11 +80,11 @@ nlohmann::json typed_value(const std::string& v) {
 /// A JSON value as a table or CSV cell: text without quotes, numbers as JSON writes them.
 std::string cell_text(const nlohmann::json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 
-/// Characters of `s` as a terminal shows them (UTF-8: "±" is two bytes, one column).
-std::size_t columns(const std::string& s) { return core::display_columns(s); }
-
-/// `s` padded with spaces to `width` columns.
-std::string pad(const std::string& s, std::size_t width) { return s + std::string(width > columns(s) ? width - columns(s) : 0, ' '); }
+/// `s` padded with spaces to `width` terminal columns (core::display_columns: "±" is two bytes, one column).
+std::string pad(const std::string& s, std::size_t width) {
+  const std::size_t n = core::display_columns(s);
+  return s + std::string(width > n ? width - n : 0, ' ');
+}
 
 std::string progress_line(std::size_t k, std::size_t n, const Point& p) {
   std::ostringstream os;
@@ -207,9 +207,9 @@ int run_sweep(const SweepOptions& o) {
     return core::format_estimate(number(p.result, k->json_key), number(p.result, k->json_stderr_key), k->table_digits);
   };
   std::size_t w0 = 26, w = 14;
-  for (const Point& p : points) w = std::max(w, columns(p.label) + 2);
+  for (const Point& p : points) w = std::max(w, core::display_columns(p.label) + 2);
   for (const Point& p : points)
-    for (const auto* r : rows) w = std::max(w, columns(cell(p, r)) + 2);
+    for (const auto* r : rows) w = std::max(w, core::display_columns(cell(p, r)) + 2);
   // Runs of under two whole measured revolutions have no standard errors (study/evaluation.cpp says so for one
   // run): the heading claims ± only where some design has one.
   const bool any_stderr = std::any_of(points.begin(), points.end(), [&](const Point& p) {
@@ -217,7 +217,7 @@ int run_sweep(const SweepOptions& o) {
   });
   std::ostringstream os;
   os << "\nliftopt sweep " << o.config
-     << (any_stderr ? " (± one standard error over revolutions)\n" : " (no standard errors: they need 2 or more whole measured revolutions)\n");
+     << (any_stderr ? std::string(" (± one standard error over revolutions)") : " (" + std::string(study::no_standard_errors) + ")") << "\n";
   // each line padded column by column, its trailing blanks dropped
   const auto line = [&](const std::string& first, const std::function<std::string(const Point&)>& text) {
     std::string l = pad(first, w0);

@@ -575,7 +575,7 @@ std::string evaluation_report(const MillSpec& c, const Evaluation& e) {
     const bool has_stderr = std::isfinite(r.net_power_W.stderr_);
     os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(revolutions, 6)
        << (revolutions == 1 ? " revolution" : " revolutions") << " after " << core::format_general(c.run.settings.spinup_revolutions, 6)
-       << " of spin-up); " << (has_stderr ? "± is one standard error over revolutions" : "no standard errors: they need 2 or more whole measured revolutions")
+       << " of spin-up); " << (has_stderr ? std::string_view("± is one standard error over revolutions") : no_standard_errors)
        << "\n";
   } else {
     os << "  measured " << core::format_number(r.measured_time_s, 3) << " s (" << core::format_general(r.measured_revolutions, 6)

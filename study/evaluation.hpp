@@ -2,6 +2,7 @@
 #include <nlohmann/json_fwd.hpp>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "study/spec.hpp"
@@ -117,6 +118,10 @@ Evaluation evaluate_config(const MillSpec& config, const ProgressOptions& progre
 nlohmann::json evaluation_json(const MillSpec& config, const Evaluation& e);
 
 /// The human-readable report of an evaluation.
+/// What a report or a table says in place of "±" when its runs have no standard errors: batch means need two
+/// whole measured revolutions (dem/simulate.cpp), so a window under two has no spread to give.
+inline constexpr std::string_view no_standard_errors = "no standard errors: they need 2 or more whole measured revolutions";
+
 std::string evaluation_report(const MillSpec& config, const Evaluation& e);
 
 /// The time series as CSV: time, torque, power, kinetic energy, contacts.
